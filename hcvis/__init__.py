@@ -1,0 +1,56 @@
+"""hcvis: harmonic coordinates for cage-based deformation, in 2D and 3D.
+
+>>> import hcvis
+>>> cage = hcvis.Cage([[0, 0], [2, 0], [2, 1], [0, 1]])
+>>> field = hcvis.harmonic_field(cage, level=5)
+>>> w = field.weights([[0.5, 0.5]])
+>>> float(w.sum())  # partition of unity
+1.0
+
+The numerical core (this package's top level) needs no display and never imports Qt;
+the scene (:mod:`hcvis.scene`) and the window (:mod:`hcvis.app`) import lazily.
+"""
+
+from __future__ import annotations
+
+from .cage import Cage
+from .errors import Cancelled, CageError, FileFormatError, HcvisInputError, ResourceError
+from .field import (
+    LABEL_BOUNDARY,
+    LABEL_INSIDE,
+    LABEL_OUTSIDE,
+    CoordinateField,
+    Diagnostics,
+    HarmonicField,
+    coordinate_field,
+    harmonic_field,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Cage",
+    "CageError",
+    "Cancelled",
+    "CoordinateField",
+    "Deformer",
+    "Diagnostics",
+    "FileFormatError",
+    "HarmonicField",
+    "HcvisInputError",
+    "LABEL_BOUNDARY",
+    "LABEL_INSIDE",
+    "LABEL_OUTSIDE",
+    "ResourceError",
+    "coordinate_field",
+    "harmonic_field",
+    "__version__",
+]
+
+
+def __getattr__(name: str):  # lazy: keeps `import hcvis` light
+    if name == "Deformer":
+        from .deform import Deformer
+
+        return Deformer
+    raise AttributeError(f"module 'hcvis' has no attribute {name!r}")

@@ -1,0 +1,284 @@
+"""The cage: a closed polygon in 2D or a closed triangle surface in 3D.
+
+A :class:`Cage` is immutable once made and always valid: every invalid input raises
+:class:`hcvis.CageError` with a message that says what is wrong and where.
+Vertex ``i`` of the input is coordinate ``i`` of every field computed from the cage.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import CageError
+
+__all__ = ["Cage"]
+
+
+def _fmt_point(p: NDArray[np.float64]) -> str:
+    return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
+
+
+class Cage:
+    """A closed cage.
+
+    Parameters
+    ----------
+    vertices : (N, 2) or (N, 3) float
+        Cage vertex positions. ``(N, 2)`` without ``faces`` is a closed polygon
+        (the last vertex joins the first; clockwise or counter-clockwise).
+        ``(N, 3)`` needs ``faces``.
+    faces : (F, 3) int, optional
+        Triangles of a closed, manifold, consistently oriented surface (3D only).
+        A surface oriented inward everywhere is flipped, not refused.
+
+    Raises
+    ------
+    hcvis.CageError
+        If the cage is invalid; the message names the problem and where it is.
+
+    Examples
+    --------
+    >>> import hcvis
+    >>> cage = hcvis.Cage([[0, 0], [1, 0], [0, 1]])
+    >>> cage.n_vertices, cage.dim
+    (3, 2)
+    """
+
+    __slots__ = ("_vertices", "_faces", "_flipped")
+
+    def __init__(self, vertices: ArrayLike, faces: ArrayLike | None = None) -> None:
+        try:
+            v = np.array(vertices, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise CageError(f"cage vertices are not an array of numbers: {exc}") from None
+        if v.ndim != 2 or v.shape[1] not in (2, 3):
+            raise CageError(
+                f"cage vertices must have shape (N, 2) or (N, 3), got {v.shape}"
+            )
+        bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
+        if bad.size:
+            raise CageError(
+                f"cage vertex {bad[0]} has a non-finite coordinate {_fmt_point(v[bad[0]])}"
+                + (f" ({bad.size} such vertices)" if bad.size > 1 else "")
+            )
+        self._flipped = False
+        if faces is None:
+            if v.shape[1] != 2:
+                raise CageError(
+                    "a 3D cage needs faces: Cage(vertices, faces) with faces of shape (F, 3)"
+                )
+            _validate_polygon(v)
+            self._faces = None
+        else:
+            if v.shape[1] != 3:
+                raise CageError(
+                    f"faces are given, so vertices must have shape (N, 3), got {v.shape}"
+                )
+            from ._surface import validate_surface
+
+            f, flipped = validate_surface(v, faces)
+            self._faces = f
+            self._faces.setflags(write=False)
+            self._flipped = flipped
+        v.setflags(write=False)
+        self._vertices = v
+
+    # -- properties -----------------------------------------------------------------
+    @property
+    def vertices(self) -> NDArray[np.float64]:
+        """(N, dim) float: the rest positions of the cage vertices (read-only)."""
+        return self._vertices
+
+    @property
+    def faces(self) -> NDArray[np.int64] | None:
+        """(F, 3) int: triangles of a 3D cage (outward oriented), ``None`` in 2D."""
+        return self._faces
+
+    @property
+    def dim(self) -> int:
+        """2 for a polygon, 3 for a triangle surface."""
+        return 2 if self._faces is None else 3
+
+    @property
+    def n_vertices(self) -> int:
+        """N, the number of cage vertices (and of coordinates)."""
+        return int(self._vertices.shape[0])
+
+    @property
+    def edges(self) -> NDArray[np.int64]:
+        """(E, 2) int: the polygon's edges ``(i, i + 1 mod N)`` in 2D, unique edges in 3D."""
+        if self._faces is None:
+            i = np.arange(self.n_vertices)
+            return np.stack([i, (i + 1) % self.n_vertices], axis=1)
+        e = np.sort(self._faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+        return np.unique(e, axis=0)
+
+    @property
+    def flipped(self) -> bool:
+        """True if a 3D cage was given inward-oriented and its faces were flipped."""
+        return self._flipped
+
+    @property
+    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lower, upper): (dim,) float corners of the axis-aligned bounding box."""
+        return self._vertices.min(axis=0), self._vertices.max(axis=0)
+
+    @property
+    def signed_area(self) -> float:
+        """Signed area of a 2D polygon (positive when counter-clockwise)."""
+        if self.dim != 2:
+            raise AttributeError("signed_area is defined for 2D cages only")
+        x, y = self._vertices[:, 0], self._vertices[:, 1]
+        return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+    def moved(self, moved_vertices: ArrayLike) -> NDArray[np.float64]:
+        """Check and return moved vertex positions for this cage.
+
+        Parameters
+        ----------
+        moved_vertices : (N, dim) float
+
+        Returns
+        -------
+        (N, dim) float64 array (a new array).
+
+        Raises
+        ------
+        hcvis.CageError
+            If the shape differs from the cage's or a coordinate is not finite.
+        """
+        try:
+            m = np.array(moved_vertices, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise CageError(f"moved cage vertices are not an array of numbers: {exc}") from None
+        if m.shape != self._vertices.shape:
+            raise CageError(
+                f"the moved cage has {m.shape[0] if m.ndim else 0} vertices of shape "
+                f"{m.shape[1:]}, the rest cage {self.n_vertices} of dimension {self.dim}: "
+                f"they must match, vertex for vertex"
+            )
+        bad = np.flatnonzero(~np.isfinite(m).all(axis=1))
+        if bad.size:
+            raise CageError(f"moved cage vertex {bad[0]} has a non-finite coordinate")
+        return m
+
+    # -- dunder ---------------------------------------------------------------------
+    def __repr__(self) -> str:
+        if self._faces is None:
+            return f"Cage(polygon, n_vertices={self.n_vertices})"
+        return f"Cage(surface, n_vertices={self.n_vertices}, n_faces={len(self._faces)})"
+
+    def __eq__(self, other: Any) -> bool:
+        if not isinstance(other, Cage):
+            return NotImplemented
+        if self.dim != other.dim or self.n_vertices != other.n_vertices:
+            return False
+        if not np.array_equal(self._vertices, other._vertices):
+            return False
+        if self._faces is None:
+            return True
+        return np.array_equal(self._faces, other._faces)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _validate_polygon(v: NDArray[np.float64]) -> None:
+    """Raise CageError unless ``v`` (N, 2) is a simple closed polygon of nonzero area."""
+    n = len(v)
+    if n < 3:
+        raise CageError(f"a 2D cage needs at least 3 vertices, got {n}")
+    nxt = np.roll(v, -1, axis=0)
+    seg = nxt - v
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    scale = float(np.ptp(v, axis=0).max())
+    if scale == 0.0:
+        raise CageError("all cage vertices are at the same point")
+    zero = np.flatnonzero(length <= 1e-12 * scale)
+    if zero.size:
+        i = int(zero[0])
+        raise CageError(
+            f"cage edge {i} (vertices {i} and {(i + 1) % n}) has zero length: "
+            f"vertex {(i + 1) % n} repeats vertex {i} at {_fmt_point(v[i])}"
+        )
+    area = 0.5 * float(np.dot(v[:, 0], nxt[:, 1]) - np.dot(nxt[:, 0], v[:, 1]))
+    centred = v - v.mean(axis=0)
+    if np.linalg.svd(centred, compute_uv=False)[-1] <= 1e-12 * scale * np.sqrt(n):
+        raise CageError("the cage has zero area: all its vertices lie on one line")
+    crossing = _first_crossing_pair(v)
+    if crossing is not None:
+        a, b, p = crossing
+        raise CageError(f"cage edges {a} and {b} cross at {_fmt_point(p)}")
+    if abs(area) <= 1e-12 * scale * scale:
+        raise CageError(f"the cage has zero area ({area:.3g}): its vertices are collinear")
+
+
+def _first_crossing_pair(
+    v: NDArray[np.float64],
+) -> tuple[int, int, NDArray[np.float64]] | None:
+    """Find two non-adjacent edges that intersect (or adjacent edges that overlap).
+
+    Returns ``(edge_a, edge_b, point)`` for the first such pair, or ``None``.
+    Vectorised over all pairs in blocks: O(N^2) work, fine for cages (N <= a few 1000).
+    """
+    n = len(v)
+    p0 = v
+    p1 = np.roll(v, -1, axis=0)
+    d = p1 - p0
+    scale = float(np.ptp(v, axis=0).max())
+    eps = 1e-12 * scale
+    block = max(1, 2_000_000 // max(n, 1))
+    for start in range(0, n, block):
+        ia = np.arange(start, min(n, start + block))
+        a0, ad = p0[ia, None, :], d[ia, None, :]
+        b0, bd = p0[None, :, :], d[None, :, :]
+        r = b0 - a0
+        denom = ad[..., 0] * bd[..., 1] - ad[..., 1] * bd[..., 0]
+        cross_r_bd = r[..., 0] * bd[..., 1] - r[..., 1] * bd[..., 0]
+        cross_r_ad = r[..., 0] * ad[..., 1] - r[..., 1] * ad[..., 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = cross_r_bd / denom
+            u = cross_r_ad / denom
+        ib = np.arange(n)[None, :]
+        iaa = ia[:, None]
+        adjacent_next = ib == (iaa + 1) % n
+        adjacent_prev = ib == (iaa - 1) % n
+        later = ib > iaa
+        lena = np.hypot(ad[..., 0], ad[..., 1])
+        lenb = np.hypot(bd[..., 0], bd[..., 1])
+        tol_t = eps / lena
+        tol_u = eps / lenb
+        parallel = np.abs(denom) <= 1e-14 * lena * lenb
+        hit = (
+            ~parallel
+            & (t >= -tol_t) & (t <= 1 + tol_t)
+            & (u >= -tol_u) & (u <= 1 + tol_u)
+        )
+        # Adjacent edges share one end point: that is not a crossing.
+        shared_end = (adjacent_next & (t >= 1 - tol_t) & (u <= tol_u)) | (
+            adjacent_prev & (t <= tol_t) & (u >= 1 - tol_u)
+        )
+        hit &= ~shared_end
+        # Collinear overlapping edges (parallel and on one line) also cross.
+        collinear = parallel & (np.abs(cross_r_ad) <= eps * lena)
+        if collinear.any():
+            # project b's end points onto a
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s0 = (r[..., 0] * ad[..., 0] + r[..., 1] * ad[..., 1]) / (lena**2)
+                s1 = s0 + (bd[..., 0] * ad[..., 0] + bd[..., 1] * ad[..., 1]) / (lena**2)
+            lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+            overlap = np.minimum(hi, 1.0) - np.maximum(lo, 0.0)
+            ov_tol = np.where(adjacent_next | adjacent_prev, tol_t, -tol_t)
+            collinear_hit = collinear & (overlap > ov_tol)
+            hit |= collinear_hit
+            t = np.where(collinear_hit, np.clip(np.maximum(lo, 0.0), 0, 1), t)
+        hit &= later
+        hit &= ib != iaa
+        if hit.any():
+            k = np.argwhere(hit)[0]
+            a, b = int(ia[k[0]]), int(k[1])
+            tt = float(np.clip(t[k[0], k[1]], 0.0, 1.0))
+            return a, b, p0[a] + tt * d[a]
+    return None
