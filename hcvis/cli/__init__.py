@@ -23,7 +23,7 @@ from ..errors import Cancelled, HcvisInputError
 
 # Sub-command modules, in the order --help lists them. A module that does not exist
 # yet is skipped, so the command line works while commands are being added.
-COMMANDS = ("gui", "demo", "compute", "deform", "render", "info")
+COMMANDS = ("gui", "demo", "compute", "deform", "render", "compare", "info")
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
