@@ -1,0 +1,691 @@
+"""The model: the one source of truth for what hcvis shows and edits.
+
+A :class:`Model` holds the rest cage, the current (moved) handle positions, the mesh,
+the computed coordinate field and its binding to the mesh (a :class:`hcvis.Deformer`),
+and the view settings. It is pure: no Qt, no plotting. The scene
+(:mod:`hcvis.scene`) and the window subscribe to its events and follow it; widgets
+change the model through its methods, never each other's actors.
+
+Events
+------
+``model.on(name, callback)`` registers ``callback(event)`` for one of
+
+* ``"cage"``  -- the rest cage was replaced (moved vertices are reset, the field is stale);
+* ``"mesh"``  -- the mesh was replaced (or removed);
+* ``"field"`` -- a field was set, or it became stale;
+* ``"moved"`` -- the moved cage changed (a drag step, undo/redo, reset);
+* ``"view"``  -- view settings changed (``event.changed`` names them).
+
+``event`` is a :class:`ModelEvent` with ``.type``, ``.model``, ``.changed`` (the view
+settings that changed, for ``"view"``) and ``.index`` (the vertex that moved, when a
+single vertex moved). Callbacks run synchronously, in registration order, on the
+thread that changed the model: change the model from the interface thread only
+(compute a field elsewhere with :func:`hcvis.coordinate_field`, then hand it to
+:meth:`Model.set_field` on the interface thread).
+
+Undo history
+------------
+The history records positions of the moved cage. A drag (``begin_drag()``, any number
+of ``move_vertex`` calls, ``end_drag()``) is one step; ``move_vertex`` outside a drag,
+``set_moved`` and ``reset_moved`` are one step each. Replacing the cage clears it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from dataclasses import dataclass, field as dataclass_field
+from typing import TYPE_CHECKING, Any, Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .cage import Cage
+from .errors import CageError, HcvisInputError
+from .field import FAMILIES, CoordinateField, _check_level
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pyvista as pv
+
+    from .deform import Deformer
+    from .io import SceneFile
+
+__all__ = ["EVENTS", "MODES", "Model", "ModelEvent", "ViewSettings"]
+
+#: Names of the events a :class:`Model` emits.
+EVENTS = ("cage", "mesh", "field", "moved", "view")
+#: What the colour map shows: one coordinate, the dominant vertex, or the
+#: partition-of-unity error |sum_i h_i - 1|.
+MODES = ("coordinate", "dominant", "pou-error")
+#: Default grid level of a new model (2**level cells along the cage's longest side).
+DEFAULT_LEVEL = 7
+
+
+@dataclass
+class ViewSettings:
+    """How the scene draws the model.
+
+    Attributes
+    ----------
+    selected_vertex : int
+        The cage vertex whose coordinate field is shown (and whose handle is highlighted).
+    cmap : str
+        A colour map name known to matplotlib (``"viridis"``, ``"coolwarm"``, ...).
+    isolines : int or list of float
+        ``n`` evenly spaced isoline values strictly between 0 and 1
+        (``k / (n + 1)``), or the values themselves; 0 or ``[]`` for none.
+    show_edges : bool
+        Draw the mesh's edges (and its cells' outlines).
+    show_labels : bool
+        Draw the grid nodes coloured by label (outside / boundary / inside).
+    show_mesh, show_cage, show_field : bool
+        Layers that can be hidden.
+    mode : str
+        One of :data:`MODES`.
+    """
+
+    selected_vertex: int = 0
+    cmap: str = "viridis"
+    isolines: int | list[float] = 10
+    show_edges: bool = True
+    show_labels: bool = False
+    show_mesh: bool = True
+    mode: str = "coordinate"
+    show_cage: bool = True
+    show_field: bool = True
+
+    def isoline_values(self) -> NDArray[np.float64]:
+        """(K,) float: the isoline values this setting stands for."""
+        if isinstance(self.isolines, (int, np.integer)):
+            n = int(self.isolines)
+            return np.arange(1, n + 1, dtype=np.float64) / (n + 1)
+        return np.asarray(self.isolines, dtype=np.float64).reshape(-1)
+
+
+@dataclass(frozen=True)
+class ModelEvent:
+    """What a model's callbacks receive.
+
+    Attributes
+    ----------
+    type : str
+        One of :data:`EVENTS`.
+    model : Model
+    changed : frozenset of str
+        For ``"view"``: the names of the view settings that changed.
+    index : int or None
+        For ``"moved"``: the vertex that moved when exactly one did, else ``None``.
+    """
+
+    type: str
+    model: "Model"
+    changed: frozenset[str] = frozenset()
+    index: int | None = None
+
+
+_VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
+_BOOL_VIEW_FIELDS = ("show_edges", "show_labels", "show_mesh", "show_cage", "show_field")
+
+
+class Model:
+    """Cage, moved cage, mesh, field, binding and view settings, with events and undo.
+
+    Parameters
+    ----------
+    cage : Cage, optional
+    mesh : pyvista.DataSet, optional
+    level : int, keyword-only
+        Grid level used by :meth:`compute`.
+    family : str, keyword-only
+        Coordinate family used by :meth:`compute` (one of ``hcvis.field.FAMILIES``).
+
+    Attributes
+    ----------
+    cage : Cage or None
+        The rest cage.
+    moved_vertices : (N, dim) float or None
+        Current handle positions; ``None`` while the cage is at rest.
+    mesh : pyvista.DataSet or None
+    mesh_path : str or None
+        Where the mesh was read from, if known (kept in saved scenes).
+    field : CoordinateField or None
+    field_stale : bool
+        True when there is no field for the current cage (never computed, or the cage
+        changed since); the deformer is then ``None``.
+    deformer : hcvis.Deformer or None
+        The mesh bound to the field (when both exist and the field is current).
+    view : ViewSettings
+    dirty : bool
+        True when something changed since the model was made or :meth:`mark_saved`.
+
+    Examples
+    --------
+    >>> import hcvis
+    >>> from hcvis.model import Model
+    >>> model = Model(hcvis.Cage([[0, 0], [1, 0], [1, 1], [0, 1]]), level=4)
+    >>> seen = []
+    >>> model.on("moved", lambda event: seen.append(event.index))
+    >>> model.move_vertex(2, (1.5, 1.5))
+    >>> seen
+    [2]
+    >>> model.undo(); model.moved_vertices is None
+    True
+    """
+
+    def __init__(
+        self,
+        cage: Cage | None = None,
+        mesh: "pv.DataSet | None" = None,
+        *,
+        level: int = DEFAULT_LEVEL,
+        family: str = "harmonic",
+    ) -> None:
+        self._callbacks: dict[str, list[Callable[[ModelEvent], Any]]] = {e: [] for e in EVENTS}
+        self.cage: Cage | None = None
+        self.moved_vertices: NDArray[np.float64] | None = None
+        self.mesh: "pv.DataSet | None" = None
+        self.mesh_path: str | None = None
+        self.field: CoordinateField | None = None
+        self.field_stale: bool = True
+        self.deformer: "Deformer | None" = None
+        self.view = ViewSettings()
+        self._level = _check_level_any(level, None)
+        self._family = _check_family(family)
+        self._undo: list[NDArray[np.float64] | None] = []
+        self._redo: list[NDArray[np.float64] | None] = []
+        self._drag_start: NDArray[np.float64] | None | _NoDrag = _NO_DRAG
+        if cage is not None:
+            self.set_cage(cage)
+        if mesh is not None:
+            self.set_mesh(mesh)
+        self.dirty = False
+
+    # -- events ---------------------------------------------------------------------
+    def on(self, event: str, callback: Callable[[ModelEvent], Any]) -> None:
+        """Call ``callback(event)`` whenever ``event`` (one of :data:`EVENTS`) happens."""
+        self._event_list(event).append(callback)
+
+    def off(self, event: str, callback: Callable[[ModelEvent], Any]) -> None:
+        """Stop calling ``callback`` for ``event`` (no error if it was not registered)."""
+        callbacks = self._event_list(event)
+        if callback in callbacks:
+            callbacks.remove(callback)
+
+    def _event_list(self, event: str) -> list[Callable[[ModelEvent], Any]]:
+        try:
+            return self._callbacks[event]
+        except KeyError:
+            raise ValueError(
+                f"unknown model event {event!r}: choose one of {', '.join(EVENTS)}"
+            ) from None
+
+    def _emit(self, event: str, *, changed: Sequence[str] = (), index: int | None = None) -> None:
+        ev = ModelEvent(event, self, frozenset(changed), index)
+        for callback in list(self._callbacks[event]):
+            callback(ev)
+
+    # -- compute options ------------------------------------------------------------
+    @property
+    def level(self) -> int:
+        """Grid level :meth:`compute` uses (2**level cells along the longest side)."""
+        return self._level
+
+    @level.setter
+    def level(self, level: int) -> None:
+        level = _check_level_any(level, self.cage.dim if self.cage is not None else None)
+        if level != self._level:
+            self._level = level
+            self.dirty = True
+
+    @property
+    def family(self) -> str:
+        """Coordinate family :meth:`compute` uses (``"harmonic"`` or ``"mean-value"``)."""
+        return self._family
+
+    @family.setter
+    def family(self, family: str) -> None:
+        family = _check_family(family)
+        if family != self._family:
+            self._family = family
+            self.dirty = True
+
+    @property
+    def dim(self) -> int | None:
+        """2 or 3 (the cage's dimension), ``None`` without a cage."""
+        return None if self.cage is None else self.cage.dim
+
+    # -- cage, mesh, field ----------------------------------------------------------
+    def set_cage(self, cage: Cage | ArrayLike) -> None:
+        """Replace the rest cage.
+
+        Resets the moved cage, clears the undo history, marks the field stale (the old
+        field is kept in :attr:`field` until a new one is set, but the deformer is
+        dropped) and clamps the selected vertex. Emits ``"cage"`` and ``"field"``
+        (and ``"view"`` if the selected vertex changed).
+        """
+        if not isinstance(cage, Cage):
+            cage = Cage(cage)
+        self.cage = cage
+        self.moved_vertices = None
+        self._undo.clear()
+        self._redo.clear()
+        self._drag_start = _NO_DRAG
+        self.field_stale = self.field is None or self.field.cage != cage
+        if self.field_stale:
+            self.deformer = None
+        else:
+            self._bind()
+        self.dirty = True
+        self._emit("cage")
+        self._emit("field")
+        if self.view.selected_vertex >= cage.n_vertices:
+            self.view.selected_vertex = 0
+            self._emit("view", changed=("selected_vertex",))
+
+    def set_mesh(self, mesh: "pv.DataSet | None", *, path: str | None = None) -> None:
+        """Replace the mesh (``None`` removes it) and bind it to the field if current.
+
+        Parameters
+        ----------
+        mesh : pyvista.DataSet or None
+            2D meshes lie in the z = 0 plane.
+        path : str, keyword-only, optional
+            Where the mesh came from (kept in saved scenes as ``mesh_path``).
+        """
+        if mesh is not None and not hasattr(mesh, "points"):
+            raise HcvisInputError(
+                f"a mesh must be a pyvista dataset with points, got {type(mesh).__name__}"
+            )
+        self.mesh = mesh
+        self.mesh_path = path
+        self._bind()
+        self.dirty = True
+        self._emit("mesh")
+
+    def set_field(self, field: CoordinateField) -> None:
+        """Use ``field`` (computed elsewhere or loaded from a file).
+
+        Without a cage the model adopts the field's cage. A field for a different cage
+        than the model's is kept but marked stale. The model's level and family follow
+        the field's. Emits ``"field"`` (and ``"cage"`` when the cage was adopted).
+        """
+        if not isinstance(field, CoordinateField):
+            raise HcvisInputError(
+                f"set_field needs a CoordinateField, got {type(field).__name__}"
+            )
+        self._level = field.level
+        self._family = field.family or self._family
+        self.field = field
+        if self.cage is None:
+            self.set_cage(field.cage)  # emits "cage" and "field", binds the mesh
+        else:
+            self.field_stale = field.cage != self.cage
+            self._bind()
+            self._emit("field")
+
+    def compute(self, progress: Callable[[float, str], None] | None = None) -> CoordinateField:
+        """Compute the field of the current cage at :attr:`level` and use it.
+
+        Runs on the calling thread and emits ``"field"`` there. To compute off the
+        interface thread, call ``hcvis.coordinate_field(model.cage, family=model.family,
+        level=model.level, progress=...)`` in the worker and :meth:`set_field` with the
+        result on the interface thread.
+
+        Parameters
+        ----------
+        progress : callable, optional
+            ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`, which
+            leaves the model unchanged.
+
+        Returns
+        -------
+        CoordinateField
+        """
+        from .field import coordinate_field
+
+        if self.cage is None:
+            raise HcvisInputError("there is no cage to compute coordinates for")
+        field = coordinate_field(
+            self.cage, family=self.family, level=self.level, progress=progress
+        )
+        self.set_field(field)
+        return field
+
+    def _bind(self) -> None:
+        """(Re)bind the mesh to the field when both exist and the field is current."""
+        self.deformer = None
+        if self.mesh is None or self.field is None or self.field_stale:
+            return
+        deformer_class = _deformer_class()
+        if deformer_class is not None:
+            self.deformer = deformer_class(self.field, self.mesh)
+
+    # -- moving the cage ------------------------------------------------------------
+    @property
+    def current_vertices(self) -> NDArray[np.float64] | None:
+        """(N, dim) float: the moved cage, or the rest cage's vertices while at rest."""
+        if self.moved_vertices is not None:
+            return self.moved_vertices
+        return None if self.cage is None else self.cage.vertices
+
+    @property
+    def is_moved(self) -> bool:
+        """True when some handle is away from its rest position."""
+        return self.moved_vertices is not None and not np.array_equal(
+            self.moved_vertices, self._require_cage().vertices
+        )
+
+    def move_vertex(self, index: int, position: ArrayLike) -> None:
+        """Move handle ``index`` to ``position`` ((dim,) float). Emits ``"moved"``."""
+        cage = self._require_cage()
+        index = self._check_vertex(index)
+        try:
+            p = np.asarray(position, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise CageError(f"position of vertex {index} is not numbers: {exc}") from None
+        if p.shape[0] == 3 and cage.dim == 2:
+            p = p[:2]  # a picked point in the z = 0 plane
+        if p.shape != (cage.dim,) or not np.isfinite(p).all():
+            raise CageError(
+                f"position of vertex {index} must be {cage.dim} finite numbers, got {p.tolist()}"
+            )
+        before = self.moved_vertices
+        moved = (cage.vertices if before is None else before).copy()
+        moved[index] = p
+        if self._drag_start is _NO_DRAG:
+            self._push_undo(before)
+        self.moved_vertices = moved
+        self.dirty = True
+        self._emit("moved", index=index)
+
+    def set_moved(self, vertices: ArrayLike | None) -> None:
+        """Set every handle at once ((N, dim) float, or ``None`` for the rest cage)."""
+        cage = self._require_cage()
+        moved = None if vertices is None else cage.moved(vertices)
+        self._push_undo(self.moved_vertices)
+        self.moved_vertices = moved
+        self.dirty = True
+        self._emit("moved")
+
+    def reset_moved(self) -> None:
+        """Put every handle back at its rest position (one undo step)."""
+        if self.moved_vertices is None:
+            return
+        self.set_moved(None)
+
+    def begin_drag(self) -> None:
+        """Start a drag: the moves until :meth:`end_drag` make one undo step."""
+        self._require_cage()
+        if self._drag_start is _NO_DRAG:
+            self._drag_start = None if self.moved_vertices is None else self.moved_vertices.copy()
+
+    def end_drag(self) -> None:
+        """End a drag; records one undo step if the cage moved during it."""
+        if self._drag_start is _NO_DRAG:
+            return
+        start = self._drag_start
+        self._drag_start = _NO_DRAG
+        if not _same_positions(start, self.moved_vertices):
+            self._push_undo(start)  # type: ignore[arg-type]
+
+    @property
+    def dragging(self) -> bool:
+        """True between :meth:`begin_drag` and :meth:`end_drag`."""
+        return self._drag_start is not _NO_DRAG
+
+    def _push_undo(self, state: NDArray[np.float64] | None) -> None:
+        self._undo.append(None if state is None else state.copy())
+        self._redo.clear()
+
+    @property
+    def can_undo(self) -> bool:
+        return bool(self._undo)
+
+    @property
+    def can_redo(self) -> bool:
+        return bool(self._redo)
+
+    def undo(self) -> None:
+        """Go back one step of the moved cage's history (no-op if there is none)."""
+        if not self._undo:
+            return
+        self.end_drag()
+        self._redo.append(self.moved_vertices)
+        self.moved_vertices = self._undo.pop()
+        self.dirty = True
+        self._emit("moved")
+
+    def redo(self) -> None:
+        """Go forward one step (no-op if there is none)."""
+        if not self._redo:
+            return
+        self._undo.append(self.moved_vertices)
+        self.moved_vertices = self._redo.pop()
+        self.dirty = True
+        self._emit("moved")
+
+    # -- view -----------------------------------------------------------------------
+    def select_vertex(self, index: int) -> None:
+        """Show vertex ``index``'s coordinate (and highlight its handle)."""
+        self.set_view(selected_vertex=index)
+
+    def set_view(self, **changes: Any) -> None:
+        """Change view settings (names of :class:`ViewSettings` fields).
+
+        Values are checked first; nothing changes if one is invalid. Emits one
+        ``"view"`` event naming the settings whose value actually changed.
+
+        Raises
+        ------
+        hcvis.HcvisInputError
+            For an unknown setting or a bad value (the message says which and why).
+        """
+        checked = {name: self._check_view(name, value) for name, value in changes.items()}
+        changed = []
+        for name, value in checked.items():
+            if not _equal(getattr(self.view, name), value):
+                setattr(self.view, name, value)
+                changed.append(name)
+        if changed:
+            self.dirty = True
+            self._emit("view", changed=changed)
+
+    def _check_view(self, name: str, value: Any) -> Any:
+        if name not in _VIEW_FIELDS:
+            raise HcvisInputError(
+                f"unknown view setting {name!r}: choose from {', '.join(_VIEW_FIELDS)}"
+            )
+        if name == "selected_vertex":
+            return self._check_vertex(value)
+        if name == "cmap":
+            return check_cmap(value)
+        if name == "isolines":
+            return check_isolines(value)
+        if name == "mode":
+            if value not in MODES:
+                raise HcvisInputError(f"unknown view mode {value!r}: choose one of {', '.join(MODES)}")
+            return value
+        if name in _BOOL_VIEW_FIELDS:
+            if not isinstance(value, (bool, np.bool_)):
+                raise HcvisInputError(f"view setting {name} must be True or False, got {value!r}")
+            return bool(value)
+        return value  # pragma: no cover - every field is handled above
+
+    def _check_vertex(self, index: Any) -> int:
+        cage = self._require_cage()
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+            raise HcvisInputError(f"a cage vertex is a whole number, got {index!r}")
+        if not 0 <= int(index) < cage.n_vertices:
+            raise HcvisInputError(
+                f"cage vertex {int(index)} does not exist: the cage has vertices "
+                f"0 to {cage.n_vertices - 1}"
+            )
+        return int(index)
+
+    def _require_cage(self) -> Cage:
+        if self.cage is None:
+            raise HcvisInputError("the model has no cage yet")
+        return self.cage
+
+    # -- results --------------------------------------------------------------------
+    def rest_points(self) -> NDArray[np.float64] | None:
+        """(M, dim) float: the mesh's points at rest, ``None`` without a mesh."""
+        if self.mesh is None:
+            return None
+        points = np.asarray(self.mesh.points, dtype=np.float64)
+        dim = self.dim or points.shape[1]
+        return points[:, :dim]
+
+    def deformed_points(self) -> NDArray[np.float64] | None:
+        """(M, dim) float: the mesh's points for the current cage.
+
+        The rest points while the cage is at rest or there is no current field
+        (nothing can follow the cage then); ``None`` without a mesh.
+        """
+        if self.mesh is None:
+            return None
+        if self.moved_vertices is None or self.deformer is None:
+            return self.rest_points()
+        return np.asarray(self.deformer.deform(self.moved_vertices))
+
+    # -- files ----------------------------------------------------------------------
+    def mark_saved(self) -> None:
+        """Record that the current state was saved (``dirty`` becomes False)."""
+        self.dirty = False
+
+    def to_scene_file(self) -> "SceneFile":
+        """A :class:`hcvis.io.SceneFile` of the current state (for ``write_scene``)."""
+        from .io import SceneFile
+
+        cage = self._require_cage()
+        return SceneFile(
+            cage=cage,
+            moved_vertices=None if self.moved_vertices is None else self.moved_vertices.copy(),
+            mesh=self.mesh,
+            mesh_path=self.mesh_path,
+            level=self.level,
+            family=self.family,
+            selected_vertex=self.view.selected_vertex,
+            cmap=self.view.cmap,
+            isolines=list(self.view.isolines)
+            if not isinstance(self.view.isolines, int)
+            else self.view.isolines,
+            show_edges=self.view.show_edges,
+            show_labels=self.view.show_labels,
+        )
+
+    @classmethod
+    def from_scene_file(cls, scene: "SceneFile") -> "Model":
+        """A model holding what ``scene`` (from ``hcvis.io.read_scene``) describes.
+
+        The field is not computed: call :meth:`compute` (or set a field).
+        """
+        model = cls(scene.cage, level=scene.level, family=scene.family)
+        if scene.mesh is not None:
+            model.set_mesh(scene.mesh, path=scene.mesh_path)
+        else:
+            model.mesh_path = scene.mesh_path
+        if scene.moved_vertices is not None:
+            model.moved_vertices = scene.cage.moved(scene.moved_vertices)
+        model.set_view(
+            selected_vertex=scene.selected_vertex,
+            cmap=scene.cmap,
+            isolines=scene.isolines,
+            show_edges=scene.show_edges,
+            show_labels=scene.show_labels,
+        )
+        model._undo.clear()
+        model._redo.clear()
+        model.dirty = False
+        return model
+
+    def __repr__(self) -> str:
+        parts = [repr(self.cage)]
+        if self.mesh is not None:
+            parts.append(f"mesh of {self.mesh.n_points} points")
+        if self.field is not None:
+            parts.append(f"{self.field.family} field level {self.field.level}"
+                         + (" (stale)" if self.field_stale else ""))
+        if self.moved_vertices is not None:
+            parts.append("moved")
+        return f"Model({', '.join(parts)})"
+
+
+# -- helpers ----------------------------------------------------------------------------
+class _NoDrag:
+    """Marker: no drag in progress (``None`` means "a drag that started at rest")."""
+
+
+_NO_DRAG = _NoDrag()
+
+
+def _same_positions(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return np.array_equal(a, b)
+
+
+def _equal(a: Any, b: Any) -> bool:
+    if isinstance(a, list) or isinstance(b, list):
+        return isinstance(a, list) and isinstance(b, list) and a == b
+    return bool(a == b) and type(a) is type(b)
+
+
+def _check_level_any(level: int, dim: int | None) -> int:
+    return _check_level(level, dim if dim is not None else 2)
+
+
+def _check_family(family: str) -> str:
+    if family not in FAMILIES:
+        raise HcvisInputError(
+            f"unknown coordinate family {family!r}: choose one of {', '.join(FAMILIES)}"
+        )
+    return family
+
+
+def check_cmap(name: Any) -> str:
+    """Return ``name`` if it is a colour map matplotlib knows, else raise.
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        Naming a few valid choices.
+    """
+    import matplotlib
+
+    if not isinstance(name, str) or name not in matplotlib.colormaps:
+        raise HcvisInputError(
+            f"unknown colour map {name!r}: try viridis, plasma, magma, coolwarm, "
+            f"turbo, gray (any matplotlib colour map name)"
+        )
+    return name
+
+
+def check_isolines(value: Any) -> int | list[float]:
+    """Return a valid ``isolines`` setting: an int >= 0, or a list of finite floats."""
+    if isinstance(value, (bool, np.bool_)):
+        raise HcvisInputError(f"isolines must be a count or a list of values, got {value!r}")
+    if isinstance(value, (int, np.integer)):
+        if not 0 <= int(value) <= 1000:
+            raise HcvisInputError(f"the number of isolines must be 0 to 1000, got {value}")
+        return int(value)
+    try:
+        values = [float(v) for v in value]
+    except (TypeError, ValueError):
+        raise HcvisInputError(
+            f"isolines must be a count or a list of values, got {value!r}"
+        ) from None
+    if not all(np.isfinite(values)):
+        raise HcvisInputError(f"isoline values must be finite numbers, got {values}")
+    return values
+
+
+def _deformer_class() -> "type[Deformer] | None":
+    """``hcvis.deform.Deformer``, or ``None`` while that module is not installed."""
+    try:
+        module = importlib.import_module("hcvis.deform")
+    except ModuleNotFoundError as exc:
+        if exc.name == "hcvis.deform":
+            return None
+        raise
+    return getattr(module, "Deformer", None)

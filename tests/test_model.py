@@ -1,0 +1,264 @@
+"""The model: events, undo/redo of drags, view settings, compute and binding."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hcvis
+from hcvis.model import EVENTS, Model, ModelEvent, ViewSettings
+
+SQUARE = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]]
+TRIANGLE = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+
+
+def _recorder(model: Model) -> list[ModelEvent]:
+    seen: list[ModelEvent] = []
+    for name in EVENTS:
+        model.on(name, seen.append)
+    return seen
+
+
+def _needs_engine() -> None:
+    pytest.importorskip("hcvis._lattice", reason="the 2D engine is not in this checkout yet")
+
+
+def test_new_model_is_empty_and_clean():
+    model = Model()
+    assert model.cage is None and model.mesh is None and model.field is None
+    assert model.field_stale and model.deformer is None
+    assert model.view == ViewSettings()
+    assert not model.dirty and not model.can_undo and not model.can_redo
+    assert model.deformed_points() is None
+
+
+def test_set_cage_emits_cage_and_field_and_resets_moved():
+    model = Model(hcvis.Cage(SQUARE))
+    model.move_vertex(1, (3.0, 0.0))
+    seen = _recorder(model)
+    model.set_cage(hcvis.Cage(TRIANGLE))
+    assert [e.type for e in seen] == ["cage", "field"]
+    assert model.moved_vertices is None
+    assert not model.can_undo
+    assert model.field_stale
+
+
+def test_set_cage_clamps_selected_vertex():
+    model = Model(hcvis.Cage(SQUARE))
+    model.select_vertex(3)
+    seen = _recorder(model)
+    model.set_cage(TRIANGLE)  # an array is checked and turned into a Cage
+    assert model.view.selected_vertex == 0
+    assert seen[-1].type == "view" and seen[-1].changed == {"selected_vertex"}
+
+
+def test_bad_cage_is_refused_and_model_unchanged():
+    model = Model(hcvis.Cage(SQUARE))
+    with pytest.raises(hcvis.CageError, match="cross"):
+        model.set_cage([[0, 0], [1, 1], [1, 0], [0, 1]])
+    assert model.cage == hcvis.Cage(SQUARE)
+
+
+def test_move_vertex_outside_drag_is_one_undo_step_each():
+    model = Model(hcvis.Cage(SQUARE))
+    seen = _recorder(model)
+    model.move_vertex(2, (3.0, 3.0))
+    model.move_vertex(0, np.array([-1.0, -1.0, 0.0]))  # z = 0 of a picked point is dropped
+    assert [(e.type, e.index) for e in seen] == [("moved", 2), ("moved", 0)]
+    np.testing.assert_array_equal(model.moved_vertices[[0, 2]], [[-1, -1], [3, 3]])
+    assert model.is_moved and model.dirty
+    model.undo()
+    np.testing.assert_array_equal(model.moved_vertices[0], [0.0, 0.0])
+    np.testing.assert_array_equal(model.moved_vertices[2], [3.0, 3.0])
+    model.undo()
+    assert model.moved_vertices is None and not model.can_undo
+    model.redo()
+    model.redo()
+    np.testing.assert_array_equal(model.moved_vertices[[0, 2]], [[-1, -1], [3, 3]])
+    assert not model.can_redo
+
+
+def test_a_drag_is_one_undo_step():
+    model = Model(hcvis.Cage(SQUARE))
+    model.begin_drag()
+    assert model.dragging
+    for t in np.linspace(0.0, 1.0, 7):
+        model.move_vertex(1, (2.0 + t, t))
+    model.end_drag()
+    assert not model.dragging
+    np.testing.assert_allclose(model.moved_vertices[1], [3.0, 1.0])
+    model.undo()
+    assert model.moved_vertices is None
+    assert not model.can_undo
+    model.redo()
+    np.testing.assert_allclose(model.moved_vertices[1], [3.0, 1.0])
+
+
+def test_a_drag_that_moves_nothing_records_nothing():
+    model = Model(hcvis.Cage(SQUARE))
+    model.begin_drag()
+    model.end_drag()
+    assert not model.can_undo
+
+
+def test_new_move_after_undo_drops_redo():
+    model = Model(hcvis.Cage(SQUARE))
+    model.move_vertex(0, (1.0, 1.0))
+    model.undo()
+    assert model.can_redo
+    model.move_vertex(1, (5.0, 0.0))
+    assert not model.can_redo
+
+
+def test_set_moved_and_reset_are_undoable():
+    model = Model(hcvis.Cage(SQUARE))
+    moved = np.array(SQUARE) * 2
+    model.set_moved(moved)
+    np.testing.assert_array_equal(model.moved_vertices, moved)
+    model.reset_moved()
+    assert model.moved_vertices is None
+    model.undo()
+    np.testing.assert_array_equal(model.moved_vertices, moved)
+
+
+def test_moving_badly_says_what_is_wrong():
+    model = Model(hcvis.Cage(SQUARE))
+    with pytest.raises(hcvis.HcvisInputError, match="vertex 9 does not exist"):
+        model.move_vertex(9, (0, 0))
+    with pytest.raises(hcvis.CageError, match="2 finite numbers"):
+        model.move_vertex(1, (np.nan, 0))
+    with pytest.raises(hcvis.CageError, match="match"):
+        model.set_moved(np.zeros((3, 2)))
+    assert model.moved_vertices is None and not model.can_undo
+    with pytest.raises(hcvis.HcvisInputError, match="no cage"):
+        Model().move_vertex(0, (0, 0))
+
+
+def test_set_view_emits_only_what_changed():
+    model = Model(hcvis.Cage(SQUARE))
+    seen = _recorder(model)
+    model.set_view(cmap="viridis", isolines=5, show_edges=False)
+    assert len(seen) == 1 and seen[0].type == "view"
+    assert seen[0].changed == {"isolines", "show_edges"}
+    model.set_view(isolines=5)
+    assert len(seen) == 1  # nothing changed, no event
+    model.select_vertex(2)
+    assert seen[-1].changed == {"selected_vertex"} and model.view.selected_vertex == 2
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"cmap": "not-a-colormap"}, "unknown colour map"),
+        ({"mode": "rainbow"}, "unknown view mode"),
+        ({"isolines": -1}, "0 to 1000"),
+        ({"isolines": [0.5, float("nan")]}, "finite"),
+        ({"isolines": "many"}, "count or a list"),
+        ({"selected_vertex": 4}, "vertex 4 does not exist"),
+        ({"selected_vertex": 1.5}, "whole number"),
+        ({"show_edges": "yes"}, "True or False"),
+        ({"colour": "red"}, "unknown view setting 'colour'"),
+    ],
+)
+def test_bad_view_settings_are_refused_whole(changes, message):
+    model = Model(hcvis.Cage(SQUARE))
+    before = ViewSettings(**vars(model.view))
+    with pytest.raises(hcvis.HcvisInputError, match=message):
+        model.set_view(**{"show_mesh": False, **changes})  # the good one is not applied
+    assert model.view == before
+
+
+def test_isoline_values():
+    assert np.allclose(ViewSettings(isolines=3).isoline_values(), [0.25, 0.5, 0.75])
+    assert ViewSettings(isolines=0).isoline_values().size == 0
+    assert np.allclose(ViewSettings(isolines=[0.1, 0.9]).isoline_values(), [0.1, 0.9])
+
+
+def test_off_stops_callbacks_and_unknown_event_is_refused():
+    model = Model(hcvis.Cage(SQUARE))
+    seen: list[ModelEvent] = []
+    model.on("moved", seen.append)
+    model.off("moved", seen.append)
+    model.off("moved", seen.append)  # twice is fine
+    model.move_vertex(0, (0.5, 0.5))
+    assert seen == []
+    with pytest.raises(ValueError, match="unknown model event 'drag'"):
+        model.on("drag", seen.append)
+
+
+def test_level_and_family_are_checked():
+    model = Model(hcvis.Cage(SQUARE), level=5)
+    model.level = 6
+    assert model.level == 6 and model.dirty
+    with pytest.raises(hcvis.HcvisInputError, match="level must be between"):
+        model.level = 40
+    with pytest.raises(hcvis.HcvisInputError, match="unknown coordinate family"):
+        model.family = "bilinear"
+    assert model.level == 6 and model.family == "harmonic"
+
+
+def test_deformed_points_without_field_are_rest_points():
+    import pyvista as pv
+
+    mesh = pv.PolyData(np.array([[0.5, 0.5, 0.0], [1.5, 1.0, 0.0]]))
+    model = Model(hcvis.Cage(SQUARE), mesh)
+    model.move_vertex(2, (4.0, 4.0))
+    np.testing.assert_array_equal(model.deformed_points(), [[0.5, 0.5], [1.5, 1.0]])
+
+
+# -- with a real field (needs the 2D engine) --------------------------------------------
+def test_compute_sets_a_current_field_and_emits_field():
+    _needs_engine()
+    model = Model(hcvis.Cage(SQUARE), level=4)
+    seen = _recorder(model)
+    field = model.compute()
+    assert model.field is field and not model.field_stale
+    assert field.level == 4 and field.cage == model.cage
+    assert [e.type for e in seen] == ["field"]
+
+
+def test_compute_that_is_cancelled_changes_nothing():
+    _needs_engine()
+    model = Model(hcvis.Cage(SQUARE), level=4)
+
+    def cancel(fraction: float, stage: str) -> None:
+        raise hcvis.Cancelled()
+
+    with pytest.raises(hcvis.Cancelled):
+        model.compute(progress=cancel)
+    assert model.field is None and model.field_stale
+
+
+def test_editing_the_cage_marks_the_field_stale():
+    _needs_engine()
+    model = Model(hcvis.Cage(SQUARE), level=4)
+    model.compute()
+    model.set_cage(hcvis.Cage(np.array(SQUARE) + 0.5))
+    assert model.field_stale and model.field is not None and model.deformer is None
+
+
+def test_set_field_without_cage_adopts_its_cage():
+    _needs_engine()
+    field = hcvis.harmonic_field(hcvis.Cage(TRIANGLE), level=4)
+    model = Model(level=7)
+    seen = _recorder(model)
+    model.set_field(field)
+    assert model.cage == field.cage and not model.field_stale
+    assert model.level == 4
+    assert [e.type for e in seen] == ["cage", "field"]
+
+
+def test_mesh_follows_the_cage_through_the_deformer():
+    _needs_engine()
+    pytest.importorskip("hcvis.deform", reason="hcvis.deform is not in this checkout yet")
+    import pyvista as pv
+
+    rng = np.random.default_rng(0)
+    pts = np.c_[rng.uniform(0.2, 1.8, (50, 2)), np.zeros(50)]
+    model = Model(hcvis.Cage(SQUARE), pv.PolyData(pts), level=5)
+    model.compute()
+    assert model.deformer is not None
+    # moving the cage by a linear map moves every inside point by the same map
+    shift = np.array([0.3, -0.2])
+    model.set_moved(np.array(SQUARE) + shift)
+    np.testing.assert_allclose(model.deformed_points(), pts[:, :2] + shift, atol=1e-9)
