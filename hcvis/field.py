@@ -343,11 +343,15 @@ class HarmonicField(CoordinateField):
 
     family = "harmonic"
 
-    def __init__(self, cage: Cage, grid: "pv.ImageData", level: int) -> None:
+    def __init__(
+        self, cage: Cage, grid: "pv.ImageData", level: int, *, _lattice=None
+    ) -> None:
         super().__init__(cage, grid, level)
-        from ._lattice import Lattice
+        if _lattice is None:
+            from ._lattice import Lattice
 
-        self._lattice = Lattice.from_grid(cage, grid)
+            _lattice = Lattice.from_grid(cage, grid)
+        self._lattice = _lattice
 
     @classmethod
     def _from_grid(cls, cage: Cage, grid: "pv.ImageData", level: int) -> "HarmonicField":
@@ -388,8 +392,8 @@ def harmonic_field(
         cage = Cage(cage)
     level = _check_level(level, cage.dim)
     grid = make_grid(cage, level)
-    solve_harmonic(cage, grid, solver=solver, progress=progress)
-    return HarmonicField(cage, grid, level)
+    lattice = solve_harmonic(cage, grid, solver=solver, progress=progress)
+    return HarmonicField(cage, grid, level, _lattice=lattice)
 
 
 def coordinate_field(

@@ -1,0 +1,99 @@
+"""Sparse symmetric positive definite solves with many right-hand sides.
+
+All N coordinates share one matrix, so it is factored once and every right-hand side
+is solved against the factor, in blocks (so progress can be reported and a solve can be
+cancelled between blocks).
+
+Which solver: measured in ``benchmarks/bench_2d.py`` on this project's 2-core machine
+(see the README): CHOLMOD (SuiteSparse, through scikit-sparse, with OpenBLAS) is used
+when it is installed; scipy's SuperLU is the always-available fallback.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+__all__ = ["available_methods", "solve_spd", "cholmod_available"]
+
+ProgressCallback = Callable[[float, str], None]
+
+
+def cholmod_available() -> bool:
+    try:
+        import sksparse.cholmod  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def available_methods() -> tuple[str, ...]:
+    """The solver names that work on this machine, best first."""
+    return ("cholmod", "superlu") if cholmod_available() else ("superlu",)
+
+
+def _factor(A: sp.spmatrix, method: str) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    if method == "cholmod":
+        from sksparse.cholmod import cholesky
+
+        factor = cholesky(sp.csc_matrix(A))
+        return factor
+    if method == "superlu":
+        lu = spla.splu(
+            sp.csc_matrix(A),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+        return lu.solve
+    raise ValueError(f"unknown solver {method!r}: choose one of auto, cholmod, superlu")
+
+
+def solve_spd(
+    A: sp.spmatrix,
+    B: NDArray[np.float64],
+    *,
+    method: str = "auto",
+    block: int = 8,
+    progress: ProgressCallback | None = None,
+    progress_range: tuple[float, float] = (0.0, 1.0),
+) -> NDArray[np.float64]:
+    """Solve ``A X = B`` for a sparse SPD ``A`` (n, n) and dense ``B`` (n, k).
+
+    Parameters
+    ----------
+    A : (n, n) sparse
+    B : (n, k) float
+    method : {"auto", "cholmod", "superlu"}, keyword-only
+    block : int, keyword-only
+        Right-hand sides solved per call (progress is reported between blocks).
+    progress : callable, keyword-only
+        ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`.
+
+    Returns
+    -------
+    X : (n, k) float64
+    """
+    if method == "auto":
+        method = available_methods()[0]
+    elif method == "cholmod" and not cholmod_available():
+        raise ValueError(
+            "solver 'cholmod' needs scikit-sparse (pip install 'hcvis[fast]'); "
+            "use solver='superlu' or 'auto'"
+        )
+    lo, hi = progress_range
+    if progress is not None:
+        progress(lo, f"factoring ({method})")
+    solve = _factor(A, method)
+    k = B.shape[1]
+    X = np.empty_like(B, dtype=np.float64)
+    for start in range(0, k, block):
+        stop = min(k, start + block)
+        if progress is not None:
+            progress(lo + (hi - lo) * (0.2 + 0.8 * start / k), f"solving {start + 1}-{stop} of {k}")
+        X[:, start:stop] = solve(np.ascontiguousarray(B[:, start:stop]))
+    return X
