@@ -1,0 +1,453 @@
+"""Mean value coordinates in closed form, for 2D polygons and 3D triangle cages.
+
+Mean value coordinates (Floater 2003) are the best-known generalised barycentric
+coordinates: they need no solve, only a sum over the cage's edges (2D) or faces (3D).
+hcvis offers them beside harmonic coordinates so the two can be compared: in a concave
+cage mean value coordinates go *negative* (a point moves against a handle), harmonic
+coordinates never do.
+
+* 2D: Hormann & Floater, "Mean value coordinates for arbitrary planar polygons",
+  ACM TOG 25(4), 2006. With ``s_i = v_i - p``, ``r_i = |s_i|`` and ``alpha_i`` the
+  signed angle between ``s_i`` and ``s_{i+1}``::
+
+      w_i = (tan(alpha_{i-1} / 2) + tan(alpha_i / 2)) / r_i,   lambda = w / sum(w)
+
+  ``tan(alpha / 2)`` is evaluated as ``2A / (r_i r_{i+1} + D)`` when ``D >= 0`` and as
+  ``(r_i r_{i+1} - D) / 2A`` otherwise (``2A = det(s_i, s_{i+1})``,
+  ``D = s_i . s_{i+1}``), so no difference of nearly equal numbers is taken.
+* 3D: Ju, Schaefer & Warren, "Mean value coordinates for closed triangular meshes",
+  SIGGRAPH 2005, in their vector form: for each face the *mean vector*
+  ``m = 1/2 sum_k theta_k n_k`` of its spherical projection is split over its three
+  vertices, ``lambda_i += (c_i . m) / det(a_0, a_1, a_2)`` with ``a_i = v_i - p`` and
+  ``c_i = a_{i+1} x a_{i+2}``. An edge's term appears with opposite signs in its two
+  faces and cancels exactly in floating point, which keeps linear reproduction at
+  rounding level even a millionth of the cage size away from a face.
+
+Points on the cage (closer than :data:`ON_CAGE_TOLERANCE` times the cage's size) get the
+cage's boundary values exactly: 1 at a vertex, linear along an edge, barycentric on a
+face. Partition of unity holds by construction; linear reproduction holds to rounding
+(about 1e-13 relative to the cage size, tested to 1e-9), also close to the cage.
+
+The closed form is defined outside the cage too; :func:`mean_value_coordinates` returns
+it there. The field API (:class:`MeanValueField`) returns NaN rows outside, like every
+:class:`hcvis.CoordinateField`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .cage import Cage
+from .errors import HcvisInputError, ResourceError
+from .field import (
+    LABEL_BOUNDARY,
+    LABEL_INSIDE,
+    LABEL_OUTSIDE,
+    CoordinateField,
+    ProgressCallback,
+    _check_level,
+    make_grid,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pyvista as pv
+
+__all__ = [
+    "ON_CAGE_TOLERANCE",
+    "MeanValueField",
+    "mean_value_coordinates",
+    "mean_value_field",
+]
+
+#: Points closer to the cage than this fraction of the cage's size (the longest side of
+#: its bounding box) are *on* the cage and take its boundary values.
+ON_CAGE_TOLERANCE = 1e-12
+
+#: Faces seen almost edge-on (``|det(a_0, a_1, a_2)| <= this * |a_0| |a_1| |a_2|``) by a
+#: point outside them contribute nothing: their true contribution is of that order, and
+#: evaluating it would only amplify rounding (Ju et al. 2005 skip them the same way).
+_EDGE_ON_TOLERANCE = 1e-9
+
+#: Elements of the largest (M, N) or (M, F) temporary made at once.
+_CHUNK_ELEMENTS = 1 << 20
+
+#: The largest coordinates array a field may allocate (bytes) before ResourceError.
+_MAX_FIELD_BYTES = 4 << 30
+
+
+# ----------------------------------------------------------------------------------
+# public closed form
+# ----------------------------------------------------------------------------------
+def mean_value_coordinates(cage: Cage | ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
+    """Mean value coordinates of ``points`` with respect to ``cage``, in closed form.
+
+    Parameters
+    ----------
+    cage : Cage or (N, 2) float
+        A polygon array is turned into a :class:`hcvis.Cage` (and checked).
+    points : (M, 2) or (M, 3) float
+        (M, 3) for a 3D cage; for a 2D cage (M, 2), or (M, 3) with z = 0.
+
+    Returns
+    -------
+    (M, N) float64
+        Row m holds lambda_0(p_m) .. lambda_{N-1}(p_m). Rows sum to 1 and reproduce
+        the point: ``lambda @ cage.vertices == points``. Defined everywhere, also
+        outside the cage (use :class:`MeanValueField` for NaN rows outside).
+
+    Examples
+    --------
+    >>> import hcvis
+    >>> from hcvis.mean_value import mean_value_coordinates
+    >>> cage = hcvis.Cage([[0, 0], [1, 0], [0, 1]])
+    >>> mean_value_coordinates(cage, [[0.25, 0.5]]).round(12).tolist()
+    [[0.25, 0.25, 0.5]]
+    """
+    if not isinstance(cage, Cage):
+        cage = Cage(cage)
+    p = _as_points(cage, points)
+    values, _ = _evaluate(cage, p)
+    return values
+
+
+# ----------------------------------------------------------------------------------
+# the field
+# ----------------------------------------------------------------------------------
+class MeanValueField(CoordinateField):
+    """Mean value coordinates of a cage, on the same grid as harmonic coordinates.
+
+    Made by :func:`mean_value_field` (or ``hcvis.coordinate_field(cage,
+    family="mean-value")``) or :meth:`CoordinateField.load`.
+    ``grid.point_data["coordinates"]`` holds the closed form at every node inside or on
+    the cage (NaN outside); :meth:`weights` evaluates the closed form *exactly* at the
+    given points, with no interpolation from the grid.
+    """
+
+    family = "mean-value"
+
+    @classmethod
+    def _from_grid(cls, cage: Cage, grid: "pv.ImageData", level: int) -> "MeanValueField":
+        return cls(cage, grid, level)
+
+    def weights(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Mean value coordinates of arbitrary points, in closed form.
+
+        Parameters
+        ----------
+        points : (M, 2) or (M, 3) float
+            In 2D a third column must be zero.
+
+        Returns
+        -------
+        (M, N) float64; NaN rows for points outside the cage, boundary values on it.
+        """
+        p = self._points(points)
+        values, on_cage = _evaluate(self.cage, p)
+        inside = _contains(self.cage, p) | on_cage
+        values[~inside] = np.nan
+        return values
+
+    def negative_fraction(self, index: int | None = None) -> float:
+        """Fraction of inside grid nodes where a coordinate is below -1e-12.
+
+        Parameters
+        ----------
+        index : int, optional
+            One cage vertex; by default any coordinate counts.
+        """
+        values = np.asarray(self.grid.point_data["coordinates"])
+        values = values[~np.isnan(values[:, 0])]
+        if index is not None:
+            values = values[:, [index]]
+        if len(values) == 0:
+            return 0.0
+        return float(np.mean((values < -1e-12).any(axis=1)))
+
+
+def mean_value_field(
+    cage: Cage | ArrayLike,
+    *,
+    level: int = 8,
+    progress: ProgressCallback | None = None,
+) -> MeanValueField:
+    """Mean value coordinates of ``cage`` at the nodes of the standard grid.
+
+    Parameters
+    ----------
+    cage : Cage or (N, 2) float
+    level : int, keyword-only
+        ``2**level`` cells along the longest side of the cage's bounding box, the same
+        grid :func:`hcvis.harmonic_field` uses at that level.
+    progress : callable, keyword-only
+        ``progress(fraction, stage)`` is called between blocks of nodes; it may raise
+        :class:`hcvis.Cancelled` to stop (nothing is returned then).
+
+    Returns
+    -------
+    MeanValueField
+
+    Raises
+    ------
+    hcvis.ResourceError
+        If the coordinates array would not fit in memory (choose a lower level).
+    """
+    if not isinstance(cage, Cage):
+        cage = Cage(cage)
+    level = _check_level(level, cage.dim)
+    grid = make_grid(cage, level)
+    n_points = int(grid.n_points)
+    need = n_points * cage.n_vertices * 8
+    if need > _MAX_FIELD_BYTES:
+        raise ResourceError(
+            f"mean value coordinates at level {level} need {need / 2**30:.1f} GiB "
+            f"({n_points} nodes x {cage.n_vertices} vertices); choose a lower level"
+        )
+    if progress is not None:
+        progress(0.0, "finding where the cage cuts the grid")
+    label, evaluate_at = _grid_labels(cage, grid)
+    values = np.full((n_points, cage.n_vertices), np.nan)
+    nodes = np.flatnonzero(evaluate_at)
+    points = np.asarray(grid.points)[nodes, : cage.dim]
+    simplices = cage.n_vertices if cage.dim == 2 else len(cage.faces)
+    step = max(1, (16 * _CHUNK_ELEMENTS) // max(simplices, 1))
+    for lo in range(0, len(nodes), step):
+        if progress is not None:
+            progress(0.05 + 0.95 * lo / max(len(nodes), 1), "mean value coordinates")
+        block, _ = _evaluate(cage, points[lo : lo + step])
+        values[nodes[lo : lo + step]] = block
+    grid.point_data["coordinates"] = values
+    grid.point_data["label"] = label
+    field = MeanValueField(cage, grid, level)
+    if progress is not None:
+        progress(1.0, "done")
+    return field
+
+
+# ----------------------------------------------------------------------------------
+# internals
+# ----------------------------------------------------------------------------------
+def _as_points(cage: Cage, points: ArrayLike) -> NDArray[np.float64]:
+    """Check ``points`` against the cage's dimension; return (M, dim) float64."""
+    try:
+        p = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise HcvisInputError(f"points are not an array of numbers: {exc}") from None
+    if p.ndim == 1 and p.shape[0] in (2, 3):
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] not in (2, 3):
+        raise HcvisInputError(f"points must have shape (M, 2) or (M, 3), got {p.shape}")
+    if cage.dim == 2 and p.shape[1] == 3:
+        if np.any(np.abs(p[:, 2]) > 1e-9 * _scale(cage)):
+            raise HcvisInputError("the cage is 2D (z = 0) but some points have z != 0")
+        p = p[:, :2]
+    elif cage.dim == 3 and p.shape[1] == 2:
+        raise HcvisInputError("the cage is 3D: points must have shape (M, 3)")
+    if not np.isfinite(p).all():
+        bad = int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])
+        raise HcvisInputError(f"point {bad} has a non-finite coordinate")
+    return np.ascontiguousarray(p)
+
+
+def _scale(cage: Cage) -> float:
+    return float(np.ptp(cage.vertices, axis=0).max())
+
+
+def _evaluate(
+    cage: Cage, points: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """(values (M, N), on_cage (M,)) for checked (M, dim) points, in chunks."""
+    n_simplices = cage.n_vertices if cage.dim == 2 else 3 * len(cage.faces)
+    step = max(1, _CHUNK_ELEMENTS // max(n_simplices, 1))
+    values = np.empty((len(points), cage.n_vertices))
+    on_cage = np.zeros(len(points), dtype=bool)
+    kernel = _mvc_2d if cage.dim == 2 else _mvc_3d
+    tol = ON_CAGE_TOLERANCE * _scale(cage)
+    for lo in range(0, len(points), step):
+        values[lo : lo + step], on_cage[lo : lo + step] = kernel(
+            cage, points[lo : lo + step], tol
+        )
+    return values, on_cage
+
+
+def _mvc_2d(
+    cage: Cage, points: NDArray[np.float64], tol: float
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Hormann & Floater (2006) coordinates of (M, 2) points; rows on the cage exact."""
+    v = cage.vertices
+    n = len(v)
+    edge = np.roll(v, -1, axis=0) - v  # (N, 2): e_i = v_{i+1} - v_i
+    edge_length = np.hypot(edge[:, 0], edge[:, 1])
+    s = v[None, :, :] - points[:, None, :]  # (M, N, 2)
+    r = np.hypot(s[..., 0], s[..., 1])  # (M, N)
+    s_next = np.roll(s, -1, axis=1)
+    r_next = np.roll(r, -1, axis=1)
+    # 2A_i = det(s_i, s_{i+1}) = det(s_i, e_i): the edge form loses less to rounding
+    area2 = s[..., 0] * edge[None, :, 1] - s[..., 1] * edge[None, :, 0]
+    dot = s[..., 0] * s_next[..., 0] + s[..., 1] * s_next[..., 1]
+    rr = r * r_next
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tan_half = np.where(dot >= 0.0, area2 / (rr + dot), (rr - dot) / area2)
+        w = (np.roll(tan_half, 1, axis=1) + tan_half) / r
+        values = w / w.sum(axis=1, keepdims=True)
+
+    # on an edge: |distance to the edge's line| <= tol and between its ends
+    on_edge = (np.abs(area2) <= tol * edge_length[None, :]) & (dot < 0.0)
+    # at a vertex
+    at_vertex = r <= tol
+    rows_edge = on_edge.any(axis=1)
+    rows_vertex = at_vertex.any(axis=1)
+    if rows_edge.any():
+        m_idx = np.flatnonzero(rows_edge)
+        i_idx = np.argmax(on_edge[m_idx], axis=1)
+        ri = r[m_idx, i_idx]
+        rj = r_next[m_idx, i_idx]
+        values[m_idx] = 0.0
+        values[m_idx, i_idx] = rj / (ri + rj)
+        values[m_idx, (i_idx + 1) % n] = ri / (ri + rj)
+    if rows_vertex.any():
+        m_idx = np.flatnonzero(rows_vertex)
+        i_idx = np.argmin(r[m_idx], axis=1)
+        values[m_idx] = 0.0
+        values[m_idx, i_idx] = 1.0
+    return values, rows_edge | rows_vertex
+
+
+def _face_vertex_matrix(cage: Cage):
+    """Sparse (3F, N) matrix adding per-face-corner values into per-vertex values."""
+    from scipy import sparse
+
+    faces = cage.faces
+    n_faces = len(faces)
+    return sparse.csr_matrix(
+        (np.ones(3 * n_faces), (np.arange(3 * n_faces), faces.ravel())),
+        shape=(3 * n_faces, cage.n_vertices),
+    )
+
+
+def _mvc_3d(
+    cage: Cage, points: NDArray[np.float64], tol: float
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Ju, Schaefer & Warren (2005) coordinates of (M, 3) points; rows on the cage exact."""
+    v = cage.vertices
+    faces = cage.faces  # outward oriented (Cage makes sure)
+    m_points = len(points)
+    n_faces = len(faces)
+    a = v[None, :, :] - points[:, None, :]  # (M, N, 3)
+    d = np.linalg.norm(a, axis=2)  # (M, N)
+    corner = a[:, faces, :]  # (M, F, 3, 3): a of corner k of each face
+    nxt = corner[:, :, [1, 2, 0], :]
+    nxt2 = corner[:, :, [2, 0, 1], :]
+    c = np.cross(nxt, nxt2)  # c_k = a_{k+1} x a_{k+2}: normal of the side opposite k
+    c_norm = np.linalg.norm(c, axis=3)  # (M, F, 3)
+    theta = np.arctan2(c_norm, np.einsum("mfkj,mfkj->mfk", nxt, nxt2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        unit = np.where(c_norm[..., None] > 0.0, c / c_norm[..., None], 0.0)
+    mean_vector = 0.5 * np.einsum("mfk,mfkj->mfj", theta, unit)  # (M, F, 3)
+    # det(a_0, a_1, a_2) = a_0 . ((v_1 - v_0) x (v_2 - v_0)): the face normal times the
+    # distance to its plane; computed from the cage's own edges it is accurate.
+    v0 = v[faces[:, 0]]
+    normal = np.cross(v[faces[:, 1]] - v0, v[faces[:, 2]] - v0)  # (F, 3), |.| = 2 area
+    normal_length = np.linalg.norm(normal, axis=1)
+    opposite_length = np.linalg.norm(
+        v[faces[:, [2, 0, 1]]] - v[faces[:, [1, 2, 0]]], axis=2
+    )  # (F, 3): length of the side opposite corner k
+    det = np.einsum("mfj,fj->mf", corner[:, :, 0, :], normal)  # (M, F)
+    # barycentric coordinates of the point's projection on each face's plane
+    bary = np.einsum("mfkj,fj->mfk", c, normal) / (normal_length**2)[None, :, None]
+    corner_d = d[:, faces]  # (M, F, 3)
+    edge_on = (np.abs(det) <= _EDGE_ON_TOLERANCE * corner_d.prod(axis=2)) & (
+        bary.min(axis=2) < 0.0
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_corner = np.einsum("mfkj,mfj->mfk", c, mean_vector) / det[..., None]
+    per_corner[edge_on] = 0.0
+    weights = per_corner.reshape(m_points, 3 * n_faces) @ _face_vertex_matrix(cage)
+    weights = np.asarray(weights)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        values = weights / weights.sum(axis=1, keepdims=True)
+
+    # on a face: within tol of its plane and its projection inside it
+    distance = det / normal_length[None, :]
+    near_plane = np.abs(distance) <= tol
+    on_cage = np.zeros(m_points, dtype=bool)
+    if near_plane.any():
+        mi, fi = np.nonzero(near_plane)
+        near_bary = bary[mi, fi]
+        # signed distance of the projection to the side opposite corner k
+        side = near_bary * (normal_length[fi, None] / opposite_length[fi])
+        inside_face = np.all(side >= -tol, axis=1)
+        mi, fi, near_bary = mi[inside_face], fi[inside_face], near_bary[inside_face]
+        if mi.size:
+            first = np.ones(mi.size, dtype=bool)
+            first[1:] = mi[1:] != mi[:-1]
+            mi, fi, near_bary = mi[first], fi[first], near_bary[first]
+            near_bary = np.clip(near_bary, 0.0, None)
+            near_bary /= near_bary.sum(axis=1, keepdims=True)
+            values[mi] = 0.0
+            for k in range(3):
+                values[mi, faces[fi, k]] += near_bary[:, k]
+            on_cage[mi] = True
+    at_vertex = d <= tol
+    rows_vertex = at_vertex.any(axis=1)
+    if rows_vertex.any():
+        mi = np.flatnonzero(rows_vertex)
+        values[mi] = 0.0
+        values[mi, np.argmin(d[mi], axis=1)] = 1.0
+        on_cage |= rows_vertex
+    return values, on_cage
+
+
+def _backend(cage: Cage):
+    if cage.dim == 2:
+        from . import _polygon
+
+        return _polygon
+    from . import _surface
+
+    return _surface
+
+
+def _contains(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(M,) bool: inside or on the cage, by the same geometry the harmonic engine uses."""
+    return np.asarray(_backend(cage).contains(cage, points), dtype=bool)
+
+
+def _grid_labels(
+    cage: Cage, grid: "pv.ImageData"
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
+    """(label (n_points,) uint8, inside-or-on (n_points,) bool) for the grid's nodes.
+
+    Uses the harmonic engine's rasterisation, so both families agree on which nodes
+    are inside, on the cage (boundary) and next to it (a grid arm crosses the cage).
+    """
+    dim = cage.dim
+    origin = np.asarray(grid.origin, dtype=np.float64)[:dim]
+    spacing = float(grid.spacing[0])
+    dims = np.asarray(grid.dimensions, dtype=np.int64)[:dim]
+    ras = _backend(cage).rasterize(cage, origin, spacing, dims)
+    inside = np.asarray(ras.inside, dtype=bool)
+    on_cage = np.asarray(ras.on_cage, dtype=bool)
+    strides = np.concatenate([[1], np.cumprod(dims[:-1])]).astype(np.int64)
+    crossed = np.zeros(inside.size, dtype=bool)
+    arm_node = np.asarray(ras.arm_node, dtype=np.int64)
+    crossed[arm_node] = True
+    crossed[arm_node + strides[np.asarray(ras.arm_axis, dtype=np.int64)]] = True
+    # an arm ending on a cage node meets the cage too
+    shape = tuple(int(n) for n in dims)
+    on_grid = on_cage.reshape(shape, order="F")
+    near_on = np.zeros_like(on_grid)
+    for axis in range(dim):
+        lower = [slice(None)] * dim
+        upper = [slice(None)] * dim
+        lower[axis], upper[axis] = slice(0, -1), slice(1, None)
+        near_on[tuple(lower)] |= on_grid[tuple(upper)]
+        near_on[tuple(upper)] |= on_grid[tuple(lower)]
+    crossed |= near_on.ravel(order="F")
+    label = np.full(inside.size, LABEL_OUTSIDE, dtype=np.uint8)
+    label[inside] = LABEL_INSIDE
+    label[inside & crossed] = LABEL_BOUNDARY
+    label[on_cage] = LABEL_BOUNDARY
+    return label, inside | on_cage
