@@ -124,6 +124,8 @@ class ModelEvent:
 
 
 _VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
+# view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
+_EXTRA_VIEW_FIELDS = ("mode", "show_mesh", "show_cage", "show_field")
 _BOOL_VIEW_FIELDS = ("show_edges", "show_labels", "show_mesh", "show_cage", "show_field")
 
 
@@ -221,8 +223,10 @@ class Model:
 
     def _emit(self, event: str, *, changed: Sequence[str] = (), index: int | None = None) -> None:
         ev = ModelEvent(event, self, frozenset(changed), index)
-        for callback in list(self._callbacks[event]):
-            callback(ev)
+        callbacks = self._callbacks[event]
+        for callback in list(callbacks):
+            if callback in callbacks:  # skip one removed by an earlier callback
+                callback(ev)
 
     # -- compute options ------------------------------------------------------------
     @property
@@ -572,6 +576,7 @@ class Model:
             else self.view.isolines,
             show_edges=self.view.show_edges,
             show_labels=self.view.show_labels,
+            extra={"view": {name: getattr(self.view, name) for name in _EXTRA_VIEW_FIELDS}},
         )
 
     @classmethod
@@ -594,6 +599,9 @@ class Model:
             show_edges=scene.show_edges,
             show_labels=scene.show_labels,
         )
+        extra_view = getattr(scene, "extra", {}).get("view")
+        if isinstance(extra_view, dict):
+            model.set_view(**{k: v for k, v in extra_view.items() if k in _EXTRA_VIEW_FIELDS})
         model._undo.clear()
         model._redo.clear()
         model.dirty = False

@@ -19,10 +19,6 @@ def _recorder(model: Model) -> list[ModelEvent]:
     return seen
 
 
-def _needs_engine() -> None:
-    pytest.importorskip("hcvis._lattice", reason="the 2D engine is not in this checkout yet")
-
-
 def test_new_model_is_empty_and_clean():
     model = Model()
     assert model.cage is None and model.mesh is None and model.field is None
@@ -208,7 +204,6 @@ def test_deformed_points_without_field_are_rest_points():
 
 # -- with a real field (needs the 2D engine) --------------------------------------------
 def test_compute_sets_a_current_field_and_emits_field():
-    _needs_engine()
     model = Model(hcvis.Cage(SQUARE), level=4)
     seen = _recorder(model)
     field = model.compute()
@@ -218,7 +213,6 @@ def test_compute_sets_a_current_field_and_emits_field():
 
 
 def test_compute_that_is_cancelled_changes_nothing():
-    _needs_engine()
     model = Model(hcvis.Cage(SQUARE), level=4)
 
     def cancel(fraction: float, stage: str) -> None:
@@ -230,7 +224,6 @@ def test_compute_that_is_cancelled_changes_nothing():
 
 
 def test_editing_the_cage_marks_the_field_stale():
-    _needs_engine()
     model = Model(hcvis.Cage(SQUARE), level=4)
     model.compute()
     model.set_cage(hcvis.Cage(np.array(SQUARE) + 0.5))
@@ -238,7 +231,6 @@ def test_editing_the_cage_marks_the_field_stale():
 
 
 def test_set_field_without_cage_adopts_its_cage():
-    _needs_engine()
     field = hcvis.harmonic_field(hcvis.Cage(TRIANGLE), level=4)
     model = Model(level=7)
     seen = _recorder(model)
@@ -249,8 +241,7 @@ def test_set_field_without_cage_adopts_its_cage():
 
 
 def test_mesh_follows_the_cage_through_the_deformer():
-    _needs_engine()
-    pytest.importorskip("hcvis.deform", reason="hcvis.deform is not in this checkout yet")
+    pytest.importorskip("hcvis.deform", reason="hcvis.deform is not committed yet")
     import pyvista as pv
 
     rng = np.random.default_rng(0)
@@ -262,3 +253,25 @@ def test_mesh_follows_the_cage_through_the_deformer():
     shift = np.array([0.3, -0.2])
     model.set_moved(np.array(SQUARE) + shift)
     np.testing.assert_allclose(model.deformed_points(), pts[:, :2] + shift, atol=1e-9)
+
+
+def test_scene_file_round_trip(tmp_path):
+    import pyvista as pv
+
+    from hcvis.io import read_scene, write_scene
+
+    mesh = pv.PolyData(np.array([[0.5, 0.5, 0.0], [1.5, 1.0, 0.0], [1.0, 1.5, 0.0]]),
+                       faces=[3, 0, 1, 2])
+    model = Model(hcvis.Cage(SQUARE), mesh, level=5, family="mean-value")
+    model.move_vertex(2, (2.5, 2.5))
+    model.set_view(selected_vertex=2, cmap="plasma", isolines=[0.2, 0.4], show_edges=False,
+                   show_labels=True, mode="dominant", show_mesh=False)
+    path = tmp_path / "scene.json"
+    write_scene(path, model.to_scene_file())
+    again = Model.from_scene_file(read_scene(path))
+    assert again.cage == model.cage
+    np.testing.assert_array_equal(again.moved_vertices, model.moved_vertices)
+    assert again.level == 5 and again.family == "mean-value"
+    assert again.view == model.view
+    np.testing.assert_allclose(again.mesh.points, mesh.points)
+    assert not again.dirty and not again.can_undo
