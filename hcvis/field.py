@@ -86,9 +86,9 @@ def make_grid(cage: Cage, level: int, *, margin: int = MARGIN_CELLS) -> "pv.Imag
     extent = upper - lower
     spacing = float(extent.max()) / 2**level
     cells = np.ceil(extent / spacing - 1e-9).astype(int) + 2 * margin
+    # the lower corner of the bounding box is a node at every level, so the grids of
+    # successive levels are nested (every node of level S is a node of level S + 1)
     origin = lower - margin * spacing
-    # centre the cage in the grid along the shorter axes
-    origin = origin - 0.5 * (cells * spacing - extent - 2 * margin * spacing)
     dims = cells + 1
     if cage.dim == 2:
         dims3 = (int(dims[0]), int(dims[1]), 1)
