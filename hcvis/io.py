@@ -295,11 +295,11 @@ def _polyline_order(path: str, poly: "pv.PolyData") -> NDArray[np.int64]:
                 f"{path}: holds {len(cells)} separate polylines; a 2D cage or mesh polygon "
                 f"is one closed polyline"
             )
-    elif poly.n_faces_strict == 1:
+    elif _n_polys(poly) == 1:
         ids = _split_cells(np.asarray(poly.faces))[0]
-    elif poly.n_faces_strict > 1:
+    elif _n_polys(poly) > 1:
         raise FileFormatError(
-            f"{path}: holds {poly.n_faces_strict} polygons in the z = 0 plane; a 2D cage is "
+            f"{path}: holds {_n_polys(poly)} polygons in the z = 0 plane; a 2D cage is "
             f"one closed polyline (or one polygon)"
         )
     else:
@@ -308,6 +308,11 @@ def _polyline_order(path: str, poly: "pv.PolyData") -> NDArray[np.int64]:
     if len(ids) > 1 and ids[0] == ids[-1]:
         ids = ids[:-1]  # the closing repeat of the first point
     return ids
+
+
+def _n_polys(poly: "pv.PolyData") -> int:
+    """Number of polygon cells (not lines or vertices) of a PolyData."""
+    return int(poly.GetNumberOfPolys())
 
 
 def _split_cells(flat: NDArray[np.int64]) -> list[NDArray[np.int64]]:
@@ -360,7 +365,7 @@ def _vtk_vertices(
         data = data.extract_surface(algorithm=None)
     points = np.asarray(data.points, dtype=np.float64)
     planar = _planar(points)
-    if data.n_lines or (planar and data.n_faces_strict <= 1):
+    if data.n_lines or (planar and _n_polys(data) <= 1):
         ids = _polyline_order(path, data)
         if not planar:
             raise FileFormatError(
@@ -369,7 +374,7 @@ def _vtk_vertices(
         return points[ids, :2], None
     if not allow_3d:
         raise FileFormatError(f"{path}: expected a 2D polyline, found a surface")
-    if data.n_faces_strict == 0:
+    if _n_polys(data) == 0:
         raise FileFormatError(f"{path}: holds no faces; a 3D cage is a closed triangle surface")
     tri = data.triangulate() if not data.is_all_triangles else data
     faces = np.asarray(tri.faces).reshape(-1, 4)[:, 1:].astype(np.int64)
@@ -515,11 +520,23 @@ def _points_text(points: NDArray[np.float64], header: str) -> str:
     return f"# {header}\n{names}\n{body}\n"
 
 
+def _dump_json(value: Any, indent: str = "") -> str:
+    """JSON with one key a line and one point (or cell) a line: readable and diffable."""
+    inner = indent + "  "
+    if isinstance(value, dict) and value:
+        items = [f"{inner}{json.dumps(str(k))}: {_dump_json(v, inner)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + indent + "}"
+    if isinstance(value, list) and value and all(isinstance(v, (list, dict)) for v in value):
+        items = [inner + _dump_json(v, inner) for v in value]
+        return "[\n" + ",\n".join(items) + "\n" + indent + "]"
+    return json.dumps(value, allow_nan=False)
+
+
 def _points_json(points: NDArray[np.float64], faces: NDArray[np.int64] | None = None) -> str:
     data: dict[str, Any] = {"vertices": [[float(c) for c in row] for row in points]}
     if faces is not None:
         data["faces"] = [[int(i) for i in f] for f in faces]
-    return json.dumps(data, indent=1) + "\n"
+    return _dump_json(data) + "\n"
 
 
 def write_points(points: ArrayLike, path: str | os.PathLike[str]) -> None:
@@ -739,7 +756,7 @@ def write_scene(path: str | os.PathLike[str], scene: SceneFile) -> None:
         "show_labels": bool(scene.show_labels),
         **{k: v for k, v in scene.extra.items() if k not in _SCENE_KEYS},
     }
-    atomic_write_text(path, json.dumps(data, indent=1) + "\n")
+    atomic_write_text(path, _dump_json(data) + "\n")
 
 
 _SCENE_KEYS = (
