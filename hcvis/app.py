@@ -1,0 +1,1053 @@
+"""The interactive window: draw a cage and a mesh, compute, drag handles.
+
+:class:`MainWindow` is a Qt main window around a pyvistaqt ``QtInteractor``. It owns
+one :class:`hcvis.model.Model` (the source of truth), draws it with
+:class:`hcvis.scene.Scene` and edits it with the tools of :mod:`hcvis.widgets`
+(drawing, picking and handles, which know nothing of Qt). Fields are computed off the
+interface thread by a :class:`ComputeWorker` in a ``QThread``; progress shows in the
+status bar and the computation can be cancelled.
+
+Keys (the seed's keys keep their meaning)
+-----------------------------------------
+====================  ==========================================================
+1                     place mesh vertices (left clicks; the polygon closes itself)
+2                     place cage vertices (a new cage; crossing edges turn red)
+3                     drag cage handles (a press selects the vertex, shows its field)
+4                     show or hide mesh and cage edges
+5                     compute the field of the current cage
+6                     show or hide the grid nodes, coloured by label
+Esc                   cancel the computation
+[ / ]                 previous / next cage vertex
+Backspace             remove the last vertex drawn
+R                     reset the view
+Ctrl+Z, Ctrl+Shift+Z  undo, redo (a drag is one step)
+Ctrl+O, Ctrl+S        open, save the scene
+====================  ==========================================================
+
+:func:`run` opens the window (``hcvis``, ``hcvis gui``, ``hcvis demo``).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from typing import Any, Callable
+
+os.environ.setdefault("QT_API", "pyqt6")
+
+import numpy as np  # noqa: E402
+from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
+from qtpy.QtCore import Signal  # noqa: E402
+
+from .errors import Cancelled, HcvisInputError  # noqa: E402
+from .model import Model  # noqa: E402
+from .widgets import MODES, Tools  # noqa: E402
+
+__all__ = ["ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
+
+#: Shortcut table shown by Help > Keys: (keys, what they do).
+SHORTCUTS = (
+    ("1", "place mesh vertices: left clicks, the polygon closes itself"),
+    ("2", "place cage vertices: a new cage; crossing edges turn red"),
+    ("3", "drag cage handles: pressing one shows its vertex's coordinate"),
+    ("4", "show or hide mesh and cage edges"),
+    ("5", "compute the coordinates of the current cage"),
+    ("6", "show or hide the grid nodes, coloured by label"),
+    ("Esc", "cancel the computation"),
+    ("[  ]", "previous / next cage vertex"),
+    ("Backspace", "remove the last vertex drawn"),
+    ("R", "reset the view"),
+    ("Ctrl+Z", "undo (a whole drag is one step)"),
+    ("Ctrl+Shift+Z", "redo"),
+    ("Ctrl+O / Ctrl+S", "open / save a scene"),
+    ("Mouse", "left: draw, drag a handle or pan; middle: pan; wheel or right: zoom"),
+)
+
+CMAPS = ("viridis", "plasma", "magma", "cividis", "coolwarm", "turbo", "gray")
+VIEW_MODES = (
+    ("coordinate", "Selected vertex's coordinate"),
+    ("dominant", "Dominant vertex"),
+    ("pou-error", "Partition-of-unity error"),
+)
+FILE_FILTERS = {
+    "cage": "Cages (*.csv *.txt *.json *.vtp *.vtk *.obj *.ply *.stl);;All files (*)",
+    "mesh": "Meshes (*.vtp *.vtk *.vtu *.obj *.ply *.stl *.csv *.txt *.json);;All files (*)",
+    "scene": "hcvis scenes (*.json);;All files (*)",
+    "field": "VTK image (*.vti)",
+    "deformed": "Meshes (*.vtp *.vtk *.vtu *.obj *.ply *.stl *.csv *.txt *.json)",
+    "png": "PNG pictures (*.png)",
+}
+
+
+# -- display check -----------------------------------------------------------------------
+def display_problem() -> str | None:
+    """Why the window cannot open here, or ``None`` if it can (checked before Qt starts).
+
+    Qt aborts the whole process when it finds no display; this check turns that into
+    a message the command line can print as one line.
+    """
+    if sys.platform in ("darwin", "win32"):
+        return None
+    platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
+    if platform in ("offscreen", "minimal"):
+        return (
+            f"QT_QPA_PLATFORM={platform} cannot draw the 3D view: unset it and run on a "
+            "desktop, or under `xvfb-run -a hcvis gui ...`"
+        )
+    display = os.environ.get("DISPLAY", "")
+    wayland = os.environ.get("WAYLAND_DISPLAY", "")
+    hint = (
+        "run it on a desktop, or under a virtual display: "
+        "`xvfb-run -a hcvis gui ... --screenshot OUT.png`; "
+        "`hcvis render` draws pictures without a window"
+    )
+    if not display and not wayland:
+        return f"no display to open the window on (DISPLAY is not set): {hint}"
+    if display and not wayland and platform in ("", "xcb"):
+        host, _, number = display.partition(":")
+        number = number.split(".")[0]
+        if host in ("", "unix") and number.isdigit():
+            if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
+                return f"no X server answers on DISPLAY={display}: {hint}"
+    return None
+
+
+# -- computing off the interface thread ----------------------------------------------------
+class ComputeWorker(QtCore.QObject):
+    """Computes one field in a worker thread.
+
+    Signals
+    -------
+    progressed(fraction, stage)
+        From the field's progress callback.
+    finished(outcome, result)
+        ``outcome`` is ``"ok"`` (``result`` is the field), ``"cancelled"`` or
+        ``"failed"`` (``result`` is the reason).
+    """
+
+    progressed = Signal(float, str)
+    finished = Signal(str, object)
+
+    def __init__(self, cage: Any, *, family: str, level: int) -> None:
+        super().__init__()
+        self.cage = cage
+        self.family = family
+        self.level = int(level)
+        self._cancel = threading.Event()
+
+    def cancel(self) -> None:
+        """Ask the computation to stop at its next progress report."""
+        self._cancel.set()
+
+    @property
+    def cancel_requested(self) -> bool:
+        return self._cancel.is_set()
+
+    def _progress(self, fraction: float, stage: str) -> None:
+        if self._cancel.is_set():
+            raise Cancelled()
+        self.progressed.emit(float(fraction), str(stage))
+
+    @QtCore.Slot()
+    def run(self) -> None:
+        from .field import coordinate_field
+
+        try:
+            if self._cancel.is_set():
+                raise Cancelled()
+            field = coordinate_field(
+                self.cage, family=self.family, level=self.level, progress=self._progress
+            )
+            if self._cancel.is_set():
+                raise Cancelled()
+        except Cancelled:
+            self.finished.emit("cancelled", None)
+        except HcvisInputError as exc:
+            self.finished.emit("failed", str(exc))
+        except MemoryError:
+            self.finished.emit(
+                "failed", f"not enough memory for level {self.level}: try a lower level"
+            )
+        except Exception as exc:  # a bug: say it in the window, do not kill the app
+            self.finished.emit("failed", f"{type(exc).__name__}: {exc}")
+        else:
+            self.finished.emit("ok", field)
+
+
+# -- the window ----------------------------------------------------------------------------
+class MainWindow(QtWidgets.QMainWindow):
+    """The hcvis window around one :class:`hcvis.model.Model`.
+
+    Parameters
+    ----------
+    model : hcvis.model.Model, optional
+        What to show and edit (an empty model when omitted).
+    scene_path : str, keyword-only, optional
+        The scene file the model came from (File > Save writes there).
+
+    Signals
+    -------
+    compute_finished(outcome)
+        After each computation: ``"ok"``, ``"cancelled"``, ``"failed"`` or
+        ``"discarded"`` (the cage changed while it ran).
+    """
+
+    compute_finished = Signal(str)
+
+    def __init__(self, model: Model | None = None, *, scene_path: str | None = None) -> None:
+        super().__init__()
+        from pyvistaqt import QtInteractor
+
+        from .scene import Scene
+
+        self.model = model if model is not None else Model()
+        self.scene_path = scene_path
+        self.confirm_close = True
+        self.last_error: str | None = None
+        self._thread: QtCore.QThread | None = None
+        self._worker: ComputeWorker | None = None
+        self._camera_dim: int | None = None
+
+        self.setWindowTitle("hcvis")
+        self.plotter = QtInteractor(self, auto_update=False)
+        self.setCentralWidget(self.plotter)
+        self.scene = Scene(self.plotter, self.model)
+        self.tools = Tools(self.plotter, self.model, on_message=self.show_message)
+
+        self._build_status_bar()
+        self._build_actions()
+        self._build_menus()
+        self._build_toolbar()
+        for name in ("cage", "mesh", "field", "moved", "view"):
+            self.model.on(name, self._on_model_event)
+        self.reset_view()
+        self._sync_actions()
+        self.plotter.setFocus()
+
+    # -- building -------------------------------------------------------------------
+    def _action(
+        self,
+        text: str,
+        slot: Callable[..., Any],
+        *,
+        shortcut: str | QtGui.QKeySequence.StandardKey | None = None,
+        checkable: bool = False,
+        tip: str | None = None,
+    ) -> QtGui.QAction:
+        action = QtGui.QAction(text, self)
+        if shortcut is not None:
+            action.setShortcut(QtGui.QKeySequence(shortcut))
+            action.setShortcutContext(QtCore.Qt.ShortcutContext.WindowShortcut)
+        action.setCheckable(checkable)
+        if tip:
+            action.setStatusTip(tip)
+            action.setToolTip(f"{tip} ({action.shortcut().toString()})" if shortcut else tip)
+        if checkable:
+            action.toggled.connect(slot)
+        else:
+            action.triggered.connect(lambda _checked=False: slot())
+        self.addAction(action)  # shortcuts work whatever has the focus
+        return action
+
+    def _build_actions(self) -> None:
+        a = self._action
+        self.actions_by_name: dict[str, QtGui.QAction] = {}
+        named = self.actions_by_name
+        named["open_cage"] = a("Open &cage...", self.ask_open_cage, tip="Open a cage file")
+        named["open_mesh"] = a("Open &mesh...", self.ask_open_mesh, tip="Open a mesh file")
+        named["open_scene"] = a(
+            "&Open scene...", self.ask_open_scene, shortcut="Ctrl+O", tip="Open a scene"
+        )
+        named["save_scene"] = a("&Save scene", self.save_scene, shortcut="Ctrl+S",
+                                tip="Save the scene")
+        named["save_scene_as"] = a("Save scene &as...", self.ask_save_scene_as,
+                                   shortcut="Ctrl+Shift+S")
+        named["export_field"] = a("Export &field (.vti)...", self.ask_export_field)
+        named["export_mesh"] = a("Export &deformed mesh...", self.ask_export_mesh)
+        named["screenshot"] = a("Save scree&nshot...", self.ask_screenshot)
+        named["quit"] = a("&Quit", self.close, shortcut="Ctrl+Q")
+
+        named["undo"] = a("&Undo", self.model_undo, shortcut="Ctrl+Z", tip="Undo")
+        named["redo"] = a("&Redo", self.model_redo, shortcut="Ctrl+Shift+Z", tip="Redo")
+        named["reset_cage"] = a("Reset &cage", self.reset_cage, tip="Put every handle back")
+        named["remove_last"] = a("Remove last drawn &vertex", self.tools_remove_last,
+                                 shortcut="Backspace")
+        named["discard_drawing"] = a("&Discard drawing", self.discard_drawing)
+
+        self.mode_group = QtGui.QActionGroup(self)
+        for key, mode, text in (
+            ("1", "mesh", "Place &mesh vertices"),
+            ("2", "cage", "Place &cage vertices"),
+            ("3", "handles", "&Drag handles"),
+        ):
+            action = a(text, lambda checked, mode=mode: checked and self.set_mode(mode),
+                       shortcut=key, checkable=True, tip=text.replace("&", ""))
+            self.mode_group.addAction(action)
+            named[f"mode_{mode}"] = action
+
+        named["edges"] = a("Mesh and cage &edges", self._toggle_edges, shortcut="4",
+                           checkable=True, tip="Show edges")
+        named["compute"] = a("&Compute", self.compute, shortcut="5", tip="Compute the field")
+        named["labels"] = a("&Grid nodes by label", self._toggle_labels, shortcut="6",
+                            checkable=True, tip="Show the grid nodes by label")
+        named["cancel"] = a("C&ancel computing", self.cancel_compute, shortcut="Esc",
+                            tip="Cancel the computation")
+        named["level"] = a("Grid &level...", self.ask_level)
+        named["show_mesh"] = a("&Mesh", lambda on: self._set_view(show_mesh=on), checkable=True)
+        named["show_cage"] = a("&Cage", lambda on: self._set_view(show_cage=on), checkable=True)
+        named["show_field"] = a("&Field", lambda on: self._set_view(show_field=on),
+                                checkable=True)
+        named["isolines"] = a("&Isolines...", self.ask_isolines)
+        named["next_vertex"] = a("&Next vertex", lambda: self.step_vertex(+1), shortcut="]")
+        named["previous_vertex"] = a("&Previous vertex", lambda: self.step_vertex(-1),
+                                     shortcut="[")
+        named["reset_view"] = a("&Reset view", self.reset_view, shortcut="R")
+        named["keys"] = a("&Keys", self.show_keys, shortcut="F1")
+        named["about"] = a("&About hcvis", self.show_about)
+
+        self.cmap_group = QtGui.QActionGroup(self)
+        for cmap in CMAPS:
+            action = a(cmap, lambda checked, cmap=cmap: checked and self._set_view(cmap=cmap),
+                       checkable=True)
+            self.cmap_group.addAction(action)
+            named[f"cmap_{cmap}"] = action
+        self.view_mode_group = QtGui.QActionGroup(self)
+        for mode, text in VIEW_MODES:
+            action = a(text, lambda checked, mode=mode: checked and self._set_view(mode=mode),
+                       checkable=True)
+            self.view_mode_group.addAction(action)
+            named[f"view_{mode}"] = action
+        self.family_group = QtGui.QActionGroup(self)
+        from .field import FAMILIES
+
+        for family in FAMILIES:
+            action = a(family, lambda checked, family=family: checked and self.set_family(family),
+                       checkable=True)
+            self.family_group.addAction(action)
+            named[f"family_{family}"] = action
+
+    def _build_menus(self) -> None:
+        named = self.actions_by_name
+        bar = self.menuBar()
+        menu = bar.addMenu("&File")
+        for name in ("open_cage", "open_mesh", "open_scene", None, "save_scene",
+                     "save_scene_as", None, "export_field", "export_mesh", "screenshot",
+                     None, "quit"):
+            menu.addSeparator() if name is None else menu.addAction(named[name])
+        menu = bar.addMenu("&Edit")
+        for name in ("undo", "redo", "reset_cage", None, "remove_last", "discard_drawing",
+                     None, "mode_mesh", "mode_cage", "mode_handles"):
+            menu.addSeparator() if name is None else menu.addAction(named[name])
+        menu = bar.addMenu("&View")
+        layers = menu.addMenu("&Layers")
+        for name in ("show_field", "show_mesh", "show_cage", "edges", "labels"):
+            layers.addAction(named[name])
+        colour_by = menu.addMenu("Colour &by")
+        for mode, _ in VIEW_MODES:
+            colour_by.addAction(named[f"view_{mode}"])
+        cmaps = menu.addMenu("Colour &map")
+        for cmap in CMAPS:
+            cmaps.addAction(named[f"cmap_{cmap}"])
+        for name in ("isolines", None, "previous_vertex", "next_vertex", None, "reset_view"):
+            menu.addSeparator() if name is None else menu.addAction(named[name])
+        menu = bar.addMenu("&Compute")
+        menu.addAction(named["compute"])
+        menu.addAction(named["cancel"])
+        menu.addSeparator()
+        menu.addAction(named["level"])
+        families = menu.addMenu("Coordinate &family")
+        from .field import FAMILIES
+
+        for family in FAMILIES:
+            families.addAction(named[f"family_{family}"])
+        menu = bar.addMenu("&Help")
+        menu.addAction(named["keys"])
+        menu.addAction(named["about"])
+
+    def _build_toolbar(self) -> None:
+        named = self.actions_by_name
+        bar = self.addToolBar("Tools")
+        bar.setObjectName("tools")
+        bar.setMovable(False)
+        for name in ("open_scene", "save_scene", None, "mode_mesh", "mode_cage",
+                     "mode_handles", None, "compute", None, "undo", "redo", "reset_cage",
+                     None, "edges", "labels"):
+            bar.addSeparator() if name is None else bar.addAction(named[name])
+        named["mode_mesh"].setIconText("1 Mesh")
+        named["mode_cage"].setIconText("2 Cage")
+        named["mode_handles"].setIconText("3 Handles")
+        named["edges"].setIconText("4 Edges")
+        named["compute"].setIconText("5 Compute")
+        named["labels"].setIconText("6 Grid")
+        named["open_scene"].setIconText("Open")
+        named["save_scene"].setIconText("Save")
+        named["reset_cage"].setIconText("Reset cage")
+        bar.setToolButtonStyle(QtCore.Qt.ToolButtonStyle.ToolButtonTextOnly)
+
+    def _build_status_bar(self) -> None:
+        status = self.statusBar()
+        self.field_label = QtWidgets.QLabel()
+        self.progress_bar = QtWidgets.QProgressBar()
+        self.progress_bar.setRange(0, 1000)
+        self.progress_bar.setMaximumWidth(220)
+        self.progress_bar.setTextVisible(True)
+        self.cancel_button = QtWidgets.QPushButton("Cancel")
+        self.cancel_button.clicked.connect(self.cancel_compute)
+        status.addPermanentWidget(self.progress_bar)
+        status.addPermanentWidget(self.cancel_button)
+        status.addPermanentWidget(self.field_label)
+        self.progress_bar.hide()
+        self.cancel_button.hide()
+
+    # -- status ---------------------------------------------------------------------
+    def show_message(self, text: str) -> None:
+        """Show one line in the status bar."""
+        self.statusBar().showMessage(text)
+
+    def field_status(self) -> str:
+        """The status bar's field summary ("no cage", "stale", or what is shown)."""
+        model = self.model
+        if self.computing:
+            return f"computing level {self._worker.level}..."  # type: ignore[union-attr]
+        if model.cage is None:
+            return "no cage: press 2 and click to draw one"
+        if model.field is None:
+            return f"{model.cage.n_vertices} vertices - not computed: press 5"
+        if model.field_stale:
+            return "field stale (the cage changed): press 5 to recompute"
+        return (
+            f"{model.field.family}, level {model.field.level}, "
+            f"{model.cage.n_vertices} vertices, showing vertex {model.view.selected_vertex}"
+        )
+
+    def _sync_actions(self) -> None:
+        model, named = self.model, self.actions_by_name
+        self.field_label.setText(self.field_status())
+        named["undo"].setEnabled(model.can_undo)
+        named["redo"].setEnabled(model.can_redo)
+        named["reset_cage"].setEnabled(model.moved_vertices is not None)
+        named["cancel"].setEnabled(self.computing)
+        named["export_field"].setEnabled(model.field is not None and not model.field_stale)
+        named["export_mesh"].setEnabled(model.mesh is not None)
+        named["save_scene"].setEnabled(model.cage is not None)
+        named["save_scene_as"].setEnabled(model.cage is not None)
+        view = model.view
+        for name, value in (("edges", view.show_edges), ("labels", view.show_labels),
+                            ("show_mesh", view.show_mesh), ("show_cage", view.show_cage),
+                            ("show_field", view.show_field)):
+            _set_checked(named[name], value)
+        if f"cmap_{view.cmap}" in named:
+            _set_checked(named[f"cmap_{view.cmap}"], True)
+        else:
+            for cmap in CMAPS:
+                _set_checked(named[f"cmap_{cmap}"], False)
+        _set_checked(named[f"view_{view.mode}"], True)
+        _set_checked(named[f"family_{model.family}"], True)
+        _set_checked(named[f"mode_{self.tools.mode}"], True)
+        title = "hcvis"
+        if self.scene_path:
+            title += f" - {os.path.basename(self.scene_path)}"
+        self.setWindowTitle(title + (" *" if model.dirty else ""))
+
+    def _on_model_event(self, event: Any) -> None:
+        if event.type == "cage" and self._camera_dim != self.model.dim:
+            self.reset_view()
+        self._sync_actions()
+
+    # -- modes and view -------------------------------------------------------------
+    def set_mode(self, mode: str) -> None:
+        """Switch to one of :data:`hcvis.widgets.MODES` (keys 1, 2, 3)."""
+        if mode not in MODES:
+            raise ValueError(f"unknown mode {mode!r}")
+        self.tools.set_mode(mode)
+        self._sync_actions()
+
+    def _set_view(self, **changes: Any) -> None:
+        try:
+            self.model.set_view(**changes)
+        except HcvisInputError as exc:
+            self.show_message(str(exc))
+        self._sync_actions()
+        self.plotter.render()
+
+    def _toggle_edges(self, on: bool) -> None:
+        self._set_view(show_edges=bool(on))
+        self.show_message(f"edges {'shown' if on else 'hidden'} (4)")
+
+    def _toggle_labels(self, on: bool) -> None:
+        self._set_view(show_labels=bool(on))
+        self.show_message(
+            "grid nodes by label: outside, boundary, inside (6)" if on else "grid nodes hidden (6)"
+        )
+
+    def step_vertex(self, step: int) -> None:
+        """Show the next (+1) or previous (-1) vertex's coordinate."""
+        if self.model.cage is None:
+            return
+        n = self.model.cage.n_vertices
+        self._set_view(selected_vertex=(self.model.view.selected_vertex + step) % n)
+
+    def reset_view(self) -> None:
+        """Look at the whole cage and mesh (2D: from above, parallel projection)."""
+        plotter = self.plotter
+        dim = self.model.dim or 2
+        self._camera_dim = self.model.dim
+        if dim == 2:
+            plotter.enable_parallel_projection()
+            plotter.view_xy()
+        else:
+            plotter.disable_parallel_projection()
+            plotter.view_isometric()
+        bounds = self._content_bounds()
+        if bounds is not None:
+            plotter.reset_camera(bounds=bounds)
+        plotter.render()
+
+    def _content_bounds(self) -> tuple[float, ...] | None:
+        boxes = []
+        if self.model.cage is not None:
+            lower, upper = self.model.cage.bounds
+            boxes.append((lower, upper))
+        if self.model.mesh is not None and self.model.mesh.n_points:
+            points = np.asarray(self.model.mesh.points)
+            boxes.append((points.min(axis=0)[: len(boxes[0][0]) if boxes else 3],
+                          points.max(axis=0)[: len(boxes[0][0]) if boxes else 3]))
+        if not boxes:
+            return None
+        dim = len(boxes[0][0])
+        lower = np.min([np.asarray(b[0])[:dim] for b in boxes], axis=0)
+        upper = np.max([np.asarray(b[1])[:dim] for b in boxes], axis=0)
+        pad = 0.08 * float(np.max(upper - lower))
+        lower, upper = lower - pad, upper + pad
+        if dim == 2:
+            return (lower[0], upper[0], lower[1], upper[1], 0.0, 0.0)
+        return (lower[0], upper[0], lower[1], upper[1], lower[2], upper[2])
+
+    # -- editing --------------------------------------------------------------------
+    def model_undo(self) -> None:
+        self.model.undo()
+        self._after_edit()
+
+    def model_redo(self) -> None:
+        self.model.redo()
+        self._after_edit()
+
+    def reset_cage(self) -> None:
+        if self.model.cage is not None:
+            self.model.reset_moved()
+        self._after_edit()
+
+    def tools_remove_last(self) -> None:
+        self.tools.drawing.remove_last()
+        self._after_edit()
+
+    def discard_drawing(self) -> None:
+        self.tools.drawing.discard()
+        if self.tools.mode != "handles":
+            self.tools.set_mode(self.tools.mode)
+        self._after_edit()
+
+    def _after_edit(self) -> None:
+        self._sync_actions()
+        self.plotter.render()
+
+    # -- computing ------------------------------------------------------------------
+    @property
+    def computing(self) -> bool:
+        return self._worker is not None
+
+    def compute(self) -> bool:
+        """Start computing the field of the current cage (key 5).
+
+        Returns
+        -------
+        bool: True if a computation started; False (with the reason in the status bar)
+        when there is no cage, the drawing is not a valid cage, or one is running.
+        """
+        if self.computing:
+            self.show_message("already computing: Esc cancels")
+            return False
+        problem = self.tools.drawing.problem
+        if problem is not None:
+            self.show_message(f"cannot compute: {problem}")
+            return False
+        if self.model.cage is None:
+            self.show_message("cannot compute: there is no cage yet (press 2 and click)")
+            return False
+        if self.tools.mode == "cage":  # the drawing is finished once it is computed
+            self.set_mode("handles")
+        worker = ComputeWorker(self.model.cage, family=self.model.family, level=self.model.level)
+        thread = QtCore.QThread(self)
+        worker.moveToThread(thread)
+        thread.started.connect(worker.run)
+        worker.progressed.connect(self._on_progress)
+        worker.finished.connect(self._on_compute_finished)  # queued: runs on this thread
+        self._worker, self._thread = worker, thread
+        self.progress_bar.setValue(0)
+        self.progress_bar.setFormat("starting")
+        self.progress_bar.show()
+        self.cancel_button.show()
+        self.show_message(
+            f"computing {self.model.family} coordinates at level {self.model.level}..."
+        )
+        self._sync_actions()
+        thread.start()
+        return True
+
+    def cancel_compute(self) -> None:
+        """Ask the running computation to stop (Esc, or the Cancel button)."""
+        if self._worker is None:
+            return
+        self._worker.cancel()
+        self.progress_bar.setFormat("cancelling...")
+        self.show_message("cancelling...")
+
+    def wait_for_compute(self, timeout_ms: int = 120_000) -> bool:
+        """Block (processing events) until the computation ends; False on timeout."""
+        timer = QtCore.QElapsedTimer()
+        timer.start()
+        while self.computing and timer.elapsed() < timeout_ms:
+            QtWidgets.QApplication.processEvents(
+                QtCore.QEventLoop.ProcessEventsFlag.AllEvents, 50
+            )
+            if self._thread is not None:
+                self._thread.wait(10)
+        return not self.computing
+
+    def _on_progress(self, fraction: float, stage: str) -> None:
+        if self._worker is None or self._worker.cancel_requested:
+            return
+        self.progress_bar.setValue(int(round(1000 * max(0.0, min(1.0, fraction)))))
+        self.progress_bar.setFormat(f"{stage} %p%")
+
+    def _on_compute_finished(self, outcome: str, result: Any) -> None:
+        worker, thread = self._worker, self._thread
+        self._worker = self._thread = None
+        if thread is not None:
+            thread.quit()
+            thread.wait()
+            thread.deleteLater()
+        if worker is not None:
+            worker.deleteLater()
+        self.progress_bar.hide()
+        self.cancel_button.hide()
+        if outcome == "ok":
+            if worker is not None and self.model.cage is not None and result.cage == self.model.cage:
+                self.model.set_field(result)
+                self.show_message(
+                    f"computed {result.family} coordinates at level {result.level} "
+                    f"({' x '.join(str(d) for d in result.grid.dimensions if d > 1)} grid)"
+                )
+            else:
+                outcome = "discarded"
+                self.show_message("the cage changed while computing: press 5 again")
+        elif outcome == "cancelled":
+            self.show_message("computation cancelled")
+        else:
+            self.last_error = str(result)
+            self.show_message(f"computing failed: {result}")
+        self._sync_actions()
+        self.plotter.render()
+        self.compute_finished.emit(outcome)
+
+    # -- compute options ------------------------------------------------------------
+    def ask_level(self) -> None:
+        top = 12 if (self.model.dim or 2) == 2 else 7
+        level, ok = QtWidgets.QInputDialog.getInt(
+            self, "Grid level", "2**level cells along the cage's longest side:",
+            self.model.level, 2, top,
+        )
+        if ok:
+            self.set_level(level)
+
+    def set_level(self, level: int) -> None:
+        """Use ``level`` for the next computation (the field becomes out of date)."""
+        try:
+            self.model.level = level
+        except HcvisInputError as exc:
+            self.show_message(str(exc))
+            return
+        self.show_message(f"level {level}: press 5 to compute")
+        self._sync_actions()
+
+    def set_family(self, family: str) -> None:
+        try:
+            self.model.family = family
+        except HcvisInputError as exc:
+            self.show_message(str(exc))
+            return
+        self.show_message(f"{family} coordinates: press 5 to compute")
+        self._sync_actions()
+
+    def ask_isolines(self) -> None:
+        current = self.model.view.isolines
+        count, ok = QtWidgets.QInputDialog.getInt(
+            self, "Isolines", "Number of isolines (0 for none):",
+            current if isinstance(current, int) else len(current), 0, 100,
+        )
+        if ok:
+            self._set_view(isolines=count)
+
+    # -- files ----------------------------------------------------------------------
+    def error_dialog(self, title: str, text: str) -> None:
+        """Tell the user what went wrong (a modal message box)."""
+        self.last_error = text
+        QtWidgets.QMessageBox.critical(self, title, text)
+
+    def _ask_path(self, title: str, kind: str, *, save: bool = False) -> str | None:
+        folder = os.path.dirname(self.scene_path) if self.scene_path else os.getcwd()
+        ask = QtWidgets.QFileDialog.getSaveFileName if save else QtWidgets.QFileDialog.getOpenFileName
+        path, _ = ask(self, title, folder, FILE_FILTERS[kind])
+        return path or None
+
+    def ask_open_cage(self) -> None:
+        path = self._ask_path("Open a cage", "cage")
+        if path:
+            self.open_cage(path)
+
+    def ask_open_mesh(self) -> None:
+        path = self._ask_path("Open a mesh", "mesh")
+        if path:
+            self.open_mesh(path)
+
+    def ask_open_scene(self) -> None:
+        path = self._ask_path("Open a scene", "scene")
+        if path:
+            self.open_scene(path)
+
+    def open_cage(self, path: str, *, compute: bool = True) -> bool:
+        """Read a cage file and use it; a bad file shows a dialog and changes nothing."""
+        from .io import read_cage
+
+        try:
+            cage = read_cage(path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the cage", _reason(exc, path))
+            return False
+        self.cancel_compute()
+        self.tools.drawing.discard()
+        self.tools.set_mode("handles")
+        self.model.set_cage(cage)
+        self.model.select_vertex(0)
+        self.reset_view()
+        self.show_message(f"opened cage {os.path.basename(path)} ({cage.n_vertices} vertices)")
+        if compute:
+            self._compute_soon()
+        return True
+
+    def open_mesh(self, path: str) -> bool:
+        """Read a mesh file and deform it; a bad file shows a dialog and changes nothing."""
+        from .io import read_mesh
+
+        try:
+            mesh = read_mesh(path)
+            if self.model.dim is not None and self.model.dim == 2:
+                z = np.asarray(mesh.points)[:, 2]
+                if z.size and np.abs(z).max() > 0:
+                    raise HcvisInputError(
+                        f"{path}: the cage is 2D but the mesh is not flat (z != 0)"
+                    )
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the mesh", _reason(exc, path))
+            return False
+        self.model.set_mesh(mesh, path=os.path.abspath(path))
+        self.show_message(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
+        self._after_edit()
+        return True
+
+    def open_scene(self, path: str, *, compute: bool = True) -> bool:
+        """Read a scene file and show it; a bad file shows a dialog and changes nothing."""
+        from .io import read_scene
+
+        try:
+            scene_file = read_scene(path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the scene", _reason(exc, path))
+            return False
+        self.cancel_compute()
+        self.tools.drawing.discard()
+        self.tools.set_mode("handles")
+        apply_scene_file(self.model, scene_file)
+        self.scene_path = os.path.abspath(path)
+        self.reset_view()
+        self.show_message(f"opened scene {os.path.basename(path)}")
+        self._sync_actions()
+        if compute:
+            self._compute_soon()
+        return True
+
+    def _compute_soon(self) -> None:
+        if self.computing:
+            # The running computation is for the old cage: its result is discarded
+            # when it ends; compute the new one after it.
+            self.compute_finished.connect(self._compute_after_discard)
+            return
+        self.compute()
+
+    def _compute_after_discard(self, _outcome: str) -> None:
+        self.compute_finished.disconnect(self._compute_after_discard)
+        if not self.computing and self.model.field_stale:
+            self.compute()
+
+    def save_scene(self) -> bool:
+        """Save to the current scene file (ask for one the first time)."""
+        if self.scene_path is None:
+            return self.ask_save_scene_as()
+        return self.write_scene(self.scene_path)
+
+    def ask_save_scene_as(self) -> bool:
+        path = self._ask_path("Save the scene", "scene", save=True)
+        if not path:
+            return False
+        if not os.path.splitext(path)[1]:
+            path += ".json"
+        return self.write_scene(path)
+
+    def write_scene(self, path: str) -> bool:
+        """Write the model to the scene file ``path`` (JSON, atomic)."""
+        from .io import write_scene
+
+        if self.model.cage is None:
+            self.show_message("nothing to save: there is no cage")
+            return False
+        try:
+            write_scene(path, self.model.to_scene_file())
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot save the scene", _reason(exc, path))
+            return False
+        self.model.mark_saved()
+        self.scene_path = os.path.abspath(path)
+        self.show_message(f"saved {path}")
+        self._sync_actions()
+        return True
+
+    def ask_export_field(self) -> None:
+        path = self._ask_path("Export the field", "field", save=True)
+        if path:
+            self.export_field(path if path.lower().endswith(".vti") else path + ".vti")
+
+    def export_field(self, path: str) -> bool:
+        field = self.model.field
+        if field is None or self.model.field_stale:
+            self.show_message("no current field to export: press 5 first")
+            return False
+        try:
+            field.save(path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot export the field", _reason(exc, path))
+            return False
+        self.show_message(f"saved the field to {path}")
+        return True
+
+    def ask_export_mesh(self) -> None:
+        path = self._ask_path("Export the deformed mesh", "deformed", save=True)
+        if path:
+            self.export_deformed_mesh(path if os.path.splitext(path)[1] else path + ".vtp")
+
+    def export_deformed_mesh(self, path: str) -> bool:
+        from .io import write_mesh
+
+        model = self.model
+        if model.mesh is None:
+            self.show_message("there is no mesh to export")
+            return False
+        mesh = model.mesh.copy()
+        points = model.deformed_points()
+        xyz = np.zeros((mesh.n_points, 3))
+        xyz[:, : points.shape[1]] = points
+        mesh.points = xyz
+        try:
+            write_mesh(mesh, path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot export the mesh", _reason(exc, path))
+            return False
+        self.show_message(f"saved the deformed mesh to {path}")
+        return True
+
+    def ask_screenshot(self) -> None:
+        path = self._ask_path("Save a screenshot of the window", "png", save=True)
+        if path:
+            self.save_screenshot(path if path.lower().endswith(".png") else path + ".png")
+
+    def grab_window(self) -> QtGui.QImage:
+        """Render the view and return a picture of the whole window."""
+        self.plotter.render()
+        QtWidgets.QApplication.processEvents()
+        return self.grab().toImage()
+
+    def save_screenshot(self, path: str) -> None:
+        """Save a PNG picture of the whole window (atomically).
+
+        Raises
+        ------
+        OSError
+            If the picture cannot be written.
+        """
+        from ._atomic import atomic_path
+
+        image = self.grab_window()
+        with atomic_path(path) as tmp:
+            if not image.save(tmp, "PNG"):
+                raise OSError(f"{path}: could not write the picture")
+        self.show_message(f"saved a screenshot to {path}")
+
+    # -- help -----------------------------------------------------------------------
+    def show_keys(self) -> None:
+        rows = "".join(f"<tr><td><b>{k}</b>&nbsp;&nbsp;</td><td>{v}</td></tr>" for k, v in SHORTCUTS)
+        QtWidgets.QMessageBox.information(self, "hcvis keys", f"<table>{rows}</table>")
+
+    def show_about(self) -> None:
+        from . import __version__
+
+        QtWidgets.QMessageBox.about(
+            self, "About hcvis",
+            f"hcvis {__version__}: harmonic coordinates for cage-based deformation "
+            "(DeRose & Meyer 2006; Joshi et al. 2007).",
+        )
+
+    # -- closing --------------------------------------------------------------------
+    def closeEvent(self, event: QtGui.QCloseEvent) -> None:  # noqa: N802 (Qt's name)
+        if self.confirm_close and self.model.dirty:
+            answer = QtWidgets.QMessageBox.question(
+                self, "Unsaved changes", "The scene has unsaved changes. Save it first?",
+                QtWidgets.QMessageBox.StandardButton.Save
+                | QtWidgets.QMessageBox.StandardButton.Discard
+                | QtWidgets.QMessageBox.StandardButton.Cancel,
+                QtWidgets.QMessageBox.StandardButton.Save,
+            )
+            if answer == QtWidgets.QMessageBox.StandardButton.Cancel or (
+                answer == QtWidgets.QMessageBox.StandardButton.Save and not self.save_scene()
+            ):
+                event.ignore()
+                return
+        self.shutdown()
+        event.accept()
+
+    def shutdown(self) -> None:
+        """Stop the computation, let go of the model and close the plotter."""
+        if self._worker is not None:
+            self._worker.cancel()
+        if self._thread is not None:
+            self._thread.quit()
+            self._thread.wait()
+        for name in ("cage", "mesh", "field", "moved", "view"):
+            self.model.off(name, self._on_model_event)
+        self.tools.close()
+        close_scene = getattr(self.scene, "close", None)
+        if callable(close_scene):
+            close_scene()
+        self.plotter.close()
+
+
+def apply_scene_file(model: Model, scene_file: Any) -> None:
+    """Make ``model`` hold what a :class:`hcvis.io.SceneFile` describes (no field yet)."""
+    model.set_cage(scene_file.cage)
+    model.level = scene_file.level
+    model.family = scene_file.family
+    model.set_mesh(scene_file.mesh, path=scene_file.mesh_path)
+    if scene_file.moved_vertices is not None:
+        model.set_moved(scene_file.moved_vertices)
+        model._undo.clear()  # opening is not an undoable step
+    model.set_view(
+        selected_vertex=scene_file.selected_vertex,
+        cmap=scene_file.cmap,
+        isolines=scene_file.isolines,
+        show_edges=scene_file.show_edges,
+        show_labels=scene_file.show_labels,
+    )
+    model.mark_saved()
+
+
+def _set_checked(action: QtGui.QAction, checked: bool) -> None:
+    if action.isChecked() != checked:
+        blocked = action.blockSignals(True)
+        action.setChecked(checked)
+        action.blockSignals(blocked)
+
+
+def _reason(exc: BaseException, path: str) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.filename or path}: {exc.strerror}"
+    text = str(exc)
+    return text if path in text or os.path.basename(path) in text else f"{path}: {text}"
+
+
+# -- entry point -----------------------------------------------------------------------------
+def example_model(name: str = "figure", *, level: int | None = None) -> Model:
+    """A model of a built-in example (``hcvis.examples``): cage and mesh, not computed."""
+    from . import examples
+
+    example = examples.load(name)
+    model = Model(example.cage, example.mesh, **({"level": level} if level else {}))
+    model.dirty = False
+    return model
+
+
+def run(
+    model: Model | None = None,
+    *,
+    screenshot: str | os.PathLike[str] | None = None,
+    scene_path: str | None = None,
+    size: tuple[int, int] = (1200, 800),
+) -> int:
+    """Open the window on ``model`` (the built-in "figure" example when ``None``).
+
+    A model with a cage and no current field is computed straight away.
+
+    Parameters
+    ----------
+    model : hcvis.model.Model, optional
+    screenshot : path, keyword-only, optional
+        Render once (after computing), save a PNG picture of the window there, exit.
+    scene_path : str, keyword-only, optional
+        The scene file ``model`` was read from (File > Save writes there).
+    size : (width, height), keyword-only
+        Window size in pixels.
+
+    Returns
+    -------
+    int: the exit status (0, or 1 when the screenshot's computation failed).
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        When there is no display to open the window on.
+    """
+    problem = display_problem()
+    if problem is not None:
+        raise HcvisInputError(problem)
+    if model is None:
+        model = example_model()
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0] or "hcvis"])
+    app.setApplicationName("hcvis")
+    window = MainWindow(model, scene_path=scene_path)
+    window.resize(*size)
+    window.show()
+    if model.cage is not None and model.field_stale:
+        window.compute()
+    if screenshot is None:
+        return int(app.exec())
+    status: dict[str, Any] = {"code": 0, "error": None}
+
+    def finish(outcome: str = "ok") -> None:
+        try:
+            if outcome != "ok":
+                print(f"hcvis gui: computing failed: {window.last_error or outcome}",
+                      file=sys.stderr)
+                status["code"] = 1
+            window.save_screenshot(os.fspath(screenshot))
+        except BaseException as exc:  # re-raised after the event loop
+            status["error"] = exc
+        window.confirm_close = False
+        window.close()
+        app.quit()
+
+    if window.computing:
+        window.compute_finished.connect(finish)
+    else:
+        QtCore.QTimer.singleShot(0, finish)
+    app.exec()
+    if status["error"] is not None:
+        raise status["error"]
+    return int(status["code"])

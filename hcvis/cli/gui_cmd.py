@@ -1,0 +1,138 @@
+"""``hcvis gui [SCENE.json | CAGE [MESH]] [--level S] [--screenshot OUT.png]``: the window.
+
+``hcvis`` with no arguments runs this with no files (the built-in example). Files are
+read, and the display is checked, before Qt starts: a bad file or a missing display is
+one line on stderr and exit status 2, never a Qt abort.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from ..errors import HcvisInputError
+from . import add_common_options, say
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "gui",
+        help="open the window: draw a cage and a mesh, compute, drag handles",
+        description=(
+            "Open the hcvis window. With no file: the built-in 'figure' example. With a "
+            "scene file (.json written by the window): that scene. With a cage (and "
+            "optionally a mesh to deform): its field is computed straight away and "
+            "vertex 0's coordinate is shown. Keys: 1 place mesh vertices, 2 place cage "
+            "vertices, 3 drag handles, 4 edges, 5 compute, 6 grid nodes by label, "
+            "Ctrl+Z / Ctrl+Shift+Z undo / redo, F1 all keys."
+        ),
+    )
+    parser.add_argument(
+        "files", nargs="*", metavar="FILE",
+        help="SCENE.json, or CAGE [MESH] (.csv .txt .json .vtp .vtk; 3D: .obj .ply .stl ...)",
+    )
+    parser.add_argument(
+        "--level", type=int, default=None, metavar="S",
+        help="grid level: 2**S cells along the cage's longest side (default 7, or the scene's)",
+    )
+    parser.add_argument(
+        "--example", default=None, metavar="NAME",
+        help="open a built-in example instead of a file (figure, horseshoe, simple)",
+    )
+    parser.add_argument(
+        "--screenshot", default=None, metavar="OUT.png",
+        help="open, compute, save a picture of the window and exit",
+    )
+    parser.add_argument(
+        "--size", default="1200x800", metavar="WxH", help="window size in pixels (1200x800)"
+    )
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise HcvisInputError(f"--size must look like 1200x800, got {text!r}") from None
+    if not (200 <= width <= 8000 and 200 <= height <= 8000):
+        raise HcvisInputError(f"--size must be between 200x200 and 8000x8000, got {text}")
+    return width, height
+
+
+def build_model(
+    files: list[str], *, level: int | None = None, example: str | None = None
+):  # -> tuple[Model, scene_path | None]
+    """The model ``hcvis gui FILES`` opens, and the scene file it came from (if any).
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        For a bad file, too many files, or a bad level (the message names the file).
+    """
+    from .. import io
+    from ..model import Model
+
+    if len(files) > 2:
+        raise HcvisInputError(
+            f"give a scene, or a cage and optionally a mesh: got {len(files)} files"
+        )
+    if example is not None and files:
+        raise HcvisInputError("give either --example or files, not both")
+    if not files:
+        from .. import examples
+
+        if example is not None and example not in examples.names():
+            raise HcvisInputError(
+                f"unknown example {example!r}: choose one of {', '.join(examples.names())}"
+            )
+        chosen = examples.load(example or "figure")
+        model = Model(chosen.cage, chosen.mesh, **({"level": level} if level else {}))
+        model.dirty = False
+        return model, None
+    first = files[0]
+    if not os.path.exists(first):
+        raise HcvisInputError(f"{first}: no such file")
+    if io.is_scene_file(first):
+        if len(files) > 1:
+            raise HcvisInputError(f"{first} is a scene file: give no mesh after it")
+        model = Model.from_scene_file(io.read_scene(first))
+        if level is not None:
+            model.level = level
+            model.dirty = False
+        return model, os.path.abspath(first)
+    cage = io.read_cage(first)
+    mesh = None
+    mesh_path = None
+    if len(files) == 2:
+        mesh_path = os.path.abspath(files[1])
+        mesh = io.read_mesh(files[1])
+    model = Model(cage, **({"level": level} if level is not None else {}))
+    if mesh is not None:
+        model.set_mesh(mesh, path=mesh_path)
+    model.dirty = False
+    return model, None
+
+
+def run(args: argparse.Namespace) -> int:
+    size = _size(args.size)
+    if args.screenshot is not None:
+        if not args.screenshot.lower().endswith(".png"):
+            raise HcvisInputError(f"--screenshot: {args.screenshot}: the picture is saved as .png")
+        folder = os.path.dirname(os.path.abspath(args.screenshot))
+        if not os.path.isdir(folder):
+            raise HcvisInputError(f"--screenshot: {args.screenshot}: no folder {folder}")
+    model, scene_path = build_model(args.files, level=args.level, example=args.example)
+    try:
+        from .. import app
+    except ImportError as exc:
+        raise HcvisInputError(
+            f"the window needs PyQt6 and pyvistaqt ({exc}): pip install 'hcvis[gui]'"
+        ) from None
+    problem = app.display_problem()
+    if problem is not None:
+        raise HcvisInputError(problem)
+    status = app.run(model, screenshot=args.screenshot, scene_path=scene_path, size=size)
+    if args.screenshot is not None and status == 0:
+        say(args, f"saved {args.screenshot}")
+    return status
