@@ -14,6 +14,7 @@ the scene (:mod:`hcvis.scene`) and the window (:mod:`hcvis.app`) import lazily.
 from __future__ import annotations
 
 from .cage import Cage
+from .deform import Deformer
 from .errors import Cancelled, CageError, FileFormatError, HcvisInputError, ResourceError
 from .field import (
     LABEL_BOUNDARY,
@@ -47,10 +48,3 @@ __all__ = [
     "__version__",
 ]
 
-
-def __getattr__(name: str):  # lazy: keeps `import hcvis` light
-    if name == "Deformer":
-        from .deform import Deformer
-
-        return Deformer
-    raise AttributeError(f"module 'hcvis' has no attribute {name!r}")

@@ -1,0 +1,229 @@
+"""Deformer: bind once, deform by moving the cage; identities to 1e-9."""
+
+from __future__ import annotations
+
+import importlib.util
+import warnings
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+import hcvis
+import hcvis.examples
+from hcvis.deform import Deformer
+
+LEVEL = 6
+
+
+@pytest.fixture(scope="module")
+def figure():
+    return hcvis.examples.load("figure")
+
+
+@pytest.fixture(scope="module")
+def figure_field(figure):
+    return hcvis.harmonic_field(figure.cage, level=LEVEL)
+
+
+@pytest.fixture(scope="module")
+def figure_points(figure):
+    """The mesh points plus points close to the cage (in cells the cage cuts)."""
+    rng = np.random.default_rng(7)
+    cage = figure.cage.vertices
+    nxt = np.roll(cage, -1, axis=0)
+    t = rng.uniform(0, 1, (400, 1))
+    k = rng.integers(0, len(cage), 400)
+    on_edges = cage[k] * (1 - t) + nxt[k] * t
+    centre = cage.mean(axis=0)
+    near = on_edges + 0.004 * (centre - on_edges) / np.linalg.norm(centre - on_edges, axis=1)[:, None]
+    from hcvis._polygon import contains
+
+    near = near[contains(figure.cage, near)]
+    return np.vstack([np.asarray(figure.mesh.points)[:, :2], near, cage])
+
+
+@pytest.fixture(scope="module")
+def bound(figure_field, figure_points):
+    return Deformer(figure_field, figure_points)
+
+
+def _similarity(angle: float, scale: float, shift) -> tuple[np.ndarray, np.ndarray]:
+    c, s = np.cos(angle), np.sin(angle)
+    return scale * np.array([[c, -s], [s, c]]), np.asarray(shift, dtype=float)
+
+
+def test_rest_cage_gives_back_the_rest_mesh_exactly(bound, figure):
+    out = bound.deform(figure.cage.vertices)
+    assert out.shape == (bound.n_points, 2)
+    np.testing.assert_array_equal(out, bound.points)
+
+
+@pytest.mark.parametrize(
+    "angle, scale, shift",
+    [(0.0, 1.0, (0.7, -1.3)), (0.9, 1.0, (0.0, 0.0)), (0.0, 2.5, (0.0, 0.0)), (-2.2, 0.4, (3.0, 5.0))],
+)
+def test_similarity_of_the_cage_moves_every_point_by_it(bound, figure, angle, scale, shift):
+    linear, translation = _similarity(angle, scale, shift)
+    moved = figure.cage.vertices @ linear.T + translation
+    expected = bound.points @ linear.T + translation
+    np.testing.assert_allclose(bound.deform(moved), expected, rtol=0, atol=1e-9)
+
+
+def test_general_affine_map_is_reproduced(bound, figure):
+    linear = np.array([[1.3, 0.4], [-0.2, 0.7]])
+    moved = figure.cage.vertices @ linear.T + [0.1, 0.2]
+    np.testing.assert_allclose(
+        bound.deform(moved), bound.points @ linear.T + [0.1, 0.2], rtol=0, atol=1e-9
+    )
+
+
+@pytest.mark.parametrize("vertex", [0, 5, 17, 33])
+def test_moving_one_vertex_moves_each_point_by_its_coordinate(bound, figure, figure_field, vertex):
+    v = np.array([0.3, -0.2])
+    moved = np.array(figure.cage.vertices)
+    moved[vertex] += v
+    h = figure_field.weights(bound.points)[:, vertex]
+    expected = bound.points + h[:, None] * v
+    np.testing.assert_allclose(bound.deform(moved), expected, rtol=0, atol=1e-9)
+
+
+def test_deform_equals_the_dense_weight_product(bound, figure, figure_field):
+    rng = np.random.default_rng(3)
+    moved = figure.cage.vertices + rng.normal(scale=0.2, size=figure.cage.vertices.shape)
+    dense = figure_field.weights(bound.points) @ moved
+    np.testing.assert_allclose(bound.deform(moved), dense, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(bound.weights(), figure_field.weights(bound.points), atol=1e-12)
+
+
+def test_cage_vertices_follow_their_handles(bound, figure):
+    n = figure.cage.n_vertices
+    rng = np.random.default_rng(5)
+    moved = figure.cage.vertices + rng.normal(scale=0.3, size=(n, 2))
+    # the cage vertices were bound last
+    np.testing.assert_allclose(bound.deform(moved)[-n:], moved, atol=1e-9)
+
+
+def test_weight_store_is_compact(bound, figure_field):
+    # at most 4 factors a row in the sparse part, and no more dense rows than grid
+    # nodes plus points in cut cells
+    assert bound.interpolation.shape == (bound.n_points, bound.n_stored_rows)
+    assert np.diff(bound.interpolation.indptr).max() <= 4
+    assert bound.n_grid_nodes <= figure_field.grid.n_points
+    assert bound.n_stored_rows < bound.n_points + bound.n_grid_nodes
+
+
+def test_outside_points_stay_put_and_one_warning_says_how_many(figure_field, figure):
+    inside = np.asarray(figure.mesh.points)[:50, :2]
+    outside = np.array([[5.0, 5.0], [-3.0, 0.0], [0.0, 0.3]])  # (0, 0.3): between the legs
+    points = np.vstack([inside, outside])
+    expected_out = np.flatnonzero(~figure_field.inside(points))
+    assert expected_out.size == 3
+    with pytest.warns(UserWarning, match=rf"{expected_out.size} of {len(points)} mesh points are outside") as record:
+        d = Deformer(figure_field, points)
+    assert len(record) == 1
+    np.testing.assert_array_equal(d.outside, expected_out)
+    moved = figure.cage.vertices * 2.0
+    out = d.deform(moved)
+    np.testing.assert_array_equal(out[d.outside], points[d.outside])
+    np.testing.assert_allclose(out[d.inside], points[d.inside] * 2.0, atol=1e-9)
+
+
+def test_no_warning_when_every_point_is_inside(figure_field, figure):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        d = Deformer(figure_field, figure.mesh)
+    assert d.outside.size == 0
+
+
+def test_pyvista_mesh_in_deformed_mesh_out(figure_field, figure):
+    mesh = figure.mesh
+    d = Deformer(figure_field, mesh)
+    assert d.points.shape == (mesh.n_points, 2)
+    linear, shift = _similarity(0.4, 1.5, (1.0, 2.0))
+    moved = figure.cage.vertices @ linear.T + shift
+    out = d.deformed_mesh(moved)
+    assert isinstance(out, pv.PolyData) and out is not mesh
+    assert out.points.shape == (mesh.n_points, 3)
+    np.testing.assert_array_equal(out.faces, mesh.faces)
+    np.testing.assert_array_equal(out.lines, mesh.lines)
+    np.testing.assert_allclose(out.points[:, :2], np.asarray(mesh.points)[:, :2] @ linear.T + shift, atol=1e-9)
+    np.testing.assert_array_equal(out.points[:, 2], 0.0)
+    # the input mesh is untouched
+    np.testing.assert_array_equal(mesh.points, figure.mesh.points)
+
+
+def test_array_input_gives_a_point_cloud(figure_field, figure):
+    d = Deformer(figure_field, np.asarray(figure.mesh.points)[:10, :2])
+    cloud = d.deformed_mesh(figure.cage.vertices)
+    assert isinstance(cloud, pv.PolyData) and cloud.n_points == 10
+
+
+def test_points_off_the_plane_are_refused(figure_field):
+    with pytest.raises(hcvis.HcvisInputError, match="z != 0"):
+        Deformer(figure_field, [[0.0, 1.5, 0.2]])
+
+
+@pytest.mark.parametrize("bad", [np.zeros((0, 2)), np.zeros((3,)), [[0.0, np.nan]], "abc"])
+def test_bad_points_are_refused(figure_field, bad):
+    with pytest.raises(hcvis.HcvisInputError):
+        Deformer(figure_field, bad)
+
+
+def test_moved_cage_with_other_vertex_count_is_refused(bound, figure):
+    with pytest.raises(hcvis.CageError, match="moved cage has 33 vertices"):
+        bound.deform(figure.cage.vertices[:-1])
+    bad = np.array(figure.cage.vertices)
+    bad[2, 0] = np.inf
+    with pytest.raises(hcvis.CageError, match="vertex 2"):
+        bound.deform(bad)
+
+
+def test_field_loaded_from_file_binds_the_same(tmp_path, figure_field, figure):
+    path = tmp_path / "f.vti"
+    figure_field.save(path)
+    loaded = hcvis.CoordinateField.load(path)
+    a = Deformer(figure_field, figure.mesh).deform(figure.moved_vertices)
+    b = Deformer(loaded, figure.mesh).deform(figure.moved_vertices)
+    np.testing.assert_allclose(a, b, atol=1e-12)
+
+
+def test_deformer_is_public():
+    assert hcvis.Deformer is Deformer
+
+
+@pytest.mark.skipif(importlib.util.find_spec("hcvis.mean_value") is None,
+                    reason="hcvis.mean_value (mean-value coordinates) is not written yet")
+def test_mean_value_field_deforms_with_the_same_identities(figure):
+    field = hcvis.coordinate_field(figure.cage, family="mean-value", level=5)
+    d = Deformer(field, figure.mesh)
+    linear, shift = _similarity(1.1, 0.8, (0.5, 0.5))
+    np.testing.assert_allclose(
+        d.deform(figure.cage.vertices @ linear.T + shift), d.points @ linear.T + shift, atol=1e-9
+    )
+    moved = np.array(figure.cage.vertices)
+    moved[4] += [0.2, 0.1]
+    h = field.weights(d.points)[:, 4]
+    np.testing.assert_allclose(d.deform(moved), d.points + h[:, None] * [0.2, 0.1], atol=1e-9)
+
+
+def _tetrahedron_field():
+    if importlib.util.find_spec("hcvis._surface") is None:
+        pytest.skip("the 3D engine (hcvis._surface) is not written yet")
+    cage = hcvis.Cage(
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
+    )
+    try:
+        return cage, hcvis.harmonic_field(cage, level=4)
+    except (NotImplementedError, ImportError) as exc:  # pragma: no cover - engine not ready
+        pytest.skip(f"3D harmonic coordinates are not available yet: {exc}")
+
+
+def test_tetrahedron_cage_deforms_barycentrically():
+    cage, field = _tetrahedron_field()
+    rng = np.random.default_rng(1)
+    bary = rng.dirichlet(np.ones(4), size=200)
+    points = bary @ cage.vertices
+    d = Deformer(field, points)
+    moved = cage.vertices + rng.normal(scale=0.3, size=(4, 3))
+    np.testing.assert_allclose(d.deform(moved), bary @ moved, atol=1e-9)
