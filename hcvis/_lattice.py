@@ -270,7 +270,15 @@ class Lattice:
         self.dim = len(dims)
         self.strides = _strides(dims)
         self.geo = backend(cage)
-        self.cut = self._cut_cells(ras)
+        self._ras = ras
+        self._cut: NDArray[np.bool_] | None = None
+
+    @property
+    def cut(self) -> NDArray[np.bool_]:
+        """(n_cells,) bool: cells that need the cut-cell path (made on first use)."""
+        if self._cut is None:
+            self._cut = self._cut_cells(self._ras)
+        return self._cut
 
     @classmethod
     def from_grid(cls, cage: Cage, grid: "pv.ImageData") -> "Lattice":

@@ -58,7 +58,7 @@ def solve_spd(
     B: NDArray[np.float64],
     *,
     method: str = "auto",
-    block: int = 8,
+    block: int | None = None,
     progress: ProgressCallback | None = None,
     progress_range: tuple[float, float] = (0.0, 1.0),
 ) -> NDArray[np.float64]:
@@ -70,7 +70,8 @@ def solve_spd(
     B : (n, k) float
     method : {"auto", "cholmod", "superlu"}, keyword-only
     block : int, keyword-only
-        Right-hand sides solved per call (progress is reported between blocks).
+        Right-hand sides solved per call (progress is reported between blocks); by
+        default all at once for small systems, 8 at a time for large ones.
     progress : callable, keyword-only
         ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`.
 
@@ -90,6 +91,8 @@ def solve_spd(
         progress(lo, f"factoring ({method})")
     solve = _factor(A, method)
     k = B.shape[1]
+    if block is None:
+        block = k if B.shape[0] * k <= 4_000_000 else 8
     X = np.empty_like(B, dtype=np.float64)
     for start in range(0, k, block):
         stop = min(k, start + block)
