@@ -1,0 +1,78 @@
+"""``hcvis compute CAGE [--level S] [--family F] -o FIELD.vti``: compute and save a field."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+from ..errors import HcvisInputError
+from ..field import FAMILIES
+from . import add_common_options, progress_printer, say
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "compute",
+        help="compute the coordinates of a cage and save them as a .vti field",
+        description=(
+            "Compute the coordinates of every cage vertex on a grid around CAGE and save "
+            "them (with the cage) as a VTK image. Example: "
+            "hcvis compute data/figure_cage.csv --level 8 -o figure.vti"
+        ),
+    )
+    parser.add_argument(
+        "cage", metavar="CAGE",
+        help="the cage: .csv/.txt (x, y a line), .json, .vtp/.vtk polyline; 3D: .obj .ply .stl ...",
+    )
+    parser.add_argument(
+        "--level", type=int, default=8, metavar="S",
+        help="grid level: 2**S cells along the cage's longest side (default 8)",
+    )
+    parser.add_argument(
+        "--family", choices=FAMILIES, default="harmonic",
+        help="coordinate family (default harmonic)",
+    )
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="FIELD.vti", help="where to save the field"
+    )
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def check_output(path: str, extensions: tuple[str, ...], what: str) -> None:
+    """Fail before any work if ``path`` cannot be written as ``what``."""
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in extensions:
+        raise HcvisInputError(
+            f"{path}: {what} is written as {' or '.join(extensions)}, not {ext or 'no extension'}"
+        )
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise HcvisInputError(f"{path}: the folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise HcvisInputError(f"{path}: is a folder")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import coordinate_field
+    from ..io import read_cage
+
+    check_output(args.output, (".vti",), "a field")
+    cage = read_cage(args.cage)
+    start = time.perf_counter()
+    field = coordinate_field(
+        cage, family=args.family, level=args.level, progress=progress_printer(args)
+    )
+    seconds = time.perf_counter() - start
+    field.save(args.output)
+    diag = field.diagnostics()
+    dims = "x".join(str(d) for d in field.grid.dimensions[: cage.dim])
+    say(
+        args,
+        f"{args.output}: {field.family} coordinates of {cage.n_vertices} cage vertices, "
+        f"level {field.level} (grid {dims}), {seconds:.2f} s; partition of unity error "
+        f"{diag.partition_of_unity_error:.1e}, linear reproduction error "
+        f"{diag.linear_reproduction_error:.1e}",
+    )
+    return 0

@@ -1,0 +1,116 @@
+"""``hcvis deform CAGE MESH --moved MOVED [--level S | --field FIELD.vti] -o OUT``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+
+import numpy as np
+
+from ..errors import CageError, HcvisInputError
+from ..field import FAMILIES
+from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
+from . import add_common_options, progress_printer, say
+from .compute_cmd import check_output
+
+_MESH_OUTPUTS = TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "deform",
+        help="deform a mesh by a moved cage and save it",
+        description=(
+            "Bind MESH to the coordinates of CAGE (computed, or read with --field) and "
+            "write it deformed by the moved cage. Points outside the cage stay where they "
+            "are. Example: hcvis deform data/figure_cage.csv data/figure_mesh.vtp "
+            "--moved data/figure_moved.csv -o figure_posed.vtp"
+        ),
+    )
+    parser.add_argument("cage", metavar="CAGE", help="the rest cage (formats as for compute)")
+    parser.add_argument(
+        "mesh", metavar="MESH",
+        help="the mesh: .vtp .vtk .vtu .obj .ply .stl, or a polygon as .csv/.txt/.json",
+    )
+    parser.add_argument(
+        "--moved", required=True, metavar="MOVED",
+        help="the moved cage: same vertices, same order (.csv .txt .json .vtp .vtk ...)",
+    )
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--level", type=int, default=None, metavar="S",
+        help="compute the field at this grid level (default 8)",
+    )
+    source.add_argument(
+        "--field", default=None, metavar="FIELD.vti",
+        help="use a field saved by 'hcvis compute' (it must be CAGE's)",
+    )
+    parser.add_argument(
+        "--family", choices=FAMILIES, default="harmonic",
+        help="coordinate family when computing (default harmonic)",
+    )
+    parser.add_argument(
+        "-o", "--output", default=None, metavar="OUT",
+        help="where to write the deformed mesh; its extension picks the format "
+        "(default: MESH's name with _deformed, in MESH's format)",
+    )
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def default_output(mesh_path: str) -> str:
+    stem, ext = os.path.splitext(os.path.basename(mesh_path))
+    return os.path.join(os.path.dirname(mesh_path), f"{stem}_deformed{ext.lower() or '.vtp'}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import CoordinateField, coordinate_field
+    from ..deform import Deformer
+    from ..io import read_cage, read_mesh, read_points, write_mesh
+
+    output = args.output or default_output(args.mesh)
+    check_output(output, _MESH_OUTPUTS, "a mesh")
+    cage = read_cage(args.cage)
+    mesh = read_mesh(args.mesh)
+    moved_points = read_points(args.moved)
+    if cage.dim == 2 and moved_points.shape[1] == 3 and np.all(moved_points[:, 2] == 0):
+        moved_points = moved_points[:, :2]
+    try:
+        moved = cage.moved(moved_points)
+    except CageError as exc:
+        raise CageError(f"{args.moved}: {exc} ({args.cage})") from None
+
+    if args.field is not None:
+        field = CoordinateField.load(args.field)
+        if field.cage != cage:
+            raise HcvisInputError(
+                f"{args.field}: this field was computed for another cage "
+                f"({field.cage.n_vertices} vertices) than {args.cage} "
+                f"({cage.n_vertices} vertices); compute it again with 'hcvis compute'"
+            )
+    else:
+        level = 8 if args.level is None else args.level
+        field = coordinate_field(
+            cage, family=args.family, level=level, progress=progress_printer(args)
+        )
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        deformer = Deformer(field, mesh)
+    for warning in caught:
+        if not getattr(args, "quiet", False):
+            print(f"hcvis deform: warning: {warning.message}", file=sys.stderr)
+
+    write_mesh(deformer.deformed_mesh(moved), output)
+    shift = np.linalg.norm(deformer.deform(moved) - deformer.points, axis=1)
+    say(
+        args,
+        f"{output}: {deformer.n_points} points deformed by {cage.n_vertices} moved cage "
+        f"vertices ({field.family}, level {field.level}); largest displacement "
+        f"{float(shift.max()):.4g}"
+        + (f"; {deformer.outside.size} points outside the cage stayed put"
+           if deformer.outside.size else ""),
+    )
+    return 0

@@ -1,0 +1,127 @@
+"""``hcvis info FILE``: what a file holds (cage, mesh, field or scene), and is it valid."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+import numpy as np
+
+from ..errors import CageError, FileFormatError
+from . import add_common_options
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "info",
+        help="describe a file: kind, vertex count, validity, bounding box, field diagnostics",
+        description=(
+            "Say what FILE holds: a cage (vertex count, whether it is a valid cage and if "
+            "not why), a mesh, a field saved by 'hcvis compute' (level, family, grid, "
+            "partition-of-unity and linear-reproduction errors, coordinate range) or a "
+            "scene file. An unreadable file is an error (exit status 2). "
+            "Example: hcvis info data/figure_cage.csv"
+        ),
+    )
+    parser.add_argument("file", metavar="FILE", help="a cage, mesh, field (.vti) or scene (.json)")
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def _bounds(points: np.ndarray) -> str:
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    fmt = lambda p: "(" + ", ".join(f"{c:.6g}" for c in p) + ")"  # noqa: E731
+    return f"{fmt(lower)} to {fmt(upper)}"
+
+
+def describe(path: str) -> list[tuple[str, str]]:
+    """(key, value) lines describing the file at ``path``.
+
+    Raises
+    ------
+    hcvis.FileFormatError
+        If the file cannot be read as any kind hcvis knows.
+    """
+    from ..field import CoordinateField
+    from ..io import (
+        JSON_EXTENSIONS, TEXT_EXTENSIONS, is_scene_file, read_cage, read_mesh, read_points,
+        read_scene,
+    )
+
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".vti":
+        field = CoordinateField.load(path)
+        diag = field.diagnostics()
+        dims = "x".join(str(d) for d in field.grid.dimensions[: field.dim])
+        return [
+            ("kind", f"field ({field.family} coordinates)"),
+            ("cage", f"{field.dim}D, {field.cage.n_vertices} vertices"),
+            ("level", str(field.level)),
+            ("grid", f"{dims} nodes, spacing {field.spacing:.6g}"),
+            ("bounding box", _bounds(np.asarray(field.cage.vertices))),
+            ("inside nodes checked", str(diag.n_points)),
+            ("partition of unity error", f"{diag.partition_of_unity_error:.3e}"),
+            ("linear reproduction error", f"{diag.linear_reproduction_error:.3e}"),
+            ("coordinate range", f"{diag.min_coordinate:.6g} to {diag.max_coordinate:.6g}"),
+        ]
+    if is_scene_file(path):
+        scene = read_scene(path)
+        lines = [
+            ("kind", "scene"),
+            ("cage", f"{scene.cage.dim}D, {scene.cage.n_vertices} vertices, valid"),
+            ("bounding box", _bounds(np.asarray(scene.cage.vertices))),
+            ("moved cage", "yes" if scene.moved_vertices is not None else "no (at rest)"),
+        ]
+        if scene.mesh is not None:
+            where = scene.mesh_path if scene.mesh_path else "inline"
+            lines.append(("mesh", f"{scene.mesh.n_points} points, {scene.mesh.n_cells} cells ({where})"))
+        else:
+            lines.append(("mesh", "none"))
+        lines += [
+            ("level", str(scene.level)),
+            ("family", scene.family),
+            ("selected vertex", str(scene.selected_vertex)),
+        ]
+        return lines
+
+    if ext in TEXT_EXTENSIONS + JSON_EXTENSIONS:
+        points = read_points(path)
+        lines = [("kind", f"point list ({len(points)} points of dimension {points.shape[1]}): "
+                          "a 2D cage, a moved cage or a mesh polygon")]
+        lines.append(("vertices", str(len(points))))
+    else:
+        mesh = read_mesh(path)
+        points = np.asarray(mesh.points)
+        planar = bool(np.all(points[:, 2] == 0))
+        lines = [
+            ("kind", f"mesh ({type(mesh).__name__}, {'2D, z = 0' if planar else '3D'})"),
+            ("points", str(mesh.n_points)),
+            ("cells", str(mesh.n_cells)),
+        ]
+        if planar:
+            points = points[:, :2]
+    try:
+        cage = read_cage(path)
+    except CageError as exc:
+        reason = str(exc).removeprefix(f"{path}: ")
+        lines.append(("valid cage", f"no: {reason}"))
+    except FileFormatError as exc:
+        reason = str(exc).removeprefix(f"{path}: ")
+        lines.append(("valid cage", f"no: {reason}"))
+    else:
+        extra = f", {len(cage.faces)} triangles" if cage.faces is not None else ""
+        orientation = ""
+        if cage.dim == 2:
+            orientation = ", counter-clockwise" if cage.signed_area > 0 else ", clockwise"
+        lines.append(("valid cage", f"yes ({cage.dim}D, {cage.n_vertices} vertices{extra}{orientation})"))
+    lines.append(("bounding box", _bounds(points)))
+    return lines
+
+
+def run(args: argparse.Namespace) -> int:
+    lines = describe(args.file)
+    width = max(len(key) for key, _ in lines)
+    print(args.file)
+    for key, value in lines:
+        print(f"  {key + ':':<{width + 1}} {value}")
+    return 0
