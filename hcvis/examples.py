@@ -151,8 +151,8 @@ def _horseshoe_outline() -> NDArray[np.float64]:
 
 def _simple_outline() -> NDArray[np.float64]:
     angles = np.linspace(0.0, 2 * np.pi, 120, endpoint=False)
-    radius = 0.62 + 0.12 * np.cos(3 * angles)
-    return np.column_stack([radius * np.cos(angles), 0.1 + radius * np.sin(angles)])
+    radius = 0.55 + 0.1 * np.cos(3 * angles)
+    return np.column_stack([radius * np.cos(angles), 0.05 + radius * np.sin(angles)])
 
 
 def _figure_outline(cage: NDArray[np.float64]) -> NDArray[np.float64]:
