@@ -1,0 +1,882 @@
+"""The scene: what a :class:`hcvis.model.Model` looks like, on any ``pv.BasePlotter``.
+
+:class:`Scene` draws the model on a plotter (the window's ``QtInteractor`` or an
+off-screen ``pv.Plotter`` alike) and follows the model's events. Every dataset and actor
+is made once; an event changes the points or scalars of the existing datasets in place
+(nothing is rebuilt per mouse move).
+
+What a 2D scene shows (bottom to top)
+-------------------------------------
+* ``"field"``: the selected vertex's coordinate as a colour map (range [0, 1], colour
+  map by name, scalar bar), clipped exactly to the rest cage. It is drawn as the
+  triangulated cage polygon with the field as a texture (one RGBA texel per grid node,
+  interpolated on the GPU): much cheaper to redraw than a surface of grid cells. Nodes
+  outside the cage are NaN in the field; the rings of outside nodes next to the cage
+  get linearly extrapolated values so the texture and the isolines reach the cage.
+  Other modes: ``"dominant"`` (which vertex has the largest coordinate) and
+  ``"pou-error"`` (log10 |sum_i h_i - 1|).
+* ``"mesh"``: the mesh, deformed when the cage has moved (edges toggleable).
+* ``"isolines"``: contour lines of the selected coordinate (pyvista's contour filter on
+  the ImageData), clipped to the cage.
+* ``"labels"``: grid nodes coloured by label (outside / next to the cage / inside).
+* ``"rest_cage"`` (when the cage has moved), ``"cage"``, ``"handles"`` and
+  ``"selected"``: the cage's edges, its vertices, and the selected vertex, highlighted.
+
+The coordinate field is a function on the *rest* cage, so it is drawn there, with the
+rest cage's outline; the moved cage and the deformed mesh are drawn on top.
+
+3D cages are drawn by ``hcvis.scene3d.Scene3D(plotter, model)``; :class:`Scene` picks
+the painter from the cage's dimension and swaps it when that changes.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import HcvisInputError
+from .field import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
+from .model import Model, ModelEvent
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pyvista as pv
+
+__all__ = ["Scene", "render_png", "COLORS", "LABEL_COLORS"]
+
+#: Colours of the scene's parts (any pyvista colour).
+COLORS = {
+    "background": "white",
+    "cage": "#1a1a1a",
+    "rest_cage": "#9a9a9a",
+    "handles": "#1a1a1a",
+    "selected": "#ff2a00",
+    "isolines": "#ffffff",
+    "mesh": "#f4f4f4",
+    "mesh_edges": "#2b2b2b",
+    "mesh_lines": "#c2185b",
+    "text": "#1a1a1a",
+}
+#: Colours of grid node labels, by label value.
+LABEL_COLORS = {
+    LABEL_OUTSIDE: "#b0b0b0",
+    LABEL_BOUNDARY: "#ff8c00",
+    LABEL_INSIDE: "#1f77b4",
+}
+#: Smallest log10 partition-of-unity error shown (the colour range's lower end).
+POU_ERROR_FLOOR = -16.0
+
+# Layers are stacked along z (the camera looks down -z), in units of the cage's size.
+_LAYER_Z = {
+    "field": 0.0,
+    "mesh": 1.0,
+    "isolines": 2.0,
+    "labels": 3.0,
+    "rest_cage": 4.0,
+    "cage": 5.0,
+    "handles": 6.0,
+    "selected": 7.0,
+}
+_LAYER_STEP = 1e-3
+
+
+class Scene:
+    """Draw ``model`` on ``plotter`` and keep the picture in step with it.
+
+    Parameters
+    ----------
+    plotter : pyvista.BasePlotter
+        An off-screen ``pv.Plotter`` or the window's ``QtInteractor``.
+    model : hcvis.model.Model
+
+    Attributes
+    ----------
+    plotter, model
+    multi_samples : int or None, keyword-only
+        Multisample anti-aliasing of the plotter's window (0: off, measured cheapest;
+        ``None`` leaves the plotter's setting alone).
+    painter : object or None
+        What draws the current cage: the 2D painter, ``hcvis.scene3d.Scene3D`` for a
+        3D cage, or ``None`` while the model has no cage.
+
+    Examples
+    --------
+    >>> import pyvista as pv, hcvis
+    >>> from hcvis.model import Model
+    >>> from hcvis.scene import Scene
+    >>> model = Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=5)
+    >>> _ = model.compute()
+    >>> pl = pv.Plotter(off_screen=True)
+    >>> scene = Scene(pl, model)
+    >>> model.select_vertex(1)   # the picture follows
+    >>> scene.render()
+    """
+
+    def __init__(
+        self, plotter: "pv.BasePlotter", model: Model, *, multi_samples: int | None = 0
+    ) -> None:
+        self.plotter = plotter
+        self.model = model
+        self.painter: Any = None
+        plotter.set_background(COLORS["background"])
+        if multi_samples is not None and plotter.render_window is not None:
+            # 4x MSAA costs about 25 ms a frame on a software renderer (llvmpipe) and
+            # changes little in this flat picture: off unless asked for.
+            plotter.render_window.SetMultiSamples(int(multi_samples))
+        # Registered before any painter's callbacks, so a painter is swapped before
+        # the old one would see the new cage.
+        model.on("cage", self._on_cage)
+        self._make_painter()
+
+    def _make_painter(self) -> None:
+        dim = self.model.dim
+        if dim is None:
+            self.painter = None
+        elif dim == 2:
+            self.painter = Painter2D(self.plotter, self.model)
+        else:
+            self.painter = _scene3d_class()(self.plotter, self.model)
+        self._painter_dim = dim
+
+    def _on_cage(self, event: ModelEvent) -> None:
+        if self.model.dim != self._painter_dim:
+            self._drop_painter()
+            self._make_painter()
+
+    def _drop_painter(self) -> None:
+        painter = self.painter
+        self.painter = None
+        if painter is not None:
+            detach = getattr(painter, "detach", None)
+            if detach is not None:
+                detach()
+
+    @property
+    def actors(self) -> dict[str, Any]:
+        """The current painter's actors by name (empty without a cage)."""
+        return dict(getattr(self.painter, "actors", {}) or {})
+
+    def reset_camera(self) -> None:
+        """Fit the view to the cage (rest and moved) and the mesh."""
+        if self.painter is not None and hasattr(self.painter, "reset_camera"):
+            self.painter.reset_camera()
+
+    def render(self) -> None:
+        """Redraw the plotter now."""
+        self.plotter.render()
+
+    def screenshot(self, path: str | os.PathLike[str]) -> None:
+        """Render and save a PNG picture of the plotter at ``path`` (atomically)."""
+        from ._atomic import atomic_path
+
+        path = os.fspath(path)
+        if not path.lower().endswith(".png"):
+            raise HcvisInputError(f"{path}: pictures are saved as .png")
+        self.render()
+        with atomic_path(path) as tmp:
+            self.plotter.screenshot(tmp)
+
+    def detach(self) -> None:
+        """Stop following the model and remove this scene's actors."""
+        self.model.off("cage", self._on_cage)
+        self._drop_painter()
+
+
+def render_png(
+    model: Model,
+    path: str | os.PathLike[str],
+    *,
+    size: tuple[int, int] = (1024, 768),
+) -> None:
+    """Render ``model`` off-screen to a PNG file at ``path``.
+
+    Parameters
+    ----------
+    model : hcvis.model.Model
+        Computed or not (without a current field only the cage and mesh are drawn).
+    path : str or path-like
+        Where to write the ``.png`` (atomically).
+    size : (width, height) int, keyword-only
+        Picture size in pixels.
+    """
+    import pyvista as pv
+
+    width, height = (int(s) for s in size)
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise HcvisInputError(f"picture size must be 16 to 8192 pixels a side, got {width}x{height}")
+    pl = pv.Plotter(off_screen=True, window_size=(width, height))
+    try:
+        scene = Scene(pl, model)
+        scene.screenshot(path)
+        scene.detach()
+    finally:
+        pl.close()
+
+
+def _scene3d_class() -> Any:
+    try:
+        module = importlib.import_module("hcvis.scene3d")
+    except ModuleNotFoundError as exc:
+        if exc.name == "hcvis.scene3d":
+            raise HcvisInputError(
+                "drawing a 3D cage needs hcvis.scene3d, which this installation lacks"
+            ) from None
+        raise
+    return module.Scene3D
+
+
+# -- the 2D painter ----------------------------------------------------------------------
+class Painter2D:
+    """Draws a 2D model: datasets and actors made once, updated in place on events.
+
+    Use it through :class:`Scene`. ``actors`` maps the layer names of the module
+    docstring (and ``"scalar_bar"``) to the VTK actors; ``datasets`` maps them to the
+    pyvista datasets those actors draw.
+    """
+
+    dim = 2
+
+    def __init__(self, plotter: "pv.BasePlotter", model: Model) -> None:
+        import pyvista as pv
+
+        self.plotter = plotter
+        self.model = model
+        self.actors: dict[str, Any] = {}
+        self.datasets: dict[str, Any] = {}
+        self._attached = True
+        self._field_cache: _FieldCache | None = None
+        self._labels_built_for: Any = None
+        self._mode_lut: Any = None
+        self._mesh_has_polys = False
+        self._size = 1.0
+
+        # the field: a textured polygon; the texture is the RGBA image of the grid
+        self._texture_image = pv.ImageData(dimensions=(2, 2, 1))
+        self._texture_image.point_data["rgba"] = np.zeros((4, 4), dtype=np.uint8)
+        self._texture = pv.Texture(self._texture_image)
+        self._texture.SetColorModeToDirectScalars()
+        self._texture.interpolate = True
+        field_actor = self._add("field", pv.PolyData())
+        field_actor.texture = self._texture
+        field_actor.prop.color = "white"  # the texture is modulated by this colour
+        field_actor.prop.lighting = False
+
+        mesh_actor = self._add("mesh", pv.PolyData())
+        mesh_actor.prop.lighting = False
+
+        iso = self._add("isolines", pv.PolyData())
+        iso.prop.color = COLORS["isolines"]
+        iso.prop.line_width = 1.6
+        iso.prop.lighting = False
+
+        labels = self._add("labels", pv.PolyData(), scalars=True)
+        labels.prop.point_size = 4.0
+        labels.prop.lighting = False
+        labels.mapper.lookup_table = _categorical_lut(
+            [LABEL_COLORS[k] for k in (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE)]
+        )
+        labels.mapper.scalar_range = (-0.5, 2.5)
+
+        for name, width in (("rest_cage", 1.5), ("cage", 2.5)):
+            actor = self._add(name, pv.PolyData())
+            actor.prop.color = COLORS[name]
+            actor.prop.line_width = width
+            actor.prop.lighting = False
+        for name, size in (("handles", 11.0), ("selected", 19.0)):
+            actor = self._add(name, pv.PolyData())
+            actor.prop.color = COLORS[name]
+            actor.prop.point_size = size
+            actor.prop.render_points_as_spheres = True
+            actor.prop.lighting = False
+
+        self._scalar_bar = _make_scalar_bar()
+        self.actors["scalar_bar"] = self._scalar_bar
+        plotter.add_actor(self._scalar_bar, name="hcvis-scalar_bar", reset_camera=False)
+
+        for event, handler in self._handlers().items():
+            model.on(event, handler)
+        self._on_cage(None)
+        self._on_mesh(None)
+        self.reset_camera()
+
+    # -- set-up helpers ---------------------------------------------------------------
+    def _add(self, name: str, dataset: Any, *, scalars: bool = False) -> Any:
+        import pyvista as pv
+
+        from pyvista.plotting.mapper import DataSetMapper
+
+        mapper = DataSetMapper(dataset)  # passes PolyData straight to the polydata mapper
+        mapper.scalar_visibility = scalars
+        actor = pv.Actor(mapper=mapper)
+        actor.pickable = False
+        self.plotter.add_actor(actor, name=f"hcvis-{name}", reset_camera=False)
+        self.actors[name] = actor
+        self.datasets[name] = dataset
+        return actor
+
+    def _handlers(self) -> dict[str, Any]:
+        return {
+            "cage": self._on_cage,
+            "mesh": self._on_mesh,
+            "field": self._on_field,
+            "moved": self._on_moved,
+            "view": self._on_view,
+        }
+
+    def detach(self) -> None:
+        """Stop following the model and remove every actor from the plotter."""
+        if not self._attached:
+            return
+        self._attached = False
+        for event, handler in self._handlers().items():
+            self.model.off(event, handler)
+        for name in list(self.actors):
+            self.plotter.remove_actor(f"hcvis-{name}", reset_camera=False, render=False)
+        self.actors.clear()
+
+    def _z(self, layer: str) -> float:
+        return _LAYER_Z[layer] * _LAYER_STEP * self._size
+
+    # -- events -----------------------------------------------------------------------
+    def _on_cage(self, event: ModelEvent | None) -> None:
+        import pyvista as pv
+
+        cage = self.model.cage
+        assert cage is not None and cage.dim == 2
+        lower, upper = cage.bounds
+        self._size = float((upper - lower).max())
+        self._update_cage_actors()
+        self._on_field(None)
+        self.reset_camera()
+        del pv
+
+    def reset_camera(self) -> None:
+        """Look straight down (parallel projection) at the cage, moved cage and mesh."""
+        model = self.model
+        boxes = [model.cage.vertices, model.current_vertices]
+        mesh_points = model.deformed_points()
+        if mesh_points is not None and len(mesh_points):
+            boxes.append(mesh_points[:, :2])
+        stacked = np.vstack([np.asarray(b)[:, :2] for b in boxes])
+        lower, upper = stacked.min(axis=0), stacked.max(axis=0)
+        margin = 0.08 * float((upper - lower).max())
+        pl = self.plotter
+        pl.camera_position = "xy"
+        pl.enable_parallel_projection()
+        bounds = (lower[0] - margin, upper[0] + margin, lower[1] - margin,
+                  upper[1] + margin, 0.0, 0.0)
+        pl.reset_camera(bounds=bounds)
+        # fit the box into the part of the window left of the scalar bar
+        centre = np.array([(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2])
+        width, height = pl.window_size
+        left_part = 0.86
+        scale = 0.5 * max(bounds[3] - bounds[2],
+                          (bounds[1] - bounds[0]) * height / max(left_part * width, 1))
+        # shift the view so the box's centre sits in the middle of the left part
+        shift = (0.5 - left_part / 2) * width * (2 * scale / max(height, 1))
+        camera = pl.camera
+        camera.focal_point = (centre[0] + shift, centre[1], 0.0)
+        camera.position = (centre[0] + shift, centre[1], 10.0 * self._size + 1.0)
+        camera.up = (0.0, 1.0, 0.0)
+        camera.parallel_scale = scale
+        pl.renderer.ResetCameraClippingRange()
+
+    def _on_mesh(self, event: ModelEvent | None) -> None:
+        import pyvista as pv
+
+        mesh = self.model.mesh
+        actor = self.actors["mesh"]
+        target = self.datasets["mesh"]
+        if mesh is None:
+            self._replace(target, pv.PolyData())
+        else:
+            copy = pv.wrap(mesh).copy(deep=True)
+            if not isinstance(copy, pv.PolyData):
+                copy = copy.extract_surface(pass_pointid=False, pass_cellid=False)
+            copy.clear_data()
+            self._replace(target, copy)
+        has_polys = target.GetNumberOfPolys() + target.GetNumberOfStrips() > 0
+        # a filled mesh: a light veil with thin dark edges, so the field stays readable
+        actor.prop.color = COLORS["mesh"] if has_polys else COLORS["mesh_lines"]
+        actor.prop.opacity = 0.25 if has_polys else 1.0
+        actor.prop.line_width = 1.0 if has_polys else 2.0
+        actor.prop.edge_color = COLORS["mesh_edges"]
+        actor.prop.edge_opacity = 0.6
+        self._mesh_has_polys = has_polys
+        self._on_moved(None)
+        self._apply_visibility()
+
+    def _on_field(self, event: ModelEvent | None) -> None:
+        model = self.model
+        if model.field is not None and not model.field_stale:
+            if self._field_cache is None or self._field_cache.field is not model.field:
+                self._field_cache = _FieldCache(model.field)
+                self._replace(self.datasets["field"],
+                              self._field_cache.textured_polygon(self._z("field")))
+                self._texture_image.copy_from(self._field_cache.empty_texture())
+                self._labels_built_for = None
+            self._update_colours()
+            self._update_isolines()
+        else:
+            self._field_cache = None
+        self._update_labels()
+        self._apply_visibility()
+
+    def _on_moved(self, event: ModelEvent | None) -> None:
+        self._update_cage_actors(index=None if event is None else event.index)
+        target = self.datasets["mesh"]
+        if target.n_points:
+            points = self.model.deformed_points()
+            if points is not None and len(points) == target.n_points:
+                view = target.points
+                view[:, :2] = points[:, :2]
+                view[:, 2] = self._z("mesh")
+                target.GetPoints().Modified()
+        self._apply_visibility()
+
+    def _on_view(self, event: ModelEvent) -> None:
+        changed = event.changed
+        if {"selected_vertex", "cmap", "mode"} & changed and self._field_cache is not None:
+            self._update_colours()
+        if {"selected_vertex", "isolines", "mode"} & changed and self._field_cache is not None:
+            self._update_isolines()
+        if "selected_vertex" in changed:
+            self._update_selected()
+        if "show_labels" in changed:
+            self._update_labels()
+        self._apply_visibility()
+
+    # -- updates ----------------------------------------------------------------------
+    def _update_cage_actors(self, *, index: int | None = None) -> None:
+        import pyvista as pv
+
+        model = self.model
+        cage = model.cage
+        current = model.current_vertices
+        n = cage.n_vertices
+        cage_data = self.datasets["cage"]
+        handles = self.datasets["handles"]
+        if cage_data.n_points != n:
+            ring = np.r_[n, np.arange(n), 0]
+            self._replace(cage_data, pv.PolyData(_xyz(current, self._z("cage")), lines=ring))
+            self._replace(self.datasets["rest_cage"],
+                          pv.PolyData(_xyz(cage.vertices, self._z("rest_cage")), lines=ring))
+            self._replace(handles, pv.PolyData(_xyz(current, self._z("handles"))))
+        else:
+            if index is None:
+                cage_data.points = _xyz(current, self._z("cage"))
+                handles.points = _xyz(current, self._z("handles"))
+                self.datasets["rest_cage"].points = _xyz(cage.vertices, self._z("rest_cage"))
+            else:  # one vertex moved: write just that point
+                for data, layer in ((cage_data, "cage"), (handles, "handles")):
+                    data.points[index, :2] = current[index]
+                    data.GetPoints().Modified()
+        self._update_selected()
+
+    def _update_selected(self) -> None:
+        import pyvista as pv
+
+        current = self.model.current_vertices
+        k = self.model.view.selected_vertex
+        point = _xyz(current[k : k + 1], self._z("selected"))
+        target = self.datasets["selected"]
+        if target.n_points != 1:
+            self._replace(target, pv.PolyData(point))
+        else:
+            target.points[0] = point[0]
+            target.GetPoints().Modified()
+
+    def _update_colours(self) -> None:
+        cache = self._field_cache
+        view = self.model.view
+        if view.mode == "coordinate":
+            lut = _lut(view.cmap, (0.0, 1.0))
+            values = cache.filled(view.selected_vertex)
+            title = f"vertex {view.selected_vertex}"
+        elif view.mode == "dominant":
+            n = cache.field.n_vertices
+            lut = _categorical_lut(_vertex_colours(n))
+            lut.scalar_range = (-0.5, n - 0.5)
+            values = cache.dominant()
+            title = "largest h"
+        else:  # "pou-error"
+            lut = _lut("magma", (POU_ERROR_FLOOR, 0.0))
+            values = cache.pou_error_log10()
+            title = "log10 error\nof sum h = 1"
+        rgba = _map_colours(lut, values)
+        bar_lut = lut
+        if view.mode == "dominant":
+            bar_lut = _annotated_lut(lut, [str(k) for k in range(cache.field.n_vertices)])
+        self._texture_image.point_data["rgba"][:] = rgba
+        self._texture_image.point_data["rgba"].VTKObject.Modified()
+        self._texture_image.Modified()
+        self._texture.interpolate = view.mode != "dominant"
+        self._scalar_bar.SetLookupTable(bar_lut)
+        self._scalar_bar.SetTitle(title)
+        self._scalar_bar.SetNumberOfLabels(5 if view.mode == "pou-error" else 6)
+        self._mode_lut = lut
+
+    def _update_isolines(self) -> None:
+        import pyvista as pv
+
+        cache = self._field_cache
+        view = self.model.view
+        values = view.isoline_values() if view.mode == "coordinate" else np.empty(0)
+        if values.size == 0:
+            self._replace(self.datasets["isolines"], pv.PolyData())
+            return
+        lines = cache.isolines(view.selected_vertex, values, z=self._z("isolines"))
+        self._replace(self.datasets["isolines"], lines)
+
+    def _update_labels(self) -> None:
+        import pyvista as pv
+
+        cache = self._field_cache
+        if not self.model.view.show_labels or cache is None:
+            return
+        if self._labels_built_for is cache.field:
+            return
+        grid = cache.field.grid
+        points = np.array(grid.points)
+        points[:, 2] = self._z("labels")
+        cloud = pv.PolyData(points)
+        cloud.point_data["label"] = np.asarray(grid.point_data["label"]).astype(np.float32)
+        self._replace(self.datasets["labels"], cloud)
+        camera_scale = max(self.plotter.camera.parallel_scale, 1e-12)
+        pixels_per_cell = cache.spacing * self.plotter.window_size[1] / (2 * camera_scale)
+        self.actors["labels"].prop.point_size = float(np.clip(0.5 * pixels_per_cell, 1.5, 8.0))
+        self.actors["labels"].mapper.SetScalarModeToUsePointFieldData()
+        self.actors["labels"].mapper.SelectColorArray("label")
+        self._labels_built_for = cache.field
+
+    def _apply_visibility(self) -> None:
+        model = self.model
+        view = model.view
+        has_field = self._field_cache is not None
+        moved = model.moved_vertices is not None and model.is_moved
+        self.actors["field"].visibility = has_field and view.show_field
+        self.actors["isolines"].visibility = (
+            has_field and view.show_field and view.mode == "coordinate"
+        )
+        self.actors["scalar_bar"].SetVisibility(has_field and view.show_field)
+        self.actors["labels"].visibility = has_field and view.show_labels
+        self.actors["mesh"].visibility = view.show_mesh and model.mesh is not None
+        self.actors["mesh"].prop.show_edges = bool(view.show_edges and self._mesh_has_polys)
+        for name in ("cage", "handles", "selected"):
+            self.actors[name].visibility = view.show_cage
+        self.actors["rest_cage"].visibility = view.show_cage and moved
+
+    @staticmethod
+    def _replace(target: Any, source: Any) -> None:
+        """Make ``target`` hold ``source``'s geometry and arrays (the actor stays)."""
+        target.copy_from(source, deep=False)
+
+
+# -- field helpers -----------------------------------------------------------------------
+class _FieldCache:
+    """What the painter derives from one field, computed once.
+
+    The outside nodes next to the cage get values extrapolated from the inside (a
+    sparse linear operator ``fill`` applied to a coordinate column), so that the
+    texture's bilinear interpolation and the contour filter see the field continue
+    smoothly up to (and a little past) the cage; the polygon clip and the isolines'
+    clip then cut exactly at the cage.
+    """
+
+    def __init__(self, field: Any) -> None:
+        self.field = field
+        grid = field.grid
+        self.dims = tuple(int(d) for d in grid.dimensions)
+        self.origin = np.asarray(grid.origin, dtype=np.float64)
+        self.spacing = float(grid.spacing[0])
+        self.coordinates = np.asarray(grid.point_data["coordinates"])
+        self.inside = ~np.isnan(self.coordinates[:, 0])
+        self.fill, self.filled_mask = _extrapolation_operator(self.inside, self.dims[:2])
+        self._contour_grid = None
+
+    def filled(self, index: int) -> NDArray[np.float64]:
+        """(n_points,) float: coordinate ``index``, extrapolated a little outside.
+
+        Nodes that stay outside are set to -1 (below any colour or isoline in [0, 1]).
+        """
+        column = np.nan_to_num(self.coordinates[:, index], nan=0.0)
+        values = self.fill @ column
+        values[~self.filled_mask] = -1.0
+        return values
+
+    def dominant(self) -> NDArray[np.float64]:
+        """(n_points,) float: index of the largest coordinate (nearest inside outside)."""
+        if not hasattr(self, "_dominant"):
+            values = np.nan_to_num(self.coordinates, nan=-1.0)
+            best = values.argmax(axis=1).astype(np.float64)
+            # spread to the filled ring: the extrapolated coordinates' argmax
+            ring = self.filled_mask & ~self.inside
+            if ring.any():
+                extrapolated = self.fill[ring] @ np.nan_to_num(self.coordinates, nan=0.0)
+                best[ring] = np.asarray(extrapolated).argmax(axis=1)
+            self._dominant = best
+        return self._dominant
+
+    def pou_error_log10(self) -> NDArray[np.float64]:
+        """(n_points,) float: log10 |sum_i h_i - 1| (floored), outside extended."""
+        if not hasattr(self, "_pou"):
+            error = np.abs(np.nansum(self.coordinates, axis=1) - 1.0)
+            logged = np.log10(np.maximum(error, 10.0**POU_ERROR_FLOOR))
+            logged[~self.inside] = POU_ERROR_FLOOR
+            out = self.fill @ logged
+            out[~self.filled_mask] = POU_ERROR_FLOOR
+            self._pou = out
+        return self._pou
+
+    def isolines(self, index: int, values: NDArray[np.float64], *, z: float) -> "pv.PolyData":
+        """Isolines of coordinate ``index`` at ``values``, clipped to the cage, at height z."""
+        import pyvista as pv
+
+        from vtkmodules.vtkFiltersCore import vtkFlyingEdges2D
+
+        if self._contour_grid is None:
+            grid = pv.ImageData(
+                dimensions=self.dims, origin=tuple(self.origin), spacing=(self.spacing,) * 3
+            )
+            grid.point_data["value"] = np.zeros(grid.n_points)
+            grid.point_data.active_scalars_name = "value"
+            contour = vtkFlyingEdges2D()  # pyvista's contour filter for 2D images
+            contour.SetInputData(grid)
+            contour.ComputeScalarsOff()
+            self._contour_grid, self._contour = grid, contour
+        grid, contour = self._contour_grid, self._contour
+        grid.point_data["value"][:] = self.filled(index)
+        grid.GetPointData().GetArray("value").Modified()
+        contour.SetNumberOfContours(len(values))
+        for k, value in enumerate(values):
+            contour.SetValue(k, float(value))
+        contour.Update()
+        lines = pv.wrap(contour.GetOutput()).copy(deep=False)
+        if lines.n_points == 0:
+            return pv.PolyData()
+        depth = _signed_depth(np.asarray(lines.points)[:, :2], self.field.cage.vertices)
+        lines.point_data["cage_depth"] = depth
+        clipped = lines.clip_scalar(scalars="cage_depth", value=0.0, invert=False)
+        clipped = pv.PolyData(clipped) if not isinstance(clipped, pv.PolyData) else clipped
+        if clipped.n_points:
+            clipped.points[:, 2] = z
+        clipped.clear_data()
+        return clipped
+
+    def empty_texture(self) -> "pv.ImageData":
+        """An RGBA image (uint8, all zero) of the grid's nodes, for the texture."""
+        import pyvista as pv
+
+        image = pv.ImageData(dimensions=self.dims)
+        image.point_data["rgba"] = np.zeros((image.n_points, 4), dtype=np.uint8)
+        image.point_data.active_scalars_name = "rgba"
+        return image
+
+    def textured_polygon(self, z: float) -> "pv.PolyData":
+        """The rest cage triangulated, with texture coordinates onto the grid image."""
+        import pyvista as pv
+        from vtkmodules.vtkFiltersGeneral import vtkContourTriangulator
+
+        vertices = self.field.cage.vertices
+        n = len(vertices)
+        outline = pv.PolyData(_xyz(vertices, z), lines=np.r_[n + 1, np.arange(n), 0])
+        triangulator = vtkContourTriangulator()
+        triangulator.SetInputData(outline)
+        triangulator.Update()
+        surface = pv.wrap(triangulator.GetOutput())
+        xy = np.asarray(surface.points)[:, :2]
+        nx, ny = self.dims[:2]
+        # texel k's centre is at texture coordinate (k + 0.5) / n; grid node k is texel k
+        s = ((xy[:, 0] - self.origin[0]) / self.spacing + 0.5) / nx
+        t = ((xy[:, 1] - self.origin[1]) / self.spacing + 0.5) / ny
+        surface.active_texture_coordinates = np.c_[s, t]
+        return surface
+
+
+def _extrapolation_operator(
+    inside: NDArray[np.bool_], dims: tuple[int, int]
+) -> tuple[Any, NDArray[np.bool_]]:
+    """Sparse (n, n) operator giving inside values, extrapolated values on two outside rings.
+
+    Ring 1 (outside nodes with an inside neighbour along a grid line): the average over
+    such neighbours a (with the next node b along the same line) of ``2 v_a - v_b``
+    when b is inside, else ``v_a``: linear extrapolation, exact for linear fields.
+    Ring 2 (outside nodes with a ring-1 or inside node among their 8 neighbours): the
+    average of those neighbours' values. Returns the operator and the mask of nodes it
+    gives a value.
+    """
+    import scipy.sparse as sp
+
+    nx, ny = dims
+    n = nx * ny
+    idx = np.arange(n).reshape((nx, ny), order="F")
+    inside2 = inside.reshape((nx, ny), order="F")
+
+    def shifted(array: NDArray[Any], di: int, dj: int, fill: Any) -> NDArray[Any]:
+        """array[i + di, j + dj] with ``fill`` off the grid."""
+        out = np.full_like(array, fill)
+        src_i = slice(max(di, 0), nx + min(di, 0))
+        dst_i = slice(max(-di, 0), nx + min(-di, 0))
+        src_j = slice(max(dj, 0), ny + min(dj, 0))
+        dst_j = slice(max(-dj, 0), ny + min(-dj, 0))
+        out[dst_i, dst_j] = array[src_i, src_j]
+        return out
+
+    rows, cols, vals = [idx[inside2]], [idx[inside2]], [np.ones(int(inside.sum()))]
+    # ring 1
+    count = np.zeros((nx, ny))
+    terms: list[tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]] = []
+    for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        a_in = shifted(inside2, di, dj, False) & ~inside2
+        b_in = shifted(inside2, 2 * di, 2 * dj, False) & a_in
+        a_idx = shifted(idx, di, dj, -1)
+        b_idx = shifted(idx, 2 * di, 2 * dj, -1)
+        count += a_in
+        terms.append((a_in, a_idx, b_idx, b_in))
+    ring1 = count > 0
+    r1_rows, r1_cols, r1_vals = [], [], []
+    for a_in, a_idx, b_idx, b_in in terms:
+        w = np.where(ring1, 1.0 / np.maximum(count, 1), 0.0)
+        sel = a_in
+        r1_rows.append(idx[sel])
+        r1_cols.append(a_idx[sel])
+        r1_vals.append(np.where(b_in[sel], 2.0, 1.0) * w[sel])
+        sel_b = b_in
+        r1_rows.append(idx[sel_b])
+        r1_cols.append(b_idx[sel_b])
+        r1_vals.append(-w[sel_b])
+    base = sp.csr_matrix(
+        (np.concatenate(vals + r1_vals), (np.concatenate(rows + r1_rows),
+                                          np.concatenate(cols + r1_cols))),
+        shape=(n, n),
+    )
+    # ring 2: average of known 8-neighbours
+    known = inside2 | ring1
+    count2 = np.zeros((nx, ny))
+    r2_rows, r2_cols = [], []
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if di == 0 and dj == 0:
+                continue
+            k = shifted(known, di, dj, False) & ~known
+            count2 += k
+            r2_rows.append(idx[k])
+            r2_cols.append(shifted(idx, di, dj, -1)[k])
+    ring2 = count2 > 0
+    r2_rows_a = np.concatenate(r2_rows)
+    r2_cols_a = np.concatenate(r2_cols)
+    weights = 1.0 / count2.ravel(order="F")[r2_rows_a] if r2_rows_a.size else np.empty(0)
+    average = sp.csr_matrix((weights, (r2_rows_a, r2_cols_a)), shape=(n, n))
+    fill = (base + average @ base).tocsr()
+    mask = (known | ring2).ravel(order="F")
+    return fill, mask
+
+
+def _signed_depth(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(P,) float: distance of each point to the polygon, positive inside, negative outside."""
+    p = np.asarray(points, dtype=np.float64)
+    a = np.asarray(polygon, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
+    out = np.empty(len(p))
+    chunk = max(1, 2_000_000 // max(len(a), 1))
+    for start in range(0, len(p), chunk):
+        q = p[start : start + chunk, None, :]
+        ab = (b - a)[None]
+        aq = q - a[None]
+        t = np.clip((aq * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
+        d = np.sqrt(((aq - t[..., None] * ab) ** 2).sum(-1)).min(axis=1)
+        # even-odd rule: count edges crossed by a ray towards +x
+        ya, yb = a[None, :, 1], b[None, :, 1]
+        y = q[..., 1]
+        straddle = (ya > y) != (yb > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_cross = a[None, :, 0] + (y - ya) * (b[None, :, 0] - a[None, :, 0]) / (yb - ya)
+        inside = (straddle & (q[..., 0] < x_cross)).sum(axis=1) % 2 == 1
+        out[start : start + chunk] = np.where(inside, d, -d)
+    return out
+
+
+# -- colour helpers ----------------------------------------------------------------------
+def _lut(cmap: str, scalar_range: tuple[float, float]) -> Any:
+    import pyvista as pv
+
+    from .model import check_cmap
+
+    lut = pv.LookupTable(cmap=check_cmap(cmap), n_values=256)
+    lut.scalar_range = scalar_range
+    return lut
+
+
+def _categorical_lut(colours: list[Any]) -> Any:
+    import pyvista as pv
+
+    lut = pv.LookupTable()
+    lut.values = np.array(
+        [np.r_[np.asarray(pv.Color(c).int_rgb), 255] for c in colours], dtype=np.uint8
+    )
+    lut.scalar_range = (-0.5, len(colours) - 0.5)
+    return lut
+
+
+def _annotated_lut(lut: Any, names: list[str]) -> Any:
+    """An indexed copy of a categorical ``lut``: the scalar bar shows one swatch a name."""
+    from vtkmodules.vtkCommonCore import vtkLookupTable
+
+    indexed = vtkLookupTable()
+    indexed.DeepCopy(lut)
+    indexed.IndexedLookupOn()
+    for k, name in enumerate(names):
+        indexed.SetAnnotation(k, name)
+    return indexed
+
+
+def _vertex_colours(n: int) -> list[Any]:
+    import matplotlib
+
+    base = matplotlib.colormaps["tab20"].colors if n > 10 else matplotlib.colormaps["tab10"].colors
+    return [base[i % len(base)] for i in range(n)]
+
+
+def _map_colours(lut: Any, values: NDArray[np.float64]) -> NDArray[np.uint8]:
+    """(n, 4) uint8: ``values`` through ``lut`` (clamped to its range), like VTK does."""
+    table = np.asarray(lut.values, dtype=np.uint8)
+    lo, hi = lut.scalar_range
+    count = len(table)
+    index = np.floor((values - lo) / (hi - lo) * count)
+    index = np.clip(np.nan_to_num(index, nan=0.0), 0, count - 1).astype(np.intp)
+    rgba = table[index]
+    rgba[:, 3] = 255
+    return rgba
+
+
+def _make_scalar_bar() -> Any:
+    import pyvista as pv
+    from vtkmodules.vtkRenderingAnnotation import vtkScalarBarActor
+
+    bar = vtkScalarBarActor()
+    bar.SetOrientationToVertical()
+    bar.SetPosition(0.88, 0.1)
+    bar.SetWidth(0.09)
+    bar.SetHeight(0.8)
+    bar.SetBarRatio(0.35)
+    bar.SetLabelFormat("%.2g")
+    bar.UnconstrainedFontSizeOn()
+    colour = pv.Color(COLORS["text"]).float_rgb
+    for text in (bar.GetLabelTextProperty(), bar.GetTitleTextProperty(),
+                 bar.GetAnnotationTextProperty()):
+        text.SetColor(*colour)
+        text.SetShadow(False)
+        text.SetBold(False)
+        text.SetItalic(False)
+        text.SetFontSize(14)
+    bar.GetTitleTextProperty().SetFontSize(16)
+    bar.SetPickable(False)
+    return bar
+
+
+def _xyz(xy: NDArray[np.float64], z: float) -> NDArray[np.float64]:
+    xy = np.asarray(xy, dtype=np.float64)
+    return np.c_[xy[:, :2], np.full(len(xy), z)]
