@@ -243,6 +243,9 @@ class Painter2D:
         import pyvista as pv
 
         self.plotter = plotter
+        # the renderer active now (a subplot of a multi-view plotter): every actor and
+        # the camera belong to it, whichever subplot is active later
+        self.renderer = plotter.renderer
         self.model = model
         self.actors: dict[str, Any] = {}
         self.datasets: dict[str, Any] = {}
@@ -294,7 +297,8 @@ class Painter2D:
 
         self._scalar_bar = _make_scalar_bar()
         self.actors["scalar_bar"] = self._scalar_bar
-        plotter.add_actor(self._scalar_bar, name="hcvis-scalar_bar", reset_camera=False)
+        self.renderer.add_actor(self._scalar_bar, name=f"hcvis-scalar_bar-{id(self)}",
+                                reset_camera=False, render=False)
 
         for event, handler in self._handlers().items():
             model.on(event, handler)
@@ -312,7 +316,8 @@ class Painter2D:
         mapper.scalar_visibility = scalars
         actor = pv.Actor(mapper=mapper)
         actor.pickable = False
-        self.plotter.add_actor(actor, name=f"hcvis-{name}", reset_camera=False)
+        self.renderer.add_actor(actor, name=f"hcvis-{name}-{id(self)}", reset_camera=False,
+                                render=False)
         self.actors[name] = actor
         self.datasets[name] = dataset
         return actor
@@ -334,7 +339,8 @@ class Painter2D:
         for event, handler in self._handlers().items():
             self.model.off(event, handler)
         for name in list(self.actors):
-            self.plotter.remove_actor(f"hcvis-{name}", reset_camera=False, render=False)
+            self.renderer.remove_actor(f"hcvis-{name}-{id(self)}", reset_camera=False,
+                                       render=False)
         self.actors.clear()
 
     def _z(self, layer: str) -> float:
@@ -363,15 +369,15 @@ class Painter2D:
         stacked = np.vstack([np.asarray(b)[:, :2] for b in boxes])
         lower, upper = stacked.min(axis=0), stacked.max(axis=0)
         margin = 0.08 * float((upper - lower).max())
-        pl = self.plotter
+        pl = self.renderer
         pl.camera_position = "xy"
         pl.enable_parallel_projection()
         bounds = (lower[0] - margin, upper[0] + margin, lower[1] - margin,
                   upper[1] + margin, 0.0, 0.0)
-        pl.reset_camera(bounds=bounds)
+        pl.reset_camera(bounds=bounds, render=False)
         # fit the box into the part of the window left of the scalar bar
         centre = np.array([(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2])
-        width, height = pl.window_size
+        width, height = _renderer_size(pl)
         left_part = 0.86
         scale = 0.5 * max(bounds[3] - bounds[2],
                           (bounds[1] - bounds[0]) * height / max(left_part * width, 1))
@@ -382,7 +388,7 @@ class Painter2D:
         camera.position = (centre[0] + shift, centre[1], 10.0 * self._size + 1.0)
         camera.up = (0.0, 1.0, 0.0)
         camera.parallel_scale = scale
-        pl.renderer.ResetCameraClippingRange()
+        pl.ResetCameraClippingRange()
 
     def _on_mesh(self, event: ModelEvent | None) -> None:
         import pyvista as pv
@@ -545,8 +551,8 @@ class Painter2D:
         cloud = pv.PolyData(points)
         cloud.point_data["label"] = np.asarray(grid.point_data["label"]).astype(np.float32)
         self._replace(self.datasets["labels"], cloud)
-        camera_scale = max(self.plotter.camera.parallel_scale, 1e-12)
-        pixels_per_cell = cache.spacing * self.plotter.window_size[1] / (2 * camera_scale)
+        camera_scale = max(self.renderer.camera.parallel_scale, 1e-12)
+        pixels_per_cell = cache.spacing * _renderer_size(self.renderer)[1] / (2 * camera_scale)
         self.actors["labels"].prop.point_size = float(np.clip(0.5 * pixels_per_cell, 1.5, 8.0))
         self.actors["labels"].mapper.SetScalarModeToUsePointFieldData()
         self.actors["labels"].mapper.SelectColorArray("label")
@@ -875,6 +881,12 @@ def _make_scalar_bar() -> Any:
     bar.GetTitleTextProperty().SetFontSize(16)
     bar.SetPickable(False)
     return bar
+
+
+def _renderer_size(renderer: Any) -> tuple[int, int]:
+    """(width, height) in pixels of a renderer's viewport (at least 1 each)."""
+    width, height = renderer.GetSize()
+    return max(int(width), 1), max(int(height), 1)
 
 
 def _xyz(xy: NDArray[np.float64], z: float) -> NDArray[np.float64]:
