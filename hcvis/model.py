@@ -82,6 +82,9 @@ class ViewSettings:
         Layers that can be hidden.
     mode : str
         One of :data:`MODES`.
+    deform_field : bool
+        When the cage has moved, draw the field (colour map and isolines) carried
+        along by it, as the mesh is; False draws it on the rest cage.
     """
 
     selected_vertex: int = 0
@@ -93,6 +96,7 @@ class ViewSettings:
     mode: str = "coordinate"
     show_cage: bool = True
     show_field: bool = True
+    deform_field: bool = True
 
     def isoline_values(self) -> NDArray[np.float64]:
         """(K,) float: the isoline values this setting stands for."""
@@ -125,8 +129,10 @@ class ModelEvent:
 
 _VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
 # view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
-_EXTRA_VIEW_FIELDS = ("mode", "show_mesh", "show_cage", "show_field")
-_BOOL_VIEW_FIELDS = ("show_edges", "show_labels", "show_mesh", "show_cage", "show_field")
+_EXTRA_VIEW_FIELDS = ("mode", "show_mesh", "show_cage", "show_field", "deform_field")
+_BOOL_VIEW_FIELDS = (
+    "show_edges", "show_labels", "show_mesh", "show_cage", "show_field", "deform_field",
+)
 
 
 class Model:

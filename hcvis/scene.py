@@ -255,6 +255,10 @@ class Painter2D:
         self._mode_lut: Any = None
         self._mesh_has_polys = False
         self._size = 1.0
+        self._field_warped = False  # is the field surface at moved positions now?
+        self._isolines_warped = False
+        self._isoline_rest: NDArray[np.float64] | None = None
+        self._isoline_weights: NDArray[np.float64] | None = None
 
         # the field: a textured polygon; the texture is the RGBA image of the grid
         self._texture_image = pv.ImageData(dimensions=(2, 2, 1))
@@ -421,11 +425,13 @@ class Painter2D:
             if self._field_cache is None or self._field_cache.field is not model.field:
                 self._field_cache = _FieldCache(model.field)
                 self._replace(self.datasets["field"],
-                              self._field_cache.textured_polygon(self._z("field")))
+                              self._field_cache.field_surface(self._z("field")))
                 self._texture_image.copy_from(self._field_cache.empty_texture())
                 self._labels_built_for = None
+                self._field_warped = False
             self._update_colours()
             self._update_isolines()
+            self._warp_field()
         else:
             self._field_cache = None
         self._update_labels()
@@ -433,6 +439,7 @@ class Painter2D:
 
     def _on_moved(self, event: ModelEvent | None) -> None:
         self._update_cage_actors(index=None if event is None else event.index)
+        self._warp_field()
         target = self.datasets["mesh"]
         if target.n_points:
             points = self.model.deformed_points()
@@ -449,6 +456,8 @@ class Painter2D:
             self._update_colours()
         if {"selected_vertex", "isolines", "mode"} & changed and self._field_cache is not None:
             self._update_isolines()
+        if "deform_field" in changed:
+            self._warp_field()
         if "selected_vertex" in changed:
             self._update_selected()
         if "show_labels" in changed:
@@ -531,11 +540,54 @@ class Painter2D:
         cache = self._field_cache
         view = self.model.view
         values = view.isoline_values() if view.mode == "coordinate" else np.empty(0)
+        self._isoline_rest = self._isoline_weights = None
         if values.size == 0:
             self._replace(self.datasets["isolines"], pv.PolyData())
             return
         lines = cache.isolines(view.selected_vertex, values, z=self._z("isolines"))
         self._replace(self.datasets["isolines"], lines)
+        if lines.n_points:
+            self._isoline_rest = np.array(lines.points[:, :2])
+            self._isoline_weights = None  # computed on the first move
+        self._warp_isolines()
+
+    def _field_follows(self) -> bool:
+        """True when the field is drawn carried along by a moved cage."""
+        model = self.model
+        return bool(model.view.deform_field and model.moved_vertices is not None)
+
+    def _warp_field(self) -> None:
+        """Place the field's surface and isolines for the current cage (in place)."""
+        cache = self._field_cache
+        if cache is None:
+            return
+        surface = self.datasets["field"]
+        if surface.n_points and cache.surface_weights is not None:
+            follows = self._field_follows()
+            if follows or self._field_warped:
+                xy = (cache.surface_weights @ self.model.current_vertices if follows
+                      else cache.surface_rest)
+                surface.points[:, :2] = xy
+                surface.GetPoints().Modified()
+                self._field_warped = follows
+        self._warp_isolines()
+
+    def _warp_isolines(self) -> None:
+        lines = self.datasets["isolines"]
+        if self._isoline_rest is None or not lines.n_points:
+            return
+        follows = self._field_follows()
+        if not follows and not self._isolines_warped:
+            return
+        if follows:
+            if self._isoline_weights is None:
+                self._isoline_weights = self._field_cache.weights_at(self._isoline_rest)
+            xy = self._isoline_weights @ self.model.current_vertices
+        else:
+            xy = self._isoline_rest
+        lines.points[:, :2] = xy
+        lines.GetPoints().Modified()
+        self._isolines_warped = follows
 
     def _update_labels(self) -> None:
         import pyvista as pv
@@ -681,8 +733,69 @@ class _FieldCache:
         image.point_data.active_scalars_name = "rgba"
         return image
 
-    def textured_polygon(self, z: float) -> "pv.PolyData":
-        """The rest cage triangulated, with texture coordinates onto the grid image."""
+    def weights_at(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(M, N) coordinates of rest points inside or on the cage.
+
+        Points the field calls outside (on the cage up to rounding) get the boundary
+        values of the nearest cage edge, so every row is a valid set of weights.
+        """
+        weights = np.asarray(self.field.weights(points), dtype=np.float64)
+        bad = np.isnan(weights).any(axis=1)
+        if bad.any():
+            weights[bad] = _edge_weights(points[bad], self.field.cage.vertices)
+        return weights
+
+    def field_surface(self, z: float) -> "pv.PolyData":
+        """The rest cage's inside as triangles, texture-mapped onto the grid image.
+
+        The triangles have points along the cage's edges and on a grid inside (about
+        48 along the longest side), so the surface can be carried along by a moved
+        cage (``surface_weights @ moved_vertices``) and still look smooth; their rest
+        positions are ``surface_rest``. Falls back to the bare polygon (which cannot
+        follow the cage smoothly) if the constrained triangulation fails.
+        """
+        surface = None
+        try:
+            surface = self._fine_triangulation(z)
+        except Exception:  # pragma: no cover - VTK's Delaunay failing on odd input
+            surface = None
+        if surface is None:
+            surface = self._polygon_triangulation(z)
+        xy = np.array(surface.points)[:, :2]
+        self.surface_rest = xy
+        self.surface_weights = self.weights_at(xy)
+        self._set_texture_coordinates(surface)
+        return surface
+
+    def _fine_triangulation(self, z: float) -> "pv.PolyData | None":
+        import pyvista as pv
+
+        vertices = self.field.cage.vertices
+        ccw = vertices if self.field.cage.signed_area > 0 else vertices[::-1]
+        lower, upper = vertices.min(axis=0), vertices.max(axis=0)
+        step = max(float((upper - lower).max()) / 48.0, self.spacing)
+        ring = []
+        for a, b in zip(ccw, np.roll(ccw, -1, axis=0)):
+            pieces = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+            ring.append(a + (np.arange(pieces) / pieces)[:, None] * (b - a))
+        boundary = np.vstack(ring)
+        xs = np.arange(lower[0] + step / 2, upper[0], step)
+        ys = np.arange(lower[1] + step / 2, upper[1], step)
+        inner = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+        inner = inner[_signed_depth(inner, vertices) > 0.4 * step]
+        m = len(boundary)
+        outline = pv.PolyData(_xyz(boundary, z), faces=np.r_[m, np.arange(m)])
+        cloud = pv.PolyData(_xyz(np.vstack([boundary, inner]), z))
+        surface = cloud.delaunay_2d(edge_source=outline)
+        if surface.n_cells == 0 or surface.n_points != len(cloud.points):
+            return None
+        centres = np.asarray(surface.cell_centers().points)[:, :2]
+        if (_signed_depth(centres, vertices) < 0).any():
+            return None  # a constraint was not recovered: triangles outside the cage
+        surface.clear_data()
+        return surface
+
+    def _polygon_triangulation(self, z: float) -> "pv.PolyData":
         import pyvista as pv
         from vtkmodules.vtkFiltersGeneral import vtkContourTriangulator
 
@@ -692,14 +805,15 @@ class _FieldCache:
         triangulator = vtkContourTriangulator()
         triangulator.SetInputData(outline)
         triangulator.Update()
-        surface = pv.wrap(triangulator.GetOutput())
+        return pv.wrap(triangulator.GetOutput())
+
+    def _set_texture_coordinates(self, surface: "pv.PolyData") -> None:
         xy = np.asarray(surface.points)[:, :2]
         nx, ny = self.dims[:2]
         # texel k's centre is at texture coordinate (k + 0.5) / n; grid node k is texel k
         s = ((xy[:, 0] - self.origin[0]) / self.spacing + 0.5) / nx
         t = ((xy[:, 1] - self.origin[1]) / self.spacing + 0.5) / ny
         surface.active_texture_coordinates = np.c_[s, t]
-        return surface
 
 
 def _extrapolation_operator(
@@ -779,6 +893,24 @@ def _extrapolation_operator(
     fill = (base + average @ base).tocsr()
     mask = (known | ring2).ravel(order="F")
     return fill, mask
+
+
+def _edge_weights(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(P, N) boundary weights at the point of the nearest polygon edge (linear on it)."""
+    p = np.asarray(points, dtype=np.float64)
+    a = np.asarray(polygon, dtype=np.float64)
+    n = len(a)
+    b = np.roll(a, -1, axis=0)
+    ab = (b - a)[None]
+    aq = p[:, None, :] - a[None]
+    t = np.clip((aq * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-300), 0.0, 1.0)
+    distance = ((aq - t[..., None] * ab) ** 2).sum(-1)
+    edge = distance.argmin(axis=1)
+    te = t[np.arange(len(p)), edge]
+    weights = np.zeros((len(p), n))
+    weights[np.arange(len(p)), edge] = 1.0 - te
+    weights[np.arange(len(p)), (edge + 1) % n] += te
+    return weights
 
 
 def _signed_depth(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -255,6 +255,37 @@ def test_moved_cage_moves_the_mesh_and_cage_in_place(plotter, l_field):
     assert not scene.actors["rest_cage"].visibility
 
 
+def test_the_field_follows_the_moved_cage(plotter, l_field):
+    model = _model(l_field, selected_vertex=4, isolines=4)
+    scene = Scene(plotter, model)
+    surface = scene.painter.datasets["field"]
+    rest = np.array(surface.points[:, :2])
+    rest_lines = np.array(scene.painter.datasets["isolines"].points[:, :2])
+    moved = np.array(L_CAGE)
+    moved[4] += (0.3, 0.6)
+    model.set_moved(moved)
+    # every point of the field's surface and isolines goes where the deformation says
+    expected = l_field.weights(rest) @ moved
+    ok = ~np.isnan(expected[:, 0])
+    assert ok.mean() > 0.9
+    np.testing.assert_allclose(surface.points[ok, :2], expected[ok], atol=1e-9)
+    lines = scene.painter.datasets["isolines"].points[:, :2]
+    w = l_field.weights(rest_lines)
+    good = ~np.isnan(w[:, 0])
+    np.testing.assert_allclose(lines[good], w[good] @ moved, atol=1e-9)
+    # the surface's outline lands on the moved cage: picture pixels near the moved
+    # vertex are painted, none where the rest vertex was and the cage no longer is
+    image = _picture(plotter)
+    r, c = _pixels(plotter, moved[4] + (-0.05, -0.12))
+    assert not (image[r[0], c[0]] == WHITE).all()
+    model.set_view(deform_field=False)
+    np.testing.assert_allclose(surface.points[:, :2], rest)
+    np.testing.assert_allclose(scene.painter.datasets["isolines"].points[:, :2], rest_lines)
+    model.set_view(deform_field=True)
+    model.reset_moved()
+    np.testing.assert_allclose(surface.points[:, :2], rest, atol=1e-9)
+
+
 def test_view_changes_update_in_place(plotter, l_field):
     model = _model(l_field)
     scene = Scene(plotter, model)
