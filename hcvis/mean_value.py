@@ -71,8 +71,12 @@ ON_CAGE_TOLERANCE = 1e-12
 #: evaluating it would only amplify rounding (Ju et al. 2005 skip them the same way).
 _EDGE_ON_TOLERANCE = 1e-9
 
+#: Barycentric margin below which a face's projection counts as clearly outside it.
+_EDGE_MARGIN = 1e-6
+
 #: Elements of the largest (M, N) or (M, F) temporary made at once.
 _CHUNK_ELEMENTS = 1 << 20
+_CHUNK_ELEMENTS_3D = 1 << 16
 
 #: The largest coordinates array a field may allocate (bytes) before ResourceError.
 _MAX_FIELD_BYTES = 4 << 30
@@ -259,16 +263,23 @@ def _evaluate(
     cage: Cage, points: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """(values (M, N), on_cage (M,)) for checked (M, dim) points, in chunks."""
-    n_simplices = cage.n_vertices if cage.dim == 2 else 3 * len(cage.faces)
-    step = max(1, _CHUNK_ELEMENTS // max(n_simplices, 1))
     values = np.empty((len(points), cage.n_vertices))
     on_cage = np.zeros(len(points), dtype=bool)
-    kernel = _mvc_2d if cage.dim == 2 else _mvc_3d
     tol = ON_CAGE_TOLERANCE * _scale(cage)
-    for lo in range(0, len(points), step):
-        values[lo : lo + step], on_cage[lo : lo + step] = kernel(
-            cage, points[lo : lo + step], tol
-        )
+    if cage.dim == 2:
+        step = max(1, _CHUNK_ELEMENTS // max(cage.n_vertices, 1))
+        for lo in range(0, len(points), step):
+            values[lo : lo + step], on_cage[lo : lo + step] = _mvc_2d(
+                cage, points[lo : lo + step], tol
+            )
+    else:
+        topology = _SurfaceTopology(cage)
+        # (M, F) temporaries: small blocks stay in cache
+        step = max(1, _CHUNK_ELEMENTS_3D // max(len(cage.faces), cage.n_vertices, 1))
+        for lo in range(0, len(points), step):
+            values[lo : lo + step], on_cage[lo : lo + step] = _mvc_3d(
+                cage, points[lo : lo + step], tol, topology
+            )
     return values, on_cage
 
 
@@ -315,70 +326,133 @@ def _mvc_2d(
     return values, rows_edge | rows_vertex
 
 
-def _face_vertex_matrix(cage: Cage):
-    """Sparse (3F, N) matrix adding per-face-corner values into per-vertex values."""
-    from scipy import sparse
+class _SurfaceTopology:
+    """What the 3D kernel needs of a cage, computed once per evaluation.
 
-    faces = cage.faces
-    n_faces = len(faces)
-    return sparse.csr_matrix(
-        (np.ones(3 * n_faces), (np.arange(3 * n_faces), faces.ravel())),
-        shape=(3 * n_faces, cage.n_vertices),
-    )
+    Attributes
+    ----------
+    edge_ends : (E, 2) int64
+        Each undirected edge once, as stored (i, j).
+    side_edge, side_sign : (F, 3) int64 / float64
+        The edge of the side opposite corner k of each face (from corner k+1 to
+        corner k+2) and +1 if it runs the stored way, -1 if the other way.
+    normal : (F, 3) float64
+        ``(v_1 - v_0) x (v_2 - v_0)``: outward, length twice the face's area.
+    normal_length : (F,) float64
+    opposite_length : (F, 3) float64
+        Length of the side opposite corner k.
+    corner_matrices : list of 3 sparse (F, N)
+        Adds a per-face value of corner k into its vertex.
+    """
+
+    def __init__(self, cage: Cage) -> None:
+        from scipy import sparse
+
+        v, faces = cage.vertices, cage.faces
+        n_faces = len(faces)
+        start = faces[:, [1, 2, 0]].ravel()
+        end = faces[:, [2, 0, 1]].ravel()
+        low, high = np.minimum(start, end), np.maximum(start, end)
+        self.edge_ends, inverse = np.unique(np.c_[low, high], axis=0, return_inverse=True)
+        self.side_edge = inverse.reshape(n_faces, 3)
+        self.side_sign = np.where(start == self.edge_ends[inverse.ravel(), 0], 1.0, -1.0)
+        self.side_sign = self.side_sign.reshape(n_faces, 3)
+        v0 = v[faces[:, 0]]
+        self.normal = np.cross(v[faces[:, 1]] - v0, v[faces[:, 2]] - v0)
+        self.normal_length = np.linalg.norm(self.normal, axis=1)
+        self.opposite_length = np.linalg.norm(
+            v[faces[:, [2, 0, 1]]] - v[faces[:, [1, 2, 0]]], axis=2
+        )
+        self.corner_matrices = [
+            sparse.csr_matrix(
+                (np.ones(n_faces), (np.arange(n_faces), faces[:, k])),
+                shape=(n_faces, cage.n_vertices),
+            )
+            for k in range(3)
+        ]
 
 
 def _mvc_3d(
-    cage: Cage, points: NDArray[np.float64], tol: float
+    cage: Cage, points: NDArray[np.float64], tol: float, topology: _SurfaceTopology
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Ju, Schaefer & Warren (2005) coordinates of (M, 3) points; rows on the cage exact."""
+    """Ju, Schaefer & Warren (2005) coordinates of (M, 3) points; rows on the cage exact.
+
+    Works on separate x, y, z arrays of shape (M, N) / (M, E) / (M, F) (faster than
+    (..., 3) stacks); edge quantities are computed once per edge and shared, with a
+    sign, by its two faces, so their contributions cancel exactly.
+    """
     v = cage.vertices
     faces = cage.faces  # outward oriented (Cage makes sure)
     m_points = len(points)
-    n_faces = len(faces)
-    a = v[None, :, :] - points[:, None, :]  # (M, N, 3)
-    d = np.linalg.norm(a, axis=2)  # (M, N)
-    corner = a[:, faces, :]  # (M, F, 3, 3): a of corner k of each face
-    nxt = corner[:, :, [1, 2, 0], :]
-    nxt2 = corner[:, :, [2, 0, 1], :]
-    c = np.cross(nxt, nxt2)  # c_k = a_{k+1} x a_{k+2}: normal of the side opposite k
-    c_norm = np.linalg.norm(c, axis=3)  # (M, F, 3)
-    theta = np.arctan2(c_norm, np.einsum("mfkj,mfkj->mfk", nxt, nxt2))
+    a = [v[None, :, axis] - points[:, axis, None] for axis in range(3)]  # (M, N) each
+    d = np.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2)
+    # per edge (i, j): c = a_i x a_j, theta = angle between a_i and a_j
+    ei, ej = topology.edge_ends[:, 0], topology.edge_ends[:, 1]
+    ai = [component[:, ei] for component in a]
+    aj = [component[:, ej] for component in a]
+    c = [
+        ai[1] * aj[2] - ai[2] * aj[1],
+        ai[2] * aj[0] - ai[0] * aj[2],
+        ai[0] * aj[1] - ai[1] * aj[0],
+    ]
+    c_norm = np.sqrt(c[0] ** 2 + c[1] ** 2 + c[2] ** 2)
+    theta = np.arctan2(c_norm, ai[0] * aj[0] + ai[1] * aj[1] + ai[2] * aj[2])
     with np.errstate(divide="ignore", invalid="ignore"):
-        unit = np.where(c_norm[..., None] > 0.0, c / c_norm[..., None], 0.0)
-    mean_vector = 0.5 * np.einsum("mfk,mfkj->mfj", theta, unit)  # (M, F, 3)
-    # det(a_0, a_1, a_2) = a_0 . ((v_1 - v_0) x (v_2 - v_0)): the face normal times the
-    # distance to its plane; computed from the cage's own edges it is accurate.
-    v0 = v[faces[:, 0]]
-    normal = np.cross(v[faces[:, 1]] - v0, v[faces[:, 2]] - v0)  # (F, 3), |.| = 2 area
-    normal_length = np.linalg.norm(normal, axis=1)
-    opposite_length = np.linalg.norm(
-        v[faces[:, [2, 0, 1]]] - v[faces[:, [1, 2, 0]]], axis=2
-    )  # (F, 3): length of the side opposite corner k
-    det = np.einsum("mfj,fj->mf", corner[:, :, 0, :], normal)  # (M, F)
+        theta_over_norm = np.where(c_norm > 0.0, theta / c_norm, 0.0)
+    half_theta_unit = [0.5 * component * theta_over_norm for component in c]  # (M, E)
+    del ai, aj, theta, theta_over_norm, c_norm
+    # per face: mean vector m = 1/2 sum_k theta_k n_k over its three sides
+    side, sign = topology.side_edge, topology.side_sign
+    mean_vector = [
+        sum(sign[None, :, k] * component[:, side[:, k]] for k in range(3))
+        for component in half_theta_unit
+    ]  # (M, F) each
+    # det(a_0, a_1, a_2) = a_0 . normal: accurate, from the cage's own edges
+    normal = topology.normal
+    det = sum(a[axis][:, faces[:, 0]] * normal[None, :, axis] for axis in range(3))
+    corner_c = []  # c of the side opposite corner k, signed for this face: (M, F) x 3
+    for k in range(3):
+        edge = side[:, k]
+        corner_c.append([sign[None, :, k] * component[:, edge] for component in c])
     # barycentric coordinates of the point's projection on each face's plane
-    bary = np.einsum("mfkj,fj->mfk", c, normal) / (normal_length**2)[None, :, None]
-    corner_d = d[:, faces]  # (M, F, 3)
-    edge_on = (np.abs(det) <= _EDGE_ON_TOLERANCE * corner_d.prod(axis=2)) & (
-        bary.min(axis=2) < 0.0
+    normal_sq = (topology.normal_length**2)[None, :]
+    bary = np.stack(
+        [sum(corner_c[k][axis] * normal[None, :, axis] for axis in range(3)) / normal_sq
+         for k in range(3)],
+        axis=2,
+    )  # (M, F, 3)
+    corner_d = d[:, faces[:, 0]] * d[:, faces[:, 1]] * d[:, faces[:, 2]]
+    # a face seen edge-on from a point clearly outside it contributes nothing; one in
+    # whose plane the point lies exactly (det == 0) and outside it neither. A point
+    # whose projection is within _EDGE_MARGIN of the face (near its edges) keeps it.
+    outside_face = bary.min(axis=2)
+    edge_on = ((np.abs(det) <= _EDGE_ON_TOLERANCE * corner_d) & (outside_face < -_EDGE_MARGIN)) | (
+        (det == 0.0) & (outside_face < 0.0)
     )
     with np.errstate(divide="ignore", invalid="ignore"):
-        per_corner = np.einsum("mfkj,mfj->mfk", c, mean_vector) / det[..., None]
-    per_corner[edge_on] = 0.0
-    weights = per_corner.reshape(m_points, 3 * n_faces) @ _face_vertex_matrix(cage)
-    weights = np.asarray(weights)
+        inverse_det = np.where(edge_on, 0.0, 1.0 / det)
+    weights = np.zeros((m_points, cage.n_vertices))
+    # points on a face plane (det == 0) give inf / nan here; their rows are replaced
+    # by the face's barycentric coordinates below
     with np.errstate(divide="ignore", invalid="ignore"):
+        for k in range(3):
+            per_corner = sum(corner_c[k][axis] * mean_vector[axis] for axis in range(3))
+            per_corner *= inverse_det
+            per_corner[edge_on] = 0.0
+            weights += np.asarray((topology.corner_matrices[k].T @ per_corner.T).T)
         values = weights / weights.sum(axis=1, keepdims=True)
 
     # on a face: within tol of its plane and its projection inside it
-    distance = det / normal_length[None, :]
+    distance = det / topology.normal_length[None, :]
     near_plane = np.abs(distance) <= tol
     on_cage = np.zeros(m_points, dtype=bool)
     if near_plane.any():
         mi, fi = np.nonzero(near_plane)
         near_bary = bary[mi, fi]
         # signed distance of the projection to the side opposite corner k
-        side = near_bary * (normal_length[fi, None] / opposite_length[fi])
-        inside_face = np.all(side >= -tol, axis=1)
+        side_distance = near_bary * (topology.normal_length[fi, None]
+                                     / topology.opposite_length[fi])
+        inside_face = np.all(side_distance >= -tol, axis=1)
         mi, fi, near_bary = mi[inside_face], fi[inside_face], near_bary[inside_face]
         if mi.size:
             first = np.ones(mi.size, dtype=bool)

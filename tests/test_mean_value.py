@@ -374,3 +374,74 @@ def test_3d_field_save_load_round_trip(tmp_path):
     loaded = hcvis.CoordinateField.load(tmp_path / "mvc3.vti")
     assert isinstance(loaded, MeanValueField) and loaded.dim == 3
     np.testing.assert_array_equal(loaded.grid.point_data["coordinates"], values)
+
+
+def ju_by_loops(vertices: np.ndarray, faces: np.ndarray, point) -> list[float]:
+    """Ju, Schaefer & Warren's (2005) pseudocode, with plain loops and the math module.
+
+    Independent of the implementation (which uses the mean-vector form): angles by
+    arcsin of chord lengths, the c_i / s_i spherical-trigonometry weights.
+    """
+    x = [float(c) for c in point]
+    n = len(vertices)
+    d, u = [], []
+    for p in vertices:
+        diff = [float(p[k]) - x[k] for k in range(3)]
+        length = math.sqrt(sum(c * c for c in diff))
+        d.append(length)
+        u.append([c / length for c in diff])
+    total = [0.0] * n
+    for face in faces:
+        ids = [int(i) for i in face]
+        uu = [u[i] for i in ids]
+        theta = []
+        for k in range(3):
+            a, b = uu[(k + 1) % 3], uu[(k - 1) % 3]
+            chord = math.sqrt(sum((a[j] - b[j]) ** 2 for j in range(3)))
+            theta.append(2.0 * math.asin(min(chord / 2.0, 1.0)))
+        h = sum(theta) / 2.0
+        u0, u1, u2 = uu
+        det = (u0[0] * (u1[1] * u2[2] - u1[2] * u2[1]) - u0[1] * (u1[0] * u2[2] - u1[2] * u2[0])
+               + u0[2] * (u1[0] * u2[1] - u1[1] * u2[0]))
+        c = [2.0 * math.sin(h) * math.sin(h - theta[k])
+             / (math.sin(theta[(k + 1) % 3]) * math.sin(theta[(k - 1) % 3])) - 1.0
+             for k in range(3)]
+        s = [math.copysign(math.sqrt(max(0.0, 1.0 - ck * ck)), det) for ck in c]
+        if any(abs(sk) <= 1e-12 for sk in s):
+            continue
+        for k in range(3):
+            w = (theta[k] - c[(k + 1) % 3] * theta[(k - 1) % 3] - c[(k - 1) % 3] * theta[(k + 1) % 3])
+            w /= d[ids[k]] * math.sin(theta[(k + 1) % 3]) * s[(k - 1) % 3]
+            total[ids[k]] += w
+    norm = sum(total)
+    return [t / norm for t in total]
+
+
+def dented_box() -> hcvis.Cage:
+    """A box whose top is pushed down in the middle: concave, with coplanar faces."""
+    import pyvista as pv
+
+    box = pv.Box(level=2).triangulate().clean()
+    points = np.asarray(box.points).copy()
+    top = np.isclose(points[:, 2], 1.0) & (np.abs(points[:, 0]) < 0.6) & (np.abs(points[:, 1]) < 0.6)
+    points[top, 2] = -0.2
+    return _surface_cage(pv.PolyData.from_regular_faces(points, box.regular_faces))
+
+
+@pytest.mark.parametrize("point", [(0.1, -0.2, -0.5), (-0.7, 0.6, 0.8), (0.05, 0.02, -0.9)])
+def test_3d_matches_ju_schaefer_warren_pseudocode(point):
+    cage = dented_box()
+    expected = ju_by_loops(cage.vertices, cage.faces, point)
+    got = mean_value_coordinates(cage, [point])[0]
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-10)
+
+
+def test_3d_concave_cage_has_negative_values_and_stays_exact_near_faces():
+    cage = dented_box()
+    # under the dent, above the floor; the dent's vertices reach below
+    pts = np.r_[_near_faces(cage, [1e-3, 1e-6, 1e-9, 1e-11, 0]), [[0.8, 0.8, 0.9], [-0.8, 0.0, 0.7]]]
+    w = mean_value_coordinates(cage, pts)
+    assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
+    assert np.abs(w @ cage.vertices - pts).max() <= 1e-9
+    corner_posts = mean_value_coordinates(cage, [[0.8, 0.8, 0.9], [-0.8, 0.0, 0.7]])
+    assert corner_posts.min() < -1e-3  # mean value coordinates go negative in 3D too
