@@ -1,0 +1,108 @@
+"""``hcvis demo [-o DIR] [--no-window]``: the built-in "figure" example.
+
+With a display (and the window installed) the demo opens the window on the example.
+Otherwise -- or with ``--no-window`` -- it computes the example's harmonic coordinates,
+renders a picture off screen (the figure in its sample pose, one coordinate's colour
+map and isolines) and writes ``hcvis-demo.png`` and the field ``hcvis-demo.vti`` to the
+working directory (or DIR), saying where.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+
+from ..errors import HcvisInputError
+from . import add_common_options, progress_printer, say
+from .render_cmd import parse_size, use_offscreen_rendering_without_display
+
+DEMO_EXAMPLE = "figure"
+#: The demo shows the coordinate of this cage vertex (the figure's raised hand).
+DEMO_VERTEX = 28
+PICTURE_NAME = "hcvis-demo.png"
+FIELD_NAME = "hcvis-demo.vti"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "demo",
+        help="the built-in example: the window, or (without a display) a picture and a field",
+        description=(
+            "Show the built-in 'figure' example. With a display this opens the window; "
+            "without one (or with --no-window) it computes the harmonic coordinates, "
+            f"renders the figure in a sample pose and writes {PICTURE_NAME} and "
+            f"{FIELD_NAME} to the working directory (or -o DIR)."
+        ),
+    )
+    parser.add_argument("-o", "--output-dir", default=".", metavar="DIR",
+                        help="where the off-screen demo writes its files (default: here)")
+    parser.add_argument("--no-window", action="store_true",
+                        help="render off screen even when a display is available")
+    parser.add_argument("--level", type=int, default=8, metavar="S",
+                        help="grid level (default 8)")
+    parser.add_argument("--size", default="1200x900", metavar="WxH",
+                        help="picture size of the off-screen demo (default 1200x900)")
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def demo_model(*, level: int = 8, posed: bool = True):
+    """The demo's model: the figure example, its mesh, optionally its sample pose."""
+    from .. import examples
+    from ..model import Model
+
+    example = examples.load(DEMO_EXAMPLE)
+    model = Model(example.cage, example.mesh, level=level)
+    if posed:
+        model.set_moved(example.moved_vertices)
+    vertex = DEMO_VERTEX if DEMO_VERTEX < example.cage.n_vertices else 0
+    model.set_view(selected_vertex=vertex)
+    model._undo.clear()  # the pose is where the demo starts, not an edit to undo
+    model.mark_saved()
+    return model
+
+
+def _window_module():
+    """``hcvis.app`` if the window can open here, else ``None``."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        return None
+    try:
+        app = importlib.import_module("hcvis.app")
+    except ImportError:
+        return None
+    problem = getattr(app, "display_problem", None)
+    if problem is not None and problem() is not None:
+        return None
+    return app
+
+
+def run(args: argparse.Namespace) -> int:
+    size = parse_size(args.size)
+    folder = args.output_dir
+    if not os.path.isdir(folder):
+        raise HcvisInputError(f"-o {folder}: no such folder")
+    app = None if args.no_window else _window_module()
+    if app is not None:
+        model = demo_model(level=args.level, posed=False)
+        return int(app.run(model) or 0)
+
+    from ..field import _check_level
+    from ..scene import render_png
+
+    level = _check_level(args.level, 2)
+    model = demo_model(level=level)
+    model.compute(progress=progress_printer(args))
+    picture = os.path.join(folder, PICTURE_NAME)
+    field_path = os.path.join(folder, FIELD_NAME)
+    use_offscreen_rendering_without_display()
+    model.field.save(field_path)
+    render_png(model, picture, size=size)
+    diagnostics = model.field.diagnostics()
+    say(args, f"wrote {os.path.abspath(picture)}: the figure example ({model.cage.n_vertices}-vertex cage) in a "
+              f"sample pose, coordinate of vertex {model.view.selected_vertex}")
+    say(args, f"wrote {os.path.abspath(field_path)}: its harmonic coordinates at level "
+              f"{level} (partition of unity within "
+              f"{diagnostics.partition_of_unity_error:.1e}); open it with "
+              f"'hcvis render {field_path} -o picture.png' or ParaView")
+    return 0

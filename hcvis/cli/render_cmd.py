@@ -1,0 +1,185 @@
+"""``hcvis render CAGE_OR_SCENE [options] -o OUT.png``: a picture, off screen.
+
+CAGE_OR_SCENE is a cage file, a scene file written by the window (its mesh, moved
+cage and view settings are used unless an option says otherwise), a field saved by
+``hcvis compute`` (``.vti``: nothing is recomputed unless ``--level``/``--family``
+ask for another field), or the name of a built-in example. Needs no display: without
+one, VTK renders through EGL.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from ..errors import HcvisInputError
+from ..field import FAMILIES
+from ..model import MODES
+from . import add_common_options, progress_printer, say
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "render",
+        help="draw a coordinate field (and mesh) off screen and save it as .png",
+        description=(
+            "Draw the coordinate of one cage vertex as a colour map with isolines, the "
+            "cage and the mesh (deformed when --moved is given), and save the picture. "
+            "Works without a display. Example: hcvis render data/figure.json --vertex 5 "
+            "-o figure.png"
+        ),
+    )
+    parser.add_argument(
+        "source", metavar="CAGE_OR_SCENE",
+        help="a cage (.csv .txt .json .vtp .vtk), a scene file (.json), a field (.vti) "
+        "or a built-in example name (figure, horseshoe, simple)",
+    )
+    parser.add_argument("--mesh", metavar="MESH", help="a mesh to draw (and deform)")
+    parser.add_argument(
+        "--moved", metavar="MOVED",
+        help="the moved cage: the same vertices in the same order (any cage/point format)",
+    )
+    parser.add_argument("--rest", action="store_true",
+                        help="draw the rest cage even if the scene has a moved one")
+    parser.add_argument("--vertex", type=int, metavar="K",
+                        help="the cage vertex whose coordinate is drawn (default 0)")
+    parser.add_argument("--cmap", metavar="NAME",
+                        help="colour map: any matplotlib name (default viridis)")
+    parser.add_argument(
+        "--isolines", metavar="N|V1,V2,...",
+        help="N evenly spaced isolines (default 10), or the values, e.g. 0.1,0.5; 0 for none",
+    )
+    parser.add_argument("--level", type=int, metavar="S",
+                        help="grid level: 2**S cells along the cage's longest side (default 7)")
+    parser.add_argument("--family", choices=FAMILIES,
+                        help="coordinate family (default harmonic)")
+    parser.add_argument("--mode", choices=MODES,
+                        help="what the colours show: one coordinate (default), the dominant "
+                        "vertex, or the partition-of-unity error")
+    parser.add_argument("--labels", action="store_true",
+                        help="draw the grid nodes coloured by label")
+    parser.add_argument("--no-edges", action="store_true", help="hide the mesh's edges")
+    parser.add_argument("--size", default="1200x900", metavar="WxH",
+                        help="picture size in pixels (default 1200x900)")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
+                        help="the picture to write")
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"1200x900"`` -> (1200, 900); a clear error otherwise."""
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise HcvisInputError(f"--size must look like 1200x900, got {text!r}") from None
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise HcvisInputError(f"--size must be between 16x16 and 8192x8192, got {text}")
+    return width, height
+
+
+def parse_isolines(text: str) -> int | list[float]:
+    """``"10"`` -> 10, ``"0.2,0.5"`` -> [0.2, 0.5]."""
+    text = text.strip()
+    try:
+        if "," not in text and "." not in text:
+            return int(text)
+        return [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise HcvisInputError(
+            f"--isolines must be a count (10) or values separated by commas (0.1,0.5), "
+            f"got {text!r}"
+        ) from None
+
+
+def check_png_output(path: str) -> None:
+    """Fail before any work if ``path`` cannot take a PNG picture."""
+    if not path.lower().endswith(".png"):
+        raise HcvisInputError(f"{path}: the picture is written as .png")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise HcvisInputError(f"{path}: the folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise HcvisInputError(f"{path}: is a folder")
+
+
+def use_offscreen_rendering_without_display() -> None:
+    """Pick VTK's EGL window when there is no display (before any window is made)."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+
+
+def load_model(source: str):
+    """A :class:`hcvis.model.Model` from a cage, scene or field file or an example name."""
+    from .. import io
+    from ..field import CoordinateField
+    from ..model import Model
+
+    if os.path.exists(source):
+        if os.path.isdir(source):
+            raise HcvisInputError(f"{source}: is a folder, not a cage, scene or field file")
+        if source.lower().endswith(".vti"):
+            field = CoordinateField.load(source)
+            model = Model(field.cage, level=field.level, family=field.family)
+            model.set_field(field)
+            return model
+        if io.is_scene_file(source):
+            return Model.from_scene_file(io.read_scene(source))
+        return Model(io.read_cage(source))
+    try:
+        from .. import examples
+    except ImportError:  # pragma: no cover - examples ship with hcvis
+        examples = None  # type: ignore[assignment]
+    if examples is not None and source in examples.names():
+        example = examples.load(source)
+        return Model(example.cage, example.mesh)
+    known = f", nor an example name ({', '.join(examples.names())})" if examples else ""
+    raise HcvisInputError(f"{source}: no such file{known}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import io
+    from ..scene import render_png
+
+    check_png_output(args.output)
+    size = parse_size(args.size)
+    isolines = parse_isolines(args.isolines) if args.isolines is not None else None
+    model = load_model(args.source)
+    if args.mesh is not None:
+        model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
+    if args.moved is not None:
+        moved = io.read_points(args.moved)
+        if moved.ndim == 2 and moved.shape[1] == 3 and model.cage.dim == 2:
+            moved = moved[:, :2]
+        model.set_moved(moved)
+    elif args.rest:
+        model.reset_moved()
+    view = {}
+    if args.vertex is not None:
+        view["selected_vertex"] = args.vertex
+    if args.cmap is not None:
+        view["cmap"] = args.cmap
+    if isolines is not None:
+        view["isolines"] = isolines
+    if args.mode is not None:
+        view["mode"] = args.mode
+    if args.labels:
+        view["show_labels"] = True
+    if args.no_edges:
+        view["show_edges"] = False
+    model.set_view(**view)  # checks every value before anything is computed
+    if args.level is not None:
+        model.level = args.level
+    if args.family is not None:
+        model.family = args.family
+    field = model.field
+    if (field is None or model.field_stale or field.level != model.level
+            or field.family != model.family):
+        model.compute(progress=progress_printer(args))
+    use_offscreen_rendering_without_display()
+    render_png(model, args.output, size=size)
+    field = model.field
+    say(args, f"wrote {args.output}: {field.family} coordinate of vertex "
+              f"{model.view.selected_vertex} of {field.n_vertices}, level {field.level}"
+              + (", moved cage" if model.is_moved else ""))
+    return 0
