@@ -69,7 +69,7 @@ _NEGATIVE_THRESHOLD = -1e-12
 _UPPER_EDGE = 7  # vtkCornerAnnotation's index of the "upper_edge" position
 _VIEW_FIELDS = (
     "selected_vertex", "cmap", "isolines", "show_edges", "show_labels", "show_mesh",
-    "mode", "show_cage", "show_field",
+    "mode", "show_cage", "show_field", "deform_field",
 )
 
 
@@ -122,6 +122,10 @@ class Comparison:
         self.datasets: dict[str, Any] = {}
         # (field, coordinates at every node (closed form outside too), overlay grid)
         self._outside_cache: tuple[Any, NDArray[np.float64], Any] | None = None
+        # overlay points at rest, their mean value coordinates (lazily), warped or not
+        self._overlay_rest: dict[str, NDArray[np.float64]] = {}
+        self._overlay_weights: dict[str, NDArray[np.float64]] = {}
+        self._overlay_warped = False
         previous = _active_index(plotter)
         for column, family in enumerate(SIDES):
             side = Model(model.cage, level=model.level, family=family)
@@ -161,6 +165,7 @@ class Comparison:
         mean_value = self.models["mean-value"]
         mean_value.on("field", self._on_overlay_change)
         mean_value.on("view", self._on_overlay_change)
+        mean_value.on("moved", self._on_overlay_moved)
         self._fit_cameras()
         self._update_overlays()
 
@@ -233,6 +238,7 @@ class Comparison:
         mean_value = self.models["mean-value"]
         mean_value.off("field", self._on_overlay_change)
         mean_value.off("view", self._on_overlay_change)
+        mean_value.off("moved", self._on_overlay_moved)
         previous = _active_index(self.plotter)
         for column, family in enumerate(SIDES):
             self.plotter.subplot(0, column)
@@ -317,6 +323,41 @@ class Comparison:
         self.datasets["zero_line"].copy_from(zero, deep=True)
         self.actors["negative"].visibility = negative.n_points > 0
         self.actors["zero_line"].visibility = zero.n_points > 0
+        self._overlay_rest = {
+            name: np.array(self.datasets[name].points[:, :2])
+            for name in ("negative", "zero_line") if self.datasets[name].n_points
+        }
+        self._overlay_weights = {}
+        self._overlay_warped = False
+        self._warp_overlays()
+
+    def _warp_overlays(self) -> None:
+        """Carry the overlays along with a moved cage when the scene's field follows it.
+
+        The overlays are drawn where the mean value side's scene draws the field: at
+        rest, or (view setting ``deform_field``) mapped by the mean value coordinates
+        of the rest positions onto the moved cage, like the field and its isolines.
+        """
+        side = self.models["mean-value"]
+        follows = bool(getattr(side.view, "deform_field", False)
+                       and side.moved_vertices is not None)
+        if not follows and not self._overlay_warped:
+            return
+        from .mean_value import mean_value_coordinates
+
+        for name, rest in self._overlay_rest.items():
+            dataset = self.datasets[name]
+            if dataset.n_points != len(rest):
+                continue
+            if follows:
+                if name not in self._overlay_weights:
+                    self._overlay_weights[name] = mean_value_coordinates(side.cage, rest)
+                xy = self._overlay_weights[name] @ side.current_vertices
+            else:
+                xy = rest
+            dataset.points[:, :2] = xy
+            dataset.GetPoints().Modified()
+        self._overlay_warped = follows
 
     def _update_titles(self) -> None:
         """Each side's title, with the smallest value of the shown coordinate."""
@@ -408,9 +449,16 @@ class Comparison:
                 side.set_view(**changes)
 
     def _on_overlay_change(self, event: ModelEvent) -> None:
-        if event.type == "view" and not ({"selected_vertex", "mode", "show_field"} & event.changed):
+        if event.type == "view":
+            if {"selected_vertex", "mode", "show_field"} & event.changed:
+                self._update_overlays()
+            elif "deform_field" in event.changed:
+                self._warp_overlays()
             return
         self._update_overlays()
+
+    def _on_overlay_moved(self, event: ModelEvent) -> None:
+        self._warp_overlays()
 
 
 def render_comparison_png(

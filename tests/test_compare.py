@@ -209,3 +209,20 @@ def test_cli_compare_refuses_an_unknown_cage(tmp_path, capsys):
     status = main(["compare", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "o.png")])
     assert status == 2
     assert "nope.csv" in capsys.readouterr().err
+
+
+def test_overlays_follow_the_moved_cage_with_the_field(plotter):
+    from hcvis.mean_value import mean_value_coordinates
+
+    model, comparison = make_comparison(plotter, HORSESHOE, vertex=3)
+    negative = comparison.datasets["negative"]
+    rest = np.array(negative.points[:, :2])
+    moved = HORSESHOE.copy()
+    moved[[2, 3], 0] += 1.0
+    model.set_view(deform_field=True)
+    model.set_moved(moved)
+    expected = mean_value_coordinates(model.cage, rest) @ moved
+    np.testing.assert_allclose(negative.points[:, :2], expected, atol=1e-12)
+    assert np.abs(negative.points[:, :2] - rest).max() > 0.01
+    model.set_view(deform_field=False)  # the field back at rest: so are the overlays
+    np.testing.assert_allclose(negative.points[:, :2], rest, atol=0)
