@@ -66,7 +66,7 @@ SIDES = ("harmonic", "mean-value")
 _NEGATIVE_Z = 0.5
 _ZERO_LINE_Z = 2.5
 _NEGATIVE_THRESHOLD = -1e-12
-_UPPER_EDGE = 7  # vtkCornerAnnotation's index of the "upper_edge" position
+_LOWER_EDGE = 4  # vtkCornerAnnotation's index of the "lower_edge" position
 _VIEW_FIELDS = (
     "selected_vertex", "cmap", "isolines", "show_edges", "show_labels", "show_mesh",
     "mode", "show_cage", "show_field", "deform_field",
@@ -92,7 +92,8 @@ class Comparison:
     scenes : dict[str, hcvis.scene.Scene]
     actors : dict[str, Any]
         The comparison's own actors: ``"negative"`` (filled region), ``"zero_line"``
-        and the two ``"title-<family>"`` texts.
+        the two ``"title-<family>"`` texts and the two ``"stats-<family>"`` lines under
+        the pictures (smallest value of the coordinate, negative share).
 
     Call :meth:`compute` (or :meth:`set_field` with fields computed elsewhere) to give
     the sides their fields; after the source's cage changes they are stale until then.
@@ -137,6 +138,11 @@ class Comparison:
                 name=f"hcvis-title-{family}",
             )
             self.actors[f"title-{family}"] = title
+            stats = plotter.add_text(
+                "", position="lower_edge", font_size=9, color="#1a1a1a",
+                name=f"hcvis-stats-{family}",
+            )
+            self.actors[f"stats-{family}"] = stats
         # the mean value side's overlays
         plotter.subplot(0, 1)
         for name, colour in (("negative", NEGATIVE_COLOR), ("zero_line", ZERO_LINE_COLOR)):
@@ -243,7 +249,9 @@ class Comparison:
         for column, family in enumerate(SIDES):
             self.plotter.subplot(0, column)
             self.scenes[family].detach()
-            self.plotter.remove_actor(f"hcvis-title-{family}", reset_camera=False, render=False)
+            for name in ("title", "stats"):
+                self.plotter.remove_actor(f"hcvis-{name}-{family}", reset_camera=False,
+                                          render=False)
         self.plotter.subplot(0, 1)
         for name in ("negative", "zero_line"):
             self.plotter.remove_actor(f"hcvis-{name}", reset_camera=False, render=False)
@@ -264,7 +272,7 @@ class Comparison:
         half_height = 0.5 * max(
             (upper[1] - lower[1]) + 2 * margin,
             ((upper[0] - lower[0]) + 2 * margin) / max(aspect, 1e-6),
-        ) * 1.12  # room for the title
+        ) * 1.15  # room for the title and the line under the picture
         centre = 0.5 * (lower + upper)
         previous = _active_index(self.plotter)
         for column in range(2):
@@ -360,21 +368,22 @@ class Comparison:
         self._overlay_warped = follows
 
     def _update_titles(self) -> None:
-        """Each side's title, with the smallest value of the shown coordinate."""
+        """Under each side: the smallest value of the shown coordinate (and, for mean
+        value coordinates, how much of the cage is negative)."""
         for family in SIDES:
             field = self.fields[family]
             view = self.models[family].view
-            text = FAMILY_TITLES[family]
+            text = ""
             if field is not None and view.mode == "coordinate":
                 values = field.coordinate(view.selected_vertex)
                 values = values[~np.isnan(values)]
                 if values.size:
                     low = float(values.min())
-                    text += f"\nvertex {view.selected_vertex}: min {low:.3f}"
-                    if family == "mean-value" and low < _NEGATIVE_THRESHOLD:
+                    text = f"vertex {view.selected_vertex}: min {low:.3f}"
+                    if low < _NEGATIVE_THRESHOLD:
                         share = 100.0 * float(np.mean(values < _NEGATIVE_THRESHOLD))
-                        text += f", < 0 (pink) on {share:.0f}%"
-            self.actors[f"title-{family}"].SetText(_UPPER_EDGE, text)
+                        text += f", < 0 on {share:.0f}% (pink)"
+            self.actors[f"stats-{family}"].SetText(_LOWER_EDGE, text)
 
     def _overlay_grid(self, field: "CoordinateField", index: int) -> "pv.ImageData":
         """The field's grid with the coordinate ``"value"`` (the exact closed form

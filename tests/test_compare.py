@@ -226,3 +226,26 @@ def test_overlays_follow_the_moved_cage_with_the_field(plotter):
     assert np.abs(negative.points[:, :2] - rest).max() > 0.01
     model.set_view(deform_field=False)  # the field back at rest: so are the overlays
     np.testing.assert_allclose(negative.points[:, :2], rest, atol=0)
+
+
+@pytest.mark.gui
+def test_the_view_works_in_a_qt_interactor(qtbot):
+    """The window's widget: a QtInteractor with two renderers, drawn by the same code."""
+    pyvistaqt = pytest.importorskip("pyvistaqt")
+    widget = pyvistaqt.QtInteractor(shape=(1, 2), auto_update=False)
+    qtbot.addWidget(widget)
+    widget.resize(*SIZE)
+    widget.show()
+    model = Model(hcvis.Cage(HORSESHOE), level=5)
+    model.select_vertex(3)
+    comparison = Comparison(widget, model)
+    comparison.compute()
+    model.move_vertex(2, (3.4, 3.2))  # a drag step reaches both sides
+    assert comparison.models["harmonic"].moved_vertices[2].tolist() == [3.4, 3.2]
+    widget.ren_win.Render()  # draw now (QtInteractor.render only schedules a redraw)
+    image = np.asarray(widget.screenshot(None, return_img=True))
+    pink_left, pink_right = halves(colour_pixels(image, NEGATIVE_COLOR))
+    assert pink_left == 0 and pink_right > 0
+    comparison.detach()
+    assert "hcvis-negative" not in widget.renderers[1].actors
+    widget.close()
