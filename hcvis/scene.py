@@ -31,6 +31,7 @@ the painter from the cage's dimension and swaps it when that changes.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 from typing import TYPE_CHECKING, Any
@@ -55,8 +56,8 @@ COLORS = {
     "handles": "#1a1a1a",
     "selected": "#ff2a00",
     "isolines": "#ffffff",
-    "mesh": "#f4f4f4",
-    "mesh_edges": "#2b2b2b",
+    "mesh": "#ffffff",
+    "mesh_edges": "#8a8a8a",
     "mesh_lines": "#c2185b",
     "text": "#1a1a1a",
 }
@@ -409,12 +410,7 @@ class Painter2D:
             copy.clear_data()
             self._replace(target, copy)
         has_polys = target.GetNumberOfPolys() + target.GetNumberOfStrips() > 0
-        # a filled mesh: a light veil with thin dark edges, so the field stays readable
-        actor.prop.color = COLORS["mesh"] if has_polys else COLORS["mesh_lines"]
-        actor.prop.opacity = 0.25 if has_polys else 1.0
         actor.prop.line_width = 1.0 if has_polys else 2.0
-        actor.prop.edge_color = COLORS["mesh_edges"]
-        actor.prop.edge_opacity = 0.6
         self._mesh_has_polys = has_polys
         self._on_moved(None)
         self._apply_visibility()
@@ -622,10 +618,25 @@ class Painter2D:
         self.actors["scalar_bar"].SetVisibility(has_field and view.show_field)
         self.actors["labels"].visibility = has_field and view.show_labels
         self.actors["mesh"].visibility = view.show_mesh and model.mesh is not None
-        self.actors["mesh"].prop.show_edges = bool(view.show_edges and self._mesh_has_polys)
+        self._style_mesh()
         for name in ("cage", "handles", "selected"):
             self.actors[name].visibility = view.show_cage
         self.actors["rest_cage"].visibility = view.show_cage and moved
+
+    def _style_mesh(self) -> None:
+        """A filled mesh: its edges as an opaque light wireframe, or (edges hidden) a
+        translucent veil. Lines-only meshes: coloured lines.
+
+        Translucency costs a whole extra pass on a software renderer (measured: 20-25 ms
+        a frame at 1024 x 768), so the default (edges shown) draws nothing translucent.
+        """
+        prop = self.actors["mesh"].prop
+        if not self._mesh_has_polys:
+            prop.style, prop.opacity, prop.color = "surface", 1.0, COLORS["mesh_lines"]
+        elif self.model.view.show_edges:
+            prop.style, prop.opacity, prop.color = "wireframe", 1.0, COLORS["mesh_edges"]
+        else:
+            prop.style, prop.opacity, prop.color = "surface", 0.3, COLORS["mesh"]
 
     @staticmethod
     def _replace(target: Any, source: Any) -> None:
@@ -654,16 +665,50 @@ class _FieldCache:
         self.inside = ~np.isnan(self.coordinates[:, 0])
         self.fill, self.filled_mask = _extrapolation_operator(self.inside, self.dims[:2])
         self._contour_grid = None
+        self._filled_index: int | None = None
+        self._filled_values: NDArray[np.float64] | None = None
+        self._clear: NDArray[np.bool_] | None = None
 
     def filled(self, index: int) -> NDArray[np.float64]:
         """(n_points,) float: coordinate ``index``, extrapolated a little outside.
 
         Nodes that stay outside are set to -1 (below any colour or isoline in [0, 1]).
         """
-        column = np.nan_to_num(self.coordinates[:, index], nan=0.0)
+        if self._filled_index == index:  # colours and isolines ask for the same column
+            return self._filled_values
+        column = self.coordinates[:, index]
+        column = np.where(self.inside, column, 0.0)
         values = self.fill @ column
         values[~self.filled_mask] = -1.0
+        self._filled_index, self._filled_values = index, values
         return values
+
+    def _clear_cells(self) -> NDArray[np.bool_]:
+        """(nx - 1, ny - 1) bool: grid cells whose four corners are LABEL_INSIDE nodes.
+
+        No cage edge enters such a cell (every arm between its corners is free of the
+        cage, and an edge entering the cell would cross one), so isoline points in it
+        are inside the cage without testing.
+        """
+        if self._clear is None:
+            nx, ny = self.dims[:2]
+            label = np.asarray(self.field.grid.point_data["label"]).reshape((nx, ny), order="F")
+            inside = label == LABEL_INSIDE
+            self._clear = inside[:-1, :-1] & inside[1:, :-1] & inside[:-1, 1:] & inside[1:, 1:]
+        return self._clear
+
+    def _depth(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Signed distance to the cage, exact near it; +1 for points in clear cells."""
+        nx, ny = self.dims[:2]
+        cell = np.floor((points - self.origin[:2]) / self.spacing).astype(np.intp)
+        i = np.clip(cell[:, 0], 0, nx - 2)
+        j = np.clip(cell[:, 1], 0, ny - 2)
+        clear = self._clear_cells()[i, j]
+        depth = np.ones(len(points))
+        near = ~clear
+        if near.any():
+            depth[near] = _signed_depth(points[near], self.field.cage.vertices)
+        return depth
 
     def dominant(self) -> NDArray[np.float64]:
         """(n_points,) float: index of the largest coordinate (nearest inside outside)."""
@@ -715,10 +760,19 @@ class _FieldCache:
         lines = pv.wrap(contour.GetOutput()).copy(deep=False)
         if lines.n_points == 0:
             return pv.PolyData()
-        depth = _signed_depth(np.asarray(lines.points)[:, :2], self.field.cage.vertices)
-        lines.point_data["cage_depth"] = depth
-        clipped = lines.clip_scalar(scalars="cage_depth", value=0.0, invert=False)
-        clipped = pv.PolyData(clipped) if not isinstance(clipped, pv.PolyData) else clipped
+        depth = self._depth(np.asarray(lines.points)[:, :2])
+        if depth.min() >= 0.0:
+            clipped = lines
+        else:
+            from vtkmodules.vtkFiltersCore import vtkClipPolyData
+
+            lines.point_data["cage_depth"] = depth
+            lines.point_data.active_scalars_name = "cage_depth"
+            clip = vtkClipPolyData()  # keeps depth >= 0, cutting segments at depth 0
+            clip.SetInputData(lines)
+            clip.SetValue(0.0)
+            clip.Update()
+            clipped = pv.wrap(clip.GetOutput())
         if clipped.n_points:
             clipped.points[:, 2] = z
         clipped.clear_data()
@@ -938,7 +992,9 @@ def _signed_depth(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> 
 
 
 # -- colour helpers ----------------------------------------------------------------------
+@functools.lru_cache(maxsize=32)
 def _lut(cmap: str, scalar_range: tuple[float, float]) -> Any:
+    """A 256-colour lookup table (shared: never change it after it is made)."""
     import pyvista as pv
 
     from .model import check_cmap
@@ -979,15 +1035,16 @@ def _vertex_colours(n: int) -> list[Any]:
 
 
 def _map_colours(lut: Any, values: NDArray[np.float64]) -> NDArray[np.uint8]:
-    """(n, 4) uint8: ``values`` through ``lut`` (clamped to its range), like VTK does."""
-    table = np.asarray(lut.values, dtype=np.uint8)
+    """(n, 4) uint8: ``values`` through ``lut`` (clamped to its range, opaque), as VTK does."""
+    table = np.array(lut.values, dtype=np.uint8)
+    table[:, 3] = 255
+    packed = table.view(np.uint32).reshape(-1)  # one 4-byte colour per entry
     lo, hi = lut.scalar_range
-    count = len(table)
-    index = np.floor((values - lo) / (hi - lo) * count)
-    index = np.clip(np.nan_to_num(index, nan=0.0), 0, count - 1).astype(np.intp)
-    rgba = table[index]
-    rgba[:, 3] = 255
-    return rgba
+    count = len(packed)
+    scaled = (np.asarray(values, dtype=np.float64) - lo) * (count / (hi - lo))
+    np.nan_to_num(scaled, copy=False, nan=0.0)
+    np.clip(scaled, 0, count - 1, out=scaled)
+    return packed.take(scaled.astype(np.intp)).view(np.uint8).reshape(-1, 4)
 
 
 def _make_scalar_bar() -> Any:

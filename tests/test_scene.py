@@ -18,7 +18,7 @@ import pyvista as pv
 
 import hcvis
 from hcvis.model import Model
-from hcvis.scene import COLORS, LABEL_COLORS, Scene, _lut, _map_colours, render_png
+from hcvis.scene import COLORS, LABEL_COLORS, Scene, render_png
 
 # An L-shaped cage: concave, with a notch where nothing may be painted.
 L_CAGE = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]]
@@ -100,7 +100,9 @@ def test_colour_map_colours_inside_the_cage(plotter, l_field):
     image = _picture(plotter)
     points = _sample_points(60)
     rows, cols = _pixels(plotter, points)
-    expected = _map_colours(_lut("viridis", (0.0, 1.0)), l_field.weights(points)[:, 0])[:, :3]
+    import matplotlib
+
+    expected = np.round(255 * matplotlib.colormaps["viridis"](l_field.weights(points)[:, 0]))[:, :3]
     seen = image[rows, cols]
     # bilinear texture interpolation of colours vs. colour of the interpolated value
     assert np.abs(seen - expected.astype(int)).max() <= 12
@@ -205,7 +207,9 @@ def test_partition_of_unity_view_shows_tiny_errors(plotter, l_field):
     Scene(plotter, model)
     image = _picture(plotter)
     rows, cols = _pixels(plotter, _sample_points(40))
-    top = np.array(_map_colours(_lut("magma", (-16.0, 0.0)), np.array([-1.0]))[0, :3])
+    import matplotlib
+
+    top = np.round(255 * np.array(matplotlib.colormaps["magma"](15 / 16)[:3]))  # log10 = -1
     # errors around 1e-13: far from the colour of 0.1
     assert (np.abs(image[rows, cols] - top).sum(axis=1) > 200).all()
 

@@ -18,8 +18,8 @@ from . import add_common_options, progress_printer, say
 from .render_cmd import parse_size, use_offscreen_rendering_without_display
 
 DEMO_EXAMPLE = "figure"
-#: The demo shows the coordinate of this cage vertex (the figure's raised hand).
-DEMO_VERTEX = 28
+#: The demo shows the coordinate of this cage vertex (the armpit of the raised arm).
+DEMO_VERTEX = 24
 PICTURE_NAME = "hcvis-demo.png"
 FIELD_NAME = "hcvis-demo.vti"
 
