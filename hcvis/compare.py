@@ -301,8 +301,6 @@ class Comparison:
             for name in ("negative", "zero_line"):
                 self.actors[name].visibility = False
             return
-        from .scene import _signed_depth
-
         index = side.view.selected_vertex
         grid = self._overlay_grid(field, index)
         size = float(np.ptp(field.cage.vertices, axis=0).max())
@@ -317,9 +315,7 @@ class Comparison:
         negative.clear_data()
         zero = grid.contour(isosurfaces=[0.0], scalars="value", method="contour")
         if zero.n_points:
-            zero.point_data["depth"] = _signed_depth(
-                np.asarray(zero.points)[:, :2], field.cage.vertices
-            )
+            zero.point_data["depth"] = _signed_distance(np.asarray(zero.points), field.cage)
             # the coordinate is zero on most of the cage: draw the line inside only
             zero = zero.clip_scalar(scalars="depth", value=0.5 * field.spacing, invert=False)
         if zero.n_points:
@@ -392,7 +388,6 @@ class Comparison:
         import pyvista as pv
 
         from .mean_value import mean_value_coordinates
-        from .scene import _signed_depth
 
         if self._outside_cache is None or self._outside_cache[0] is not field:
             grid = field.grid
@@ -403,7 +398,7 @@ class Comparison:
                 values[outside] = mean_value_coordinates(field.cage, points[outside])
             image = pv.ImageData(dimensions=grid.dimensions, origin=grid.origin,
                                  spacing=grid.spacing)
-            image.point_data["depth"] = _signed_depth(points, field.cage.vertices)
+            image.point_data["depth"] = _signed_distance(points, field.cage)
             self._outside_cache = (field, values, image)
         _, values, image = self._outside_cache
         image.point_data["value"] = values[:, index]
@@ -536,6 +531,24 @@ def render_comparison_png(
     finally:
         pl.close()
     return comparison
+
+
+def _signed_distance(points: NDArray[np.float64], cage: Cage) -> NDArray[np.float64]:
+    """(P,) float: distance of (P, 2) points to the 2D cage, positive inside."""
+    from ._polygon import contains
+
+    points = np.asarray(points, dtype=np.float64)[:, :2]
+    a = cage.vertices
+    edge = np.roll(a, -1, axis=0) - a
+    edge_sq = np.einsum("ij,ij->i", edge, edge)
+    out = np.empty(len(points))
+    step = max(1, (1 << 20) // len(a))
+    for lo in range(0, len(points), step):
+        p = points[lo : lo + step, None, :] - a[None]  # (P, E, 2)
+        t = np.clip(np.einsum("pej,ej->pe", p, edge) / edge_sq, 0.0, 1.0)
+        gap = p - t[..., None] * edge[None]
+        out[lo : lo + step] = np.sqrt(np.einsum("pej,pej->pe", gap, gap).min(axis=1))
+    return np.where(contains(cage, points, tol=0.0), out, -out)
 
 
 def _active_index(plotter: "pv.BasePlotter") -> int:
