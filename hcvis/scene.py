@@ -353,16 +353,30 @@ class Painter2D:
 
     # -- events -----------------------------------------------------------------------
     def _on_cage(self, event: ModelEvent | None) -> None:
-        import pyvista as pv
-
         cage = self.model.cage
         assert cage is not None and cage.dim == 2
         lower, upper = cage.bounds
         self._size = float((upper - lower).max())
         self._update_cage_actors()
         self._on_field(None)
-        self.reset_camera()
-        del pv
+        # a new cage that the view already shows (one being drawn click by click, an
+        # edit) keeps the camera; one out of sight (a file opened) is brought into view
+        if event is not None and not self._in_view(cage.vertices):
+            self.reset_camera()
+
+    def _in_view(self, xy: NDArray[np.float64]) -> bool:
+        """True if every point (M, 2) projects inside the renderer's viewport."""
+        renderer = self.renderer
+        if not renderer.camera.parallel_projection:
+            return False
+        width, height = _renderer_size(renderer)
+        for x, y in np.asarray(xy)[:, :2]:
+            renderer.SetWorldPoint(float(x), float(y), 0.0, 1.0)
+            renderer.WorldToView()
+            vx, vy, _ = renderer.GetViewPoint()
+            if not (-1.0 <= vx <= 1.0 and -1.0 <= vy <= 1.0):
+                return False
+        return True
 
     def reset_camera(self) -> None:
         """Look straight down (parallel projection) at the cage, moved cage and mesh."""

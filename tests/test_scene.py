@@ -320,6 +320,21 @@ def test_stale_field_is_hidden_and_new_cage_redraws(plotter, l_field):
     assert scene.actors["field"].visibility
 
 
+def test_camera_keeps_still_for_a_cage_in_view_and_moves_for_one_out_of_it(plotter, l_field):
+    model = _model(l_field)
+    Scene(plotter, model)
+    _picture(plotter)
+    camera = plotter.renderer.camera
+    before = (camera.focal_point, camera.parallel_scale)
+    model.set_cage(np.array(L_CAGE) * 0.8 + 0.1)  # an edit inside the view
+    assert (camera.focal_point, camera.parallel_scale) == before
+    far = np.array(L_CAGE) * 10 + 50  # a new cage somewhere else
+    model.set_cage(far)
+    rows, cols = _pixels(plotter, far)
+    assert ((rows >= 0) & (rows < SIZE[1]) & (cols >= 0) & (cols < SIZE[0])).all()
+    assert camera.parallel_scale > 5 * before[1]
+
+
 def test_scene_without_cage_then_with_one(plotter, l_field):
     model = Model()
     scene = Scene(plotter, model)
