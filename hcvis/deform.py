@@ -11,24 +11,30 @@ The weight store
 ----------------
 A dense (M, N) weight matrix costs M * N * 8 bytes to read on every drag: about 5 ms for
 100,000 points and 100 ms for 1,000,000 points with a 64-vertex cage on this project's
-machine, too slow for a mouse move. But a grid field's weights are not arbitrary: in a
-cell the cage does not cut, :meth:`hcvis.CoordinateField.weights` is the multilinear
-interpolation of the 2**dim corner nodes' coordinates. So the deformer stores
+machine, too slow for a mouse move. But a grid field's weights are not arbitrary:
 
-* ``node_weights`` : (R, N) the coordinates of the grid nodes the mesh uses, followed by
-  one row for each mesh point that lies in a cut cell (its own weights);
-* ``interpolation`` : (M, R) sparse, 2**dim multilinear factors per point in a plain
-  cell, a single 1 for a point with its own row, nothing for a point outside;
+* in a cell the cage does not cut, :meth:`hcvis.CoordinateField.weights` is the
+  multilinear blend of the cell's 2**dim corner nodes;
+* in a cell the cage cuts, it is a combination of the cell's known corner nodes and the
+  exact boundary values, which involve only the vertices of the cage edges (faces)
+  through the cell. The deformer finds that combination by least squares, cell by cell.
 
-and deforms with two small products, ``p + interpolation @ (node_weights @ (C' - C))``:
-the dense one has only R rows (grid nodes, not mesh points), the sparse one 2**dim entries
-a row. This is the same arithmetic as the dense product (to rounding), not an
-approximation. Each row of ``node_weights`` is then corrected by the least-norm change
-that makes partition of unity and linear reproduction hold to rounding at its node, so
-translating, rotating or scaling the cage moves the mesh by the same transform to about
-1e-15 times the cage size whatever the field's own solver tolerance was. Whether a
-point's weights really are multilinear in its cell is checked against the field, point by
-point, so a field of any family works (points that fail the check get their own row).
+So the deformer stores
+
+* ``node_weights`` : (R, N) dense, the coordinates of the grid nodes the mesh uses, one
+  identity row per cage vertex, and (rarely) a point's own weights when neither rule
+  above reproduces them (a field of another kind, a point outside the grid);
+* ``interpolation`` : (M, R) sparse, about 2**dim entries a row (nothing for a point
+  outside the cage);
+
+and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. The dense product has
+R rows (grid nodes, not mesh points), the sparse one a handful of entries a row. It is the
+same arithmetic as the dense product, not an approximation: every point's
+representation is checked against the field's own weights to 1e-12 when binding, and a
+point that fails keeps its own row. The grid-node rows are then corrected by the
+least-norm change that makes partition of unity and linear reproduction hold to rounding
+at their nodes, so translating, rotating or scaling the cage moves the mesh by the same
+transform to about 1e-14 times the cage size, whatever the field's own solver tolerance.
 """
 
 from __future__ import annotations
@@ -51,6 +57,10 @@ __all__ = ["Deformer"]
 
 #: Points bound per block while binding (bounds the (block, N) dense weights in memory).
 _BIND_BLOCK = 32768
+#: Rows per block of the dense product. OpenBLAS splits a larger product over threads,
+#: which on a busy 2-core machine made it 20 times slower (25 ms instead of 1.2 ms for
+#: 31,000 x 64 rows, benchmarks/bench_deform.py); blocks this size run on one thread.
+_PRODUCT_BLOCK = 4096
 #: A point's weights count as multilinear in its cell when they agree to this much.
 _MULTILINEAR_TOLERANCE = 1e-12
 
@@ -144,12 +154,13 @@ class Deformer:
         strides = np.cumprod(np.concatenate([[1], dims[:-1]])).astype(np.int64)
         node_values = np.asarray(grid.point_data["coordinates"], dtype=np.float64)
         corners = np.array(np.meshgrid(*[[0, 1]] * dim, indexing="ij")).reshape(dim, -1).T
-        n_corners = len(corners)
+        geometry = _CellGeometry(self.cage, origin, spacing, strides, corners)
 
         m = self.n_points
-        counts = np.zeros(m, dtype=np.int64)           # entries per row of the sparse part
-        row_nodes = np.full((m, n_corners), -1, dtype=np.int64)
-        row_factors = np.zeros((m, n_corners))
+        # sparse part as COO triplets; columns: ("node", grid node id), ("vertex", i)
+        # or ("own", j) -- renumbered once every block is bound
+        rows_nodes, cols_nodes, vals_nodes = [], [], []
+        rows_vertices, cols_vertices, vals_vertices = [], [], []
         own_rows: list[NDArray[np.float64]] = []
         own_index: list[NDArray[np.int64]] = []
         outside: list[NDArray[np.int64]] = []
@@ -162,65 +173,83 @@ class Deformer:
                     f"the field gave weights of shape {weights.shape} for {len(pts)} points; "
                     f"expected ({len(pts)}, {n})"
                 )
+            rows = np.arange(start, stop)
             is_out = np.isnan(weights).any(axis=1)
+            outside.append(rows[is_out])
             f = (pts - origin) / spacing
+            in_grid = np.all((f >= 0) & (f <= dims - 1), axis=1)
             cell = np.clip(np.floor(f).astype(np.int64), 0, dims - 2)
             frac = f - cell
-            lower = cell @ strides
-            nodes = np.stack([lower + off @ strides for off in corners], axis=1)
+            nodes = np.stack([cell @ strides + off @ strides for off in corners], axis=1)
+            nodes = np.where(in_grid[:, None], nodes, 0)
             factors = np.stack(
                 [np.prod(np.where(off == 1, frac, 1.0 - frac), axis=1) for off in corners],
                 axis=1,
             )
-            in_grid = np.all((f >= 0) & (f <= dims - 1), axis=1)
-            nodes = np.where(in_grid[:, None], nodes, 0)
+            # 1. plain cells: the weights are the multilinear blend of the corner nodes
             predicted = np.einsum("mk,mkn->mn", factors, node_values[nodes])
             with np.errstate(invalid="ignore"):
                 error = np.abs(predicted - weights).max(axis=1)
             plain = in_grid & ~is_out & np.isfinite(error) & (error <= _MULTILINEAR_TOLERANCE)
-            own = ~is_out & ~plain
-            rows = np.arange(start, stop)
-            row_nodes[rows[plain]] = nodes[plain]
-            row_factors[rows[plain]] = factors[plain]
-            counts[rows[plain]] = n_corners
-            counts[rows[own]] = 1
+            rows_nodes.append(np.repeat(rows[plain], len(corners)))
+            cols_nodes.append(nodes[plain].ravel())
+            vals_nodes.append(factors[plain].ravel())
+            # 2. cut cells: the weights combine the known corner nodes and the cage
+            #    vertices of the edges (faces) through the cell -- find the combination
+            rest = np.flatnonzero(in_grid & ~is_out & ~plain)
+            found = np.zeros(len(rest), dtype=bool)
+            if rest.size:
+                for sel, node_cols, node_coef, vertex_cols, vertex_coef in geometry.combine(
+                    cell[rest], weights[rest], node_values
+                ):
+                    found[sel] = True
+                    r = rows[rest[sel]]
+                    rows_nodes.append(np.repeat(r, node_cols.shape[1]))
+                    cols_nodes.append(node_cols.ravel())
+                    vals_nodes.append(node_coef.ravel())
+                    rows_vertices.append(np.repeat(r, vertex_cols.shape[1]))
+                    cols_vertices.append(vertex_cols.ravel())
+                    vals_vertices.append(vertex_coef.ravel())
+            # 3. anything else keeps its own row of weights
+            own = np.zeros(len(pts), dtype=bool)
+            own[rest[~found]] = True
+            own |= ~in_grid & ~is_out
             own_rows.append(weights[own])
             own_index.append(rows[own])
-            outside.append(rows[is_out])
-        self.outside = np.concatenate(outside) if outside else np.zeros(0, dtype=np.int64)
+        self.outside = np.concatenate(outside)
         self.outside.setflags(write=False)
-        own_index_all = np.concatenate(own_index) if own_index else np.zeros(0, dtype=np.int64)
+        own_index_all = np.concatenate(own_index)
         own_weights = np.concatenate(own_rows) if own_rows else np.zeros((0, n))
 
-        # Dense part: the grid nodes used (compact numbering), then the own rows.
-        plain_rows = counts == n_corners
-        used, compact = np.unique(row_nodes[plain_rows], return_inverse=True)
+        node_ids = np.concatenate(cols_nodes) if cols_nodes else np.zeros(0, dtype=np.int64)
+        used, compact = np.unique(node_ids, return_inverse=True)
         node_positions = origin + np.stack(
             np.unravel_index(used, tuple(dims), order="F"), axis=1
-        ) * spacing
-        dense = np.vstack([node_values[used], own_weights])
-        positions = np.vstack([node_positions, self.points[own_index_all]])
+        ).reshape(-1, dim) * spacing
+        # Dense part: the grid nodes used, the cage vertices (identity rows), own rows.
+        dense = np.vstack([node_values[used], np.eye(n), own_weights])
+        positions = np.vstack([node_positions, self.rest_vertices, self.points[own_index_all]])
         self.node_weights = _exact_affine(dense, positions, self.rest_vertices)
         self.node_weights.setflags(write=False)
 
-        # Sparse part, CSR: rows in point order.
-        indptr = np.concatenate([[0], np.cumsum(counts)])
-        indices = np.empty(indptr[-1], dtype=np.int64)
-        data = np.empty(indptr[-1])
-        plain_idx = np.flatnonzero(plain_rows)
-        if plain_idx.size:
-            pos = indptr[plain_idx][:, None] + np.arange(n_corners)
-            indices[pos.ravel()] = compact.reshape(-1, n_corners).ravel()
-            data[pos.ravel()] = row_factors[plain_idx].ravel()
-        if own_index_all.size:
-            indices[indptr[own_index_all]] = len(used) + np.arange(own_index_all.size)
-            data[indptr[own_index_all]] = 1.0
-        index_type = np.int32 if max(len(dense), indptr[-1]) < 2**31 else np.int64
-        self.interpolation = sp.csr_matrix(
-            (data, indices.astype(index_type), indptr.astype(index_type)),
-            shape=(m, len(dense)),
-        )
+        cat = lambda parts, dtype: (np.concatenate(parts) if parts else np.zeros(0, dtype))  # noqa: E731
+        rows_all = np.concatenate([
+            cat(rows_nodes, np.int64), cat(rows_vertices, np.int64), own_index_all
+        ])
+        cols_all = np.concatenate([
+            compact.ravel(),
+            len(used) + cat(cols_vertices, np.int64),
+            len(used) + n + np.arange(own_index_all.size),
+        ])
+        vals_all = np.concatenate([
+            cat(vals_nodes, np.float64), cat(vals_vertices, np.float64), np.ones(own_index_all.size)
+        ])
+        self.interpolation = sp.coo_matrix(
+            (vals_all, (rows_all, cols_all)), shape=(m, len(dense))
+        ).tocsr()
+        self.interpolation.sum_duplicates()
         self.n_grid_nodes = int(len(used))
+        self.n_own_rows = int(own_index_all.size)
 
     # -- deforming --------------------------------------------------------------------
     def deform(self, moved_vertices: ArrayLike) -> NDArray[np.float64]:
@@ -243,7 +272,8 @@ class Deformer:
         """
         moved = self.cage.moved(moved_vertices)
         displacement = moved - self.rest_vertices
-        return self.points + self.interpolation @ (self.node_weights @ displacement)
+        node_displacement = _blocked_product(self.node_weights, displacement)
+        return self.points + self.interpolation @ node_displacement
 
     def deformed_mesh(self, moved_vertices: ArrayLike) -> "pv.DataSet":
         """A copy of the mesh (same connectivity and arrays) with the deformed points.
@@ -281,6 +311,69 @@ class Deformer:
             f"Deformer(n_points={self.n_points}, n_vertices={self.cage.n_vertices}, "
             f"outside={self.outside.size}, stored_rows={self.n_stored_rows})"
         )
+
+
+def _blocked_product(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``matrix @ right`` for a tall ``matrix``, computed in blocks of rows (see above)."""
+    out = np.empty((matrix.shape[0], right.shape[1]))
+    for start in range(0, matrix.shape[0], _PRODUCT_BLOCK):
+        stop = start + _PRODUCT_BLOCK
+        np.matmul(matrix[start:stop], right, out=out[start:stop])
+    return out
+
+
+class _CellGeometry:
+    """Which nodes and cage vertices a cut cell's weights can be made of."""
+
+    def __init__(self, cage, origin, spacing, strides, corners) -> None:
+        self.origin, self.spacing, self.strides, self.corners = origin, spacing, strides, corners
+        v = np.asarray(cage.vertices, dtype=np.float64)
+        elements = cage.edges if cage.dim == 2 else np.asarray(cage.faces)
+        self.elements = np.asarray(elements, dtype=np.int64)
+        self.lower = v[self.elements].min(axis=1)  # (F, dim) bounding boxes
+        self.upper = v[self.elements].max(axis=1)
+        self.n_vertices = cage.n_vertices
+
+    def combine(self, cells, weights, node_values):
+        """Yield (selection, node ids, node coefficients, vertex ids, vertex coefficients).
+
+        For each cut cell, the weights of its points are written as a combination of the
+        cell's known corner nodes and the vertices of the cage elements that meet the
+        cell (least squares); points whose weights are not reproduced to
+        ``_MULTILINEAR_TOLERANCE`` are left out (they keep their own rows).
+        """
+        flat = cells @ self.strides
+        order = np.argsort(flat, kind="stable")
+        unique, first = np.unique(flat[order], return_index=True)
+        bounds = np.append(first, len(order))
+        pad = 1e-9 * self.spacing
+        for k in range(len(unique)):
+            sel = order[bounds[k] : bounds[k + 1]]
+            c = cells[sel[0]]
+            nodes = c @ self.strides + self.corners @ self.strides
+            nodes = nodes[np.isfinite(node_values[nodes, 0])]
+            box_lo = self.origin + c * self.spacing - pad
+            box_hi = box_lo + self.spacing + 2 * pad
+            meets = np.all((self.lower <= box_hi) & (self.upper >= box_lo), axis=1)
+            vertices = np.unique(self.elements[meets])
+            basis = np.vstack([node_values[nodes], np.eye(self.n_vertices)[vertices]])  # (k, N)
+            if len(basis) == 0:
+                continue
+            target = weights[sel]  # (m, N)
+            coef, *_ = np.linalg.lstsq(basis.T, target.T, rcond=None)  # (k, m)
+            error = np.abs(coef.T @ basis - target).max(axis=1)
+            good = error <= 10 * _MULTILINEAR_TOLERANCE
+            if not good.any():
+                continue
+            coef = coef[:, good].T  # (m_good, k)
+            kn = len(nodes)
+            yield (
+                sel[good],
+                np.broadcast_to(nodes, (len(coef), kn)),
+                coef[:, :kn],
+                np.broadcast_to(vertices, (len(coef), len(vertices))),
+                coef[:, kn:],
+            )
 
 
 def _mesh_points(mesh: "pv.DataSet | ArrayLike") -> tuple["pv.DataSet | None", NDArray[np.float64]]:

@@ -105,12 +105,14 @@ def test_cage_vertices_follow_their_handles(bound, figure):
 
 
 def test_weight_store_is_compact(bound, figure_field):
-    # at most 4 factors a row in the sparse part, and no more dense rows than grid
-    # nodes plus points in cut cells
+    # 4 factors a row in plain cells, a few more in cells the cage cuts; the dense part
+    # is grid nodes and cage vertices only: no point needs a row of its own
+    entries = np.diff(bound.interpolation.indptr)
     assert bound.interpolation.shape == (bound.n_points, bound.n_stored_rows)
-    assert np.diff(bound.interpolation.indptr).max() <= 4
+    assert np.median(entries) == 4 and entries.max() <= 12
+    assert bound.n_own_rows == 0
+    assert bound.n_stored_rows == bound.n_grid_nodes + bound.cage.n_vertices
     assert bound.n_grid_nodes <= figure_field.grid.n_points
-    assert bound.n_stored_rows < bound.n_points + bound.n_grid_nodes
 
 
 def test_outside_points_stay_put_and_one_warning_says_how_many(figure_field, figure):
