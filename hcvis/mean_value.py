@@ -19,9 +19,11 @@ coordinates never do.
   SIGGRAPH 2005, in their vector form: for each face the *mean vector*
   ``m = 1/2 sum_k theta_k n_k`` of its spherical projection is split over its three
   vertices, ``lambda_i += (c_i . m) / det(a_0, a_1, a_2)`` with ``a_i = v_i - p`` and
-  ``c_i = a_{i+1} x a_{i+2}``. An edge's term appears with opposite signs in its two
-  faces and cancels exactly in floating point, which keeps linear reproduction at
-  rounding level even a millionth of the cage size away from a face.
+  ``c_i = a_{i+1} x a_{i+2}``. Each edge's ``c`` and ``theta`` are computed once and
+  used with opposite signs by its two faces, so they cancel exactly in floating point,
+  which keeps linear reproduction at rounding level even 1e-11 of the cage size away
+  from a face. Faces seen edge-on from a point clearly outside them are skipped
+  (their contribution is below rounding, as in Ju et al.'s own pseudocode).
 
 Points on the cage (closer than :data:`ON_CAGE_TOLERANCE` times the cage's size) get the
 cage's boundary values exactly: 1 at a vertex, linear along an edge, barycentric on a
@@ -215,8 +217,9 @@ def mean_value_field(
     values = np.full((n_points, cage.n_vertices), np.nan)
     nodes = np.flatnonzero(evaluate_at)
     points = np.asarray(grid.points)[nodes, : cage.dim]
-    simplices = cage.n_vertices if cage.dim == 2 else len(cage.faces)
-    step = max(1, (16 * _CHUNK_ELEMENTS) // max(simplices, 1))
+    # blocks of about 4M point-edge (2D) or point-face-corner (3D) pairs per progress step
+    pairs_per_point = cage.n_vertices if cage.dim == 2 else 3 * len(cage.faces)
+    step = max(1, (4 * _CHUNK_ELEMENTS) // max(pairs_per_point, 1))
     for lo in range(0, len(nodes), step):
         if progress is not None:
             progress(0.05 + 0.95 * lo / max(len(nodes), 1), "mean value coordinates")
