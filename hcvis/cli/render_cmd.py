@@ -179,7 +179,13 @@ def run(args: argparse.Namespace) -> int:
     use_offscreen_rendering_without_display()
     render_png(model, args.output, size=size)
     field = model.field
-    say(args, f"wrote {args.output}: {field.family} coordinate of vertex "
-              f"{model.view.selected_vertex} of {field.n_vertices}, level {field.level}"
+    shown = {
+        "coordinate": f"{field.family} coordinate of vertex {model.view.selected_vertex} "
+                      f"of {field.n_vertices}",
+        "dominant": f"dominant vertex of {field.n_vertices} ({field.family})",
+        "pou-error": f"partition-of-unity error of {field.n_vertices} {field.family} "
+                     f"coordinates (largest {field.diagnostics().partition_of_unity_error:.1e})",
+    }[model.view.mode]
+    say(args, f"wrote {args.output}: {shown}, level {field.level}"
               + (", moved cage" if model.is_moved else ""))
     return 0
