@@ -765,7 +765,8 @@ def first_crossing(
             qvec = np.cross(tvec, e1[None])
             w = np.einsum("bk,bfk->bf", d, qvec) * inv
             t = np.einsum("fk,bfk->bf", e2, qvec) * inv
-        ok = (det != 0) & (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps) & (t >= 0) & (t <= 1)
+            ok = (det != 0) & (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps)
+            ok &= (t >= 0) & (t <= 1)
         t = np.where(ok, t, np.inf)
         best = np.argmin(t, axis=1)
         tbest = t[rows, best]

@@ -1,0 +1,510 @@
+"""The 3D solve: one sparse SPD matrix (the 7-point ghost-value Laplacian), N right-hand sides.
+
+Chosen by measurement (``benchmarks/bench_3d.py``, figures in ``docs/3d.md``) on this
+project's 2-core machine, 162-vertex icosphere cage:
+
+* up to about ``DIRECT_MAX_UNKNOWNS`` unknowns (level 6 and below) a sparse Cholesky
+  factor (CHOLMOD through scikit-sparse, METIS ordering, supernodal with OpenBLAS) is
+  fastest: level 6 (133 k unknowns) factors in about 3 s and solves 162 right-hand sides
+  in about 2 s. Its fill grows like n^1.37: at level 7 (1.06 M unknowns) the factor
+  passed 10 GB and several minutes, so
+* above that, preconditioned conjugate gradients with a smoothed-aggregation algebraic
+  multigrid V-cycle (pyamg's hierarchy, our own V-cycle applied to blocks of
+  right-hand sides at once, Jacobi smoothing), in float32 storage, wrapped in float64
+  iterative refinement so the result is as accurate as a direct solve (relative
+  residual below ``RTOL`` in every column).
+
+Before a solve the memory it needs is estimated and :class:`hcvis.ResourceError` is
+raised, with the estimate, if the machine does not have it (``MemAvailable``).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from .errors import ResourceError
+
+__all__ = [
+    "solve_spd_3d",
+    "estimate_solve_bytes",
+    "available_bytes",
+    "choose_method",
+    "DIRECT_MAX_UNKNOWNS",
+    "RTOL",
+]
+
+ProgressCallback = Callable[[float, str], None]
+
+#: Above this many unknowns the iterative solver is used (measured crossover).
+DIRECT_MAX_UNKNOWNS = 400_000
+#: Relative residual ||b - A x|| / ||b|| reached in every column by the iterative solver.
+RTOL = 1e-10
+#: Right-hand sides per block of the iterative solver (float32 (n, k) blocks).
+BLOCK = 16
+
+
+# ----------------------------------------------------------------------------------
+# memory
+# ----------------------------------------------------------------------------------
+
+
+def available_bytes() -> int | None:
+    """``MemAvailable`` from /proc/meminfo in bytes (None where there is no such file)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
+def _cholmod_available() -> bool:
+    try:
+        import sksparse.cholmod  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def choose_method(n_unknowns: int) -> str:
+    """``"cholmod"`` (or ``"superlu"`` without scikit-sparse) for small systems, else ``"amg"``."""
+    if n_unknowns <= DIRECT_MAX_UNKNOWNS:
+        return "cholmod" if _cholmod_available() else "superlu"
+    return "amg"
+
+
+def estimate_solve_bytes(n_unknowns: int, n_rhs: int, nnz: int, method: str) -> int:
+    """Peak extra memory of :func:`solve_spd_3d` in bytes (result included, ``B`` not).
+
+    Direct: the Cholesky factor, fitted to measurements on cage Laplacians
+    (nnz(L) ~ 5.2 n^1.37: 1.9 M at n = 16.6 k, 33 M at n = 133 k), 12 bytes an entry
+    (value and row index), twice for the factorisation's workspace. AMG: the hierarchy
+    (about 1.6 x the fine matrix, float64 and float32 copies) and float32 work blocks.
+    Both return X (n, k) float64.
+    """
+    result = 8 * n_unknowns * n_rhs
+    if method in ("cholmod", "superlu"):
+        nnz_l = 5.2 * float(n_unknowns) ** 1.37
+        factor = 2 * 12 * nnz_l * (3 if method == "superlu" else 1)
+        return int(factor + 2 * result)
+    hierarchy = 1.6 * nnz * (12 + 8) + 40 * n_unknowns
+    work = 12 * 4 * n_unknowns * min(BLOCK, n_rhs)
+    return int(hierarchy + work + result + 8 * n_unknowns * min(BLOCK, n_rhs) * 2)
+
+
+def _check_memory(need: int, what: str) -> None:
+    have = available_bytes()
+    if have is not None and need > 0.9 * have:
+        raise ResourceError(
+            f"{what} needs about {need / 1e9:.1f} GB of memory but only "
+            f"{have / 1e9:.1f} GB are available: use a lower level"
+        )
+
+
+# ----------------------------------------------------------------------------------
+# the solve
+# ----------------------------------------------------------------------------------
+
+
+def solve_spd_3d(
+    A: sp.spmatrix,
+    B: NDArray[np.float64] | sp.spmatrix,
+    *,
+    method: str = "auto",
+    rtol: float = RTOL,
+    progress: ProgressCallback | None = None,
+    progress_range: tuple[float, float] = (0.15, 1.0),
+) -> NDArray[np.float64]:
+    """Solve ``A X = B`` for the 3D lattice matrix and all right-hand sides at once.
+
+    Parameters
+    ----------
+    A : (n, n) sparse, symmetric positive definite
+    B : (n, k) float, dense or sparse
+    method : {"auto", "cholmod", "superlu", "amg"}, keyword-only
+        ``"auto"`` picks by size (see the module docstring).
+    rtol : float, keyword-only
+        Relative residual the iterative method reaches in every column.
+    progress : callable, keyword-only
+        ``progress(fraction, stage)``, called between stages and blocks; it may raise
+        :class:`hcvis.Cancelled`.
+    progress_range : (float, float), keyword-only
+        The part of the caller's progress bar this solve fills.
+
+    Returns
+    -------
+    X : (n, k) float64
+
+    Raises
+    ------
+    hcvis.ResourceError
+        Before any work, if the estimated memory is not available.
+    """
+    n = A.shape[0]
+    k = B.shape[1]
+    if method == "auto":
+        method = choose_method(n)
+    if method not in ("cholmod", "superlu", "amg"):
+        raise ValueError(f"unknown 3D solver {method!r}: choose auto, cholmod, superlu or amg")
+    _check_memory(
+        estimate_solve_bytes(n, k, A.nnz, method),
+        f"the 3D solve ({n:,} unknowns x {k} coordinates, {method})",
+    )
+    lo, hi = progress_range
+
+    def report(fraction: float, stage: str) -> None:
+        if progress is not None:
+            progress(lo + (hi - lo) * fraction, stage)
+
+    if method in ("cholmod", "superlu"):
+        return _solve_direct(A, B, method, report)
+    return _solve_amg(A, B, rtol, report)
+
+
+def _dense_columns(B, start: int, stop: int) -> NDArray[np.float64]:
+    if sp.issparse(B):
+        return np.asarray(B[:, start:stop].toarray(), dtype=np.float64)
+    return np.ascontiguousarray(B[:, start:stop], dtype=np.float64)
+
+
+def _solve_direct(A, B, method: str, report) -> NDArray[np.float64]:
+    report(0.0, f"factoring ({method})")
+    if method == "cholmod":
+        if not _cholmod_available():
+            raise ValueError(
+                "solver 'cholmod' needs scikit-sparse (pip install 'hcvis[fast]')"
+            )
+        from sksparse.cholmod import analyze
+
+        A = sp.csc_matrix(A)
+        try:
+            symbolic = analyze(A, mode="supernodal", ordering_method="metis")
+        except Exception:  # CHOLMOD built without METIS: its default (AMD) ordering
+            symbolic = analyze(A, mode="supernodal")
+        solve = symbolic.cholesky(A)
+    else:
+        import scipy.sparse.linalg as spla
+
+        lu = spla.splu(
+            sp.csc_matrix(A),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+        solve = lu.solve
+    n, k = B.shape
+    X = np.empty((n, k), dtype=np.float64)
+    block = 32
+    for start in range(0, k, block):
+        stop = min(k, start + block)
+        report(0.4 + 0.6 * start / k, f"solving {start + 1}-{stop} of {k}")
+        X[:, start:stop] = solve(_dense_columns(B, start, stop))
+    report(1.0, "solved")
+    return X
+
+
+# ----------------------------------------------------------------------------------
+# algebraic multigrid on blocks of right-hand sides
+# ----------------------------------------------------------------------------------
+
+
+class _Level:
+    __slots__ = ("A", "P", "R", "omega_dinv")
+
+    def __init__(self, A, P, R, omega_dinv):
+        self.A, self.P, self.R, self.omega_dinv = A, P, R, omega_dinv
+
+
+def two_colouring(A: sp.spmatrix) -> NDArray[np.int8] | None:
+    """Colours 0/1 with every off-diagonal coupling two colours, or None if impossible.
+
+    The 7-point lattice matrix is bipartite (the parity of i + j + k), which makes
+    red-black Gauss-Seidel possible. Found by breadth-first search, one frontier at a
+    time (vectorised), so no grid coordinates are needed.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    A = sp.csr_matrix(A)
+    n = A.shape[0]
+    colour = np.full(n, -1, dtype=np.int8)
+    n_comp, comp = connected_components(A, directed=False)
+    starts = np.unique(comp, return_index=True)[1]
+    for start in starts:
+        frontier = np.array([start])
+        colour[start] = 0
+        c = 0
+        while frontier.size:
+            c ^= 1
+            nb = A[frontier].indices
+            nb = np.unique(nb[colour[nb] < 0])
+            colour[nb] = c
+            frontier = nb
+    off = sp.triu(A, k=1).tocoo()
+    if np.any(colour[off.row] == colour[off.col]):
+        return None
+    return colour
+
+
+def _power_rho(a: sp.csr_matrix, diag: NDArray[np.float64], steps: int = 30) -> float:
+    """Spectral radius of D^-1 A by power iteration (D^-1 A is similar to an SPD matrix)."""
+    x = np.random.default_rng(0).standard_normal(a.shape[0])
+    rho = 0.0
+    for _ in range(steps):
+        y = (a @ x) / diag
+        rho = float(np.linalg.norm(y) / np.linalg.norm(x))
+        x = y / np.linalg.norm(y)
+    return rho
+
+
+class BlockVCycle:
+    """A symmetric multigrid V-cycle applied to (n, k) float32 blocks.
+
+    The hierarchy (aggregates, prolongators, Galerkin coarse matrices) is pyamg's
+    smoothed aggregation; the cycle is ours so that every operation is a sparse x dense
+    product on a whole block. Smoothing, chosen by measurement (PCG iterations to 1e-10
+    at level 6: Jacobi everywhere 17, this 13; pyamg's own symmetric Gauss-Seidel 10
+    but one right-hand side at a time and twice the work per cycle):
+
+    * the fine level, when its matrix is bipartite (``two_colouring``), by red-black
+      Gauss-Seidel: red then black before the coarse correction, black then red after
+      it (so the cycle is symmetric); after the first half-sweep from zero the black
+      residual is exactly zero, so the residual costs half a product;
+    * the coarse levels by two weighted-Jacobi sweeps before and after (weight
+      4 / (3 rho), rho by power iteration: Gershgorin overestimates it 1.7x there);
+    * the coarsest by a dense Cholesky solve.
+
+    The fine-level unknowns are reordered red first: apply the cycle to vectors in
+    ``perm`` order (``b[perm]``).
+    """
+
+    def __init__(
+        self,
+        A: sp.spmatrix,
+        *,
+        coarse_sweeps: int = 2,
+        max_coarse: int = 500,
+        dtype=np.float32,
+    ):
+        import pyamg
+        import scipy.linalg as sla
+
+        A = sp.csr_matrix(A, dtype=np.float64)
+        colour = two_colouring(A)
+        if colour is None:
+            self.perm = np.arange(A.shape[0])
+            self.n_red = 0
+        else:
+            self.perm = np.r_[np.flatnonzero(colour == 0), np.flatnonzero(colour == 1)]
+            self.n_red = int((colour == 0).sum())
+            A = A[self.perm][:, self.perm].tocsr()
+        self.A = A  # the reordered float64 matrix
+        ml = pyamg.smoothed_aggregation_solver(
+            A,
+            symmetry="symmetric",
+            strength=("symmetric", {"theta": 0.0}),
+            # "local" (Gershgorin) weighting skips pyamg's Arnoldi estimate of
+            # rho(D^-1 A), which took most of the setup time (4.4 of 5.2 s at level 6)
+            smooth=("jacobi", {"omega": 4.0 / 3.0, "weighting": "local"}),
+            max_coarse=max_coarse,
+            keep=False,
+        )
+        self.coarse_sweeps = coarse_sweeps
+        self.dtype = dtype
+        self.levels: list[_Level] = []
+        for i, lvl in enumerate(ml.levels[:-1]):
+            a = sp.csr_matrix(lvl.A)
+            diag = a.diagonal()
+            if i == 0:
+                # the lattice matrix is diagonally dominant: Gershgorin's bound (<= 2) is
+                # sharp (measured rho(D^-1 A) = 1.99 at level 6)
+                rho = float(np.max(np.asarray(abs(a).sum(axis=1)).ravel() / diag))
+            else:
+                rho = 1.1 * _power_rho(a, diag)
+            omega = 4.0 / (3.0 * rho)
+            self.levels.append(
+                _Level(
+                    a.astype(dtype),
+                    sp.csr_matrix(lvl.P).astype(dtype),
+                    sp.csr_matrix(lvl.R).astype(dtype),
+                    (omega / diag).astype(dtype)[:, None],
+                )
+            )
+        if self.n_red and self.levels:
+            fine = self.levels[0]
+            nr = self.n_red
+            a32 = fine.A
+            self._a_rb = a32[:nr, nr:].tocsr()
+            self._a_br = a32[nr:, :nr].tocsr()
+            self._r_red = fine.R[:, :nr].tocsr()
+            self._dinv = (1.0 / sp.csr_matrix(ml.levels[0].A).diagonal()).astype(dtype)[:, None]
+        coarse = ml.levels[-1].A.toarray()
+        self.coarse = sla.cho_factor(coarse)
+        self.n_levels = len(ml.levels)
+        self.operator_complexity = float(ml.operator_complexity())
+
+    @property
+    def fine_matrix32(self) -> sp.csr_matrix:
+        """The (reordered) fine matrix in the cycle's precision."""
+        return self.levels[0].A if self.levels else self.A.astype(self.dtype)
+
+    def __call__(self, b: NDArray) -> NDArray:
+        if self.n_red and self.levels:
+            return self._fine_red_black(b)
+        return self._cycle(0, b)
+
+    def _fine_red_black(self, b: NDArray) -> NDArray:
+        nr = self.n_red
+        d_red, d_black = self._dinv[:nr], self._dinv[nr:]
+        b_red, b_black = b[:nr], b[nr:]
+        x = np.empty_like(b)
+        x_red, x_black = x[:nr], x[nr:]
+        np.multiply(d_red, b_red, out=x_red)
+        np.subtract(b_black, self._a_br @ x_red, out=x_black)
+        x_black *= d_black
+        # residual: zero on black rows, -A_rb x_black on red ones
+        r_red = self._a_rb @ x_black
+        r_red *= -1
+        x += self.levels[0].P @ self._cycle(1, self._r_red @ r_red)
+        np.subtract(b_black, self._a_br @ x_red, out=x_black)
+        x_black *= d_black
+        np.subtract(b_red, self._a_rb @ x_black, out=x_red)
+        x_red *= d_red
+        return x
+
+    def _cycle(self, i: int, b: NDArray) -> NDArray:
+        import scipy.linalg as sla
+
+        if i == len(self.levels):
+            return sla.cho_solve(self.coarse, b.astype(np.float64)).astype(self.dtype)
+        lv = self.levels[i]
+        x = lv.omega_dinv * b
+        for _ in range(self.coarse_sweeps - 1):
+            x += lv.omega_dinv * (b - lv.A @ x)
+        r = b - lv.A @ x
+        x += lv.P @ self._cycle(i + 1, lv.R @ r)
+        for _ in range(self.coarse_sweeps):
+            x += lv.omega_dinv * (b - lv.A @ x)
+        return x
+
+
+def block_pcg(
+    A: sp.spmatrix,
+    B: NDArray,
+    precondition: Callable[[NDArray], NDArray],
+    *,
+    rtol: float,
+    max_iterations: int = 200,
+) -> tuple[NDArray, int]:
+    """Preconditioned CG on every column of ``B`` (n, k) at once, in ``B``'s dtype.
+
+    Each column has its own step lengths (the columns are independent problems sharing
+    the matrix and the preconditioner); the Polak-Ribiere form of beta keeps it stable
+    under a slightly inexact (float32) preconditioner. Stops when every column's
+    residual is below ``rtol`` times its right-hand side's norm.
+
+    Returns ``(X, iterations)``.
+    """
+    dtype = B.dtype
+    X = np.zeros_like(B)
+    R = B.copy()
+    b_norm = np.linalg.norm(B, axis=0)
+    target = rtol * np.where(b_norm > 0, b_norm, 1.0)
+    if np.all(b_norm == 0):
+        return X, 0
+    Z = precondition(R)
+    P = Z.copy()
+    rz = np.einsum("ij,ij->j", R, Z)
+    for it in range(1, max_iterations + 1):
+        AP = A @ P
+        pap = np.einsum("ij,ij->j", P, AP)
+        alpha = np.where(pap > 0, rz / np.where(pap > 0, pap, 1), 0).astype(dtype)
+        X += P * alpha
+        R_old_z = Z  # for Polak-Ribiere
+        R -= AP * alpha
+        res = np.linalg.norm(R, axis=0)
+        if np.all(res <= target):
+            return X, it
+        Z = precondition(R)
+        rz_new = np.einsum("ij,ij->j", R, Z)
+        rz_mixed = np.einsum("ij,ij->j", R, R_old_z)
+        beta = np.where(rz > 0, (rz_new - rz_mixed) / np.where(rz > 0, rz, 1), 0)
+        beta = np.maximum(beta, 0).astype(dtype)
+        P *= beta
+        P += Z
+        rz = rz_new
+    return X, max_iterations
+
+
+#: Residual reduction asked of each float32 CG run inside the float64 refinement loop
+#: (float32 CG reaches 1e-5 reliably; 1e-4 per round measured cheapest in total).
+INNER_RTOL = 1e-4
+
+
+def _refined_block(vcycle: BlockVCycle, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+    """Iterative refinement: float64 residuals, float32 multigrid-CG corrections.
+
+    ``b`` (n, k) and the result are in the cycle's (red-black) order.
+    """
+    A64, A32 = vcycle.A, vcycle.fine_matrix32
+    b_norm = np.linalg.norm(b, axis=0)
+    scale = np.where(b_norm > 0, b_norm, 1.0)
+    x = np.zeros_like(b)
+    r = b
+    res = float((np.linalg.norm(r, axis=0) / scale).max())
+    for _ in range(12):
+        if res <= rtol:
+            return x
+        d, _ = block_pcg(A32, r.astype(np.float32), vcycle, rtol=max(INNER_RTOL, rtol / res))
+        x += d
+        r = b - A64 @ x
+        res = float((np.linalg.norm(r, axis=0) / scale).max())
+    raise RuntimeError(f"multigrid CG did not converge (relative residual {res:.1e})")
+
+
+def _workers() -> int:
+    """Threads for the block solves: the cores this process may use (at most 4)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
+def _solve_amg(A, B, rtol: float, report) -> NDArray[np.float64]:
+    n, k = B.shape
+    report(0.0, "setting up multigrid")
+    vcycle = BlockVCycle(A)
+    report(0.1, f"multigrid ready ({vcycle.n_levels} levels)")
+    perm = vcycle.perm
+    X = np.empty((n, k), dtype=np.float64)
+    starts = list(range(0, k, BLOCK))
+    done = 0
+
+    def one_block(start: int) -> int:
+        stop = min(k, start + BLOCK)
+        b = _dense_columns(B, start, stop)[perm]
+        X[perm, start:stop] = _refined_block(vcycle, b, rtol)
+        return stop - start
+
+    # scipy's sparse products and numpy release the GIL: blocks run on all cores
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=_workers()) as pool:
+        futures = [pool.submit(one_block, s) for s in starts]
+        try:
+            for fut in futures:
+                done += fut.result()
+                report(0.1 + 0.9 * done / k, f"solved {done} of {k} (multigrid CG)")
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+    report(1.0, "solved")
+    return X
