@@ -56,6 +56,7 @@ COLORS = {
     "handles": "#1a1a1a",
     "selected": "#ff2a00",
     "isolines": "#ffffff",
+    "isolines_on_light": "#1a1a1a",
     "mesh": "#ffffff",
     "mesh_edges": "#8a8a8a",
     "mesh_lines": "#c2185b",
@@ -275,10 +276,11 @@ class Painter2D:
         mesh_actor = self._add("mesh", pv.PolyData())
         mesh_actor.prop.lighting = False
 
-        iso = self._add("isolines", pv.PolyData())
-        iso.prop.color = COLORS["isolines"]
+        iso = self._add("isolines", pv.PolyData(), scalars=True)
         iso.prop.line_width = 1.6
         iso.prop.lighting = False
+        iso.mapper.SetScalarModeToUsePointFieldData()
+        iso.mapper.SelectColorArray("isoline_value")
 
         labels = self._add("labels", pv.PolyData(), scalars=True)
         labels.prop.point_size = 4.0
@@ -540,6 +542,10 @@ class Painter2D:
         self._texture_image.Modified()
         self._texture.interpolate = view.mode != "dominant"
         self._scalar_bar.SetLookupTable(bar_lut)
+        if view.mode == "coordinate":
+            iso_mapper = self.actors["isolines"].mapper
+            iso_mapper.lookup_table = _contrast_lut(view.cmap)
+            iso_mapper.scalar_range = (0.0, 1.0)
         self._scalar_bar.SetTitle(title)
         self._scalar_bar.SetNumberOfLabels(5 if view.mode == "pou-error" else 6)
         self._mode_lut = lut
@@ -762,7 +768,7 @@ class _FieldCache:
             grid.point_data.active_scalars_name = "value"
             contour = vtkFlyingEdges2D()  # pyvista's contour filter for 2D images
             contour.SetInputData(grid)
-            contour.ComputeScalarsOff()
+            contour.ComputeScalarsOn()  # each line carries its value (for its colour)
             self._contour_grid, self._contour = grid, contour
         grid, contour = self._contour_grid, self._contour
         grid.point_data["value"][:] = self.filled(index)
@@ -789,7 +795,10 @@ class _FieldCache:
             clipped = pv.wrap(clip.GetOutput())
         if clipped.n_points:
             clipped.points[:, 2] = z
+        values_on_lines = np.array(clipped.point_data["value"]) if clipped.n_points else None
         clipped.clear_data()
+        if values_on_lines is not None:
+            clipped.point_data["isoline_value"] = values_on_lines
         return clipped
 
     def empty_texture(self) -> "pv.ImageData":
@@ -1026,6 +1035,21 @@ def _categorical_lut(colours: list[Any]) -> Any:
         [np.r_[np.asarray(pv.Color(c).int_rgb), 255] for c in colours], dtype=np.uint8
     )
     lut.scalar_range = (-0.5, len(colours) - 0.5)
+    return lut
+
+
+@functools.lru_cache(maxsize=32)
+def _contrast_lut(cmap: str) -> Any:
+    """Isoline colours for ``cmap``: white over its dark colours, near-black over light ones."""
+    import pyvista as pv
+
+    table = np.array(_lut(cmap, (0.0, 1.0)).values, dtype=np.float64) / 255.0
+    luminance = table[:, :3] @ np.array([0.2126, 0.7152, 0.0722])
+    light = np.array(pv.Color(COLORS["isolines"]).int_rgb + (255,))
+    dark = np.array(pv.Color(COLORS["isolines_on_light"]).int_rgb + (255,))
+    lut = pv.LookupTable()
+    lut.values = np.where((luminance > 0.55)[:, None], dark, light).astype(np.uint8)
+    lut.scalar_range = (0.0, 1.0)
     return lut
 
 
