@@ -27,7 +27,9 @@ So the deformer stores
 * ``interpolation`` : (M, R) sparse, about 2**dim entries a row (nothing for a point
   outside the cage);
 
-and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. The dense product has
+and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. (When the mesh has
+fewer points than the grid nodes it touches, one dense row per point is smaller, and
+the deformer stores that instead.) The dense product has
 R rows (grid nodes, not mesh points), the sparse one a handful of entries a row. It is the
 same arithmetic as the dense product, not an approximation: every point's
 representation is checked against the field's own weights to 1e-12 when binding, and a
@@ -164,16 +166,21 @@ class Deformer:
         own_rows: list[NDArray[np.float64]] = []
         own_index: list[NDArray[np.int64]] = []
         outside: list[NDArray[np.int64]] = []
+        # Bind in blocks of points sorted by grid cell, so that every cut cell is
+        # handled (one least-squares solve) in as few blocks as possible.
+        cell_of = np.clip(np.floor((self.points - origin) / spacing).astype(np.int64), 0, dims - 2)
+        order = np.argsort(cell_of @ strides, kind="stable")
+        del cell_of
         for start in range(0, m, _BIND_BLOCK):
             stop = min(m, start + _BIND_BLOCK)
-            pts = self.points[start:stop]
+            rows = order[start:stop]
+            pts = self.points[rows]
             weights = np.asarray(field.weights(pts), dtype=np.float64)
             if weights.shape != (len(pts), n):
                 raise HcvisInputError(
                     f"the field gave weights of shape {weights.shape} for {len(pts)} points; "
                     f"expected ({len(pts)}, {n})"
                 )
-            rows = np.arange(start, stop)
             is_out = np.isnan(weights).any(axis=1)
             outside.append(rows[is_out])
             f = (pts - origin) / spacing
@@ -216,7 +223,7 @@ class Deformer:
             own |= ~in_grid & ~is_out
             own_rows.append(weights[own])
             own_index.append(rows[own])
-        self.outside = np.concatenate(outside)
+        self.outside = np.sort(np.concatenate(outside))
         self.outside.setflags(write=False)
         own_index_all = np.concatenate(own_index)
         own_weights = np.concatenate(own_rows) if own_rows else np.zeros((0, n))
@@ -250,6 +257,23 @@ class Deformer:
         self.interpolation.sum_duplicates()
         self.n_grid_nodes = int(len(used))
         self.n_own_rows = int(own_index_all.size)
+        # When the mesh has fewer points than the grid nodes it touches (a small mesh on
+        # a fine grid), one dense row per point reads less memory: store that instead.
+        inside_rows = np.flatnonzero(np.diff(self.interpolation.indptr) > 0)
+        grid_bytes = self.node_weights.nbytes + 12 * self.interpolation.nnz
+        point_bytes = inside_rows.size * (8 * n + 12)
+        if point_bytes < grid_bytes:
+            per_point = np.asarray(self.interpolation[inside_rows] @ self.node_weights)
+            self.node_weights = _exact_affine(
+                per_point, self.points[inside_rows], self.rest_vertices
+            )
+            self.node_weights.setflags(write=False)
+            self.interpolation = sp.csr_matrix(
+                (np.ones(inside_rows.size), (inside_rows, np.arange(inside_rows.size))),
+                shape=(m, inside_rows.size),
+            )
+            self.n_grid_nodes = 0
+            self.n_own_rows = int(inside_rows.size)
 
     # -- deforming --------------------------------------------------------------------
     def deform(self, moved_vertices: ArrayLike) -> NDArray[np.float64]:
@@ -426,6 +450,6 @@ def _exact_affine(
     corrected = np.array(weights, dtype=np.float64, order="C")
     gram = a @ a.T
     for _ in range(2):  # a second pass removes the rounding of the first
-        residual = target - corrected @ a.T
+        residual = target - _blocked_product(corrected, np.ascontiguousarray(a.T))
         corrected += np.linalg.solve(gram, residual.T).T @ a
     return corrected

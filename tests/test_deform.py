@@ -104,15 +104,24 @@ def test_cage_vertices_follow_their_handles(bound, figure):
     np.testing.assert_allclose(bound.deform(moved)[-n:], moved, atol=1e-9)
 
 
-def test_weight_store_is_compact(bound, figure_field):
+def test_weight_store_is_compact(figure, figure_field):
+    from hcvis._polygon import contains
+
+    rng = np.random.default_rng(11)
+    points = rng.uniform([-1.7, -0.34], [1.7, 3.02], (60000, 2))
+    points = points[contains(figure.cage, points)]
+    d = Deformer(figure_field, points)
     # 4 factors a row in plain cells, a few more in cells the cage cuts; the dense part
     # is grid nodes and cage vertices only: no point needs a row of its own
-    entries = np.diff(bound.interpolation.indptr)
-    assert bound.interpolation.shape == (bound.n_points, bound.n_stored_rows)
+    entries = np.diff(d.interpolation.indptr)
+    assert d.interpolation.shape == (d.n_points, d.n_stored_rows)
     assert np.median(entries) == 4 and entries.max() <= 12
-    assert bound.n_own_rows == 0
-    assert bound.n_stored_rows == bound.n_grid_nodes + bound.cage.n_vertices
-    assert bound.n_grid_nodes <= figure_field.grid.n_points
+    assert d.n_own_rows == 0
+    assert d.n_stored_rows == d.n_grid_nodes + figure.cage.n_vertices
+    assert d.n_grid_nodes <= figure_field.grid.n_points
+    # and it is the field's weights
+    check = points[::40]
+    np.testing.assert_allclose(d.weights()[::40], figure_field.weights(check), atol=1e-12)
 
 
 def test_outside_points_stay_put_and_one_warning_says_how_many(figure_field, figure):
@@ -229,3 +238,15 @@ def test_tetrahedron_cage_deforms_barycentrically():
     d = Deformer(field, points)
     moved = cage.vertices + rng.normal(scale=0.3, size=(4, 3))
     np.testing.assert_allclose(d.deform(moved), bary @ moved, atol=1e-9)
+
+
+def test_few_points_on_a_fine_grid_store_one_row_each(figure):
+    field = hcvis.harmonic_field(figure.cage, level=7)
+    points = np.asarray(figure.mesh.points)[::50, :2]  # 22 points, thousands of nodes
+    d = Deformer(field, points)
+    assert d.n_grid_nodes == 0 and d.n_stored_rows == len(points)
+    linear, shift = _similarity(0.3, 1.2, (0.5, 0.0))
+    np.testing.assert_allclose(
+        d.deform(figure.cage.vertices @ linear.T + shift), points @ linear.T + shift, atol=1e-9
+    )
+    np.testing.assert_allclose(d.weights(), field.weights(points), atol=1e-12)
