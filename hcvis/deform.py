@@ -297,7 +297,11 @@ class Deformer:
         moved = self.cage.moved(moved_vertices)
         displacement = moved - self.rest_vertices
         node_displacement = _blocked_product(self.node_weights, displacement)
-        return self.points + self.interpolation @ node_displacement
+        out = np.array(self.points)
+        for axis in range(out.shape[1]):  # one sparse matrix-vector product per axis:
+            # faster than one product with a (R, dim) block (scipy's csr_matvecs)
+            out[:, axis] += self.interpolation @ np.ascontiguousarray(node_displacement[:, axis])
+        return out
 
     def deformed_mesh(self, moved_vertices: ArrayLike) -> "pv.DataSet":
         """A copy of the mesh (same connectivity and arrays) with the deformed points.
