@@ -4,5 +4,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install.sh test
-python3 -m pytest -p no:cacheprovider "$@"
+python3 -m pytest "$@"
 lint-imports
