@@ -324,3 +324,28 @@ def test_subprocess_bad_input_is_one_line_and_status_2(tmp_path):
         f"hcvis compute: error: {bad} line 3: coordinate is not finite ('1 nan')"
     ]
     assert not (tmp_path / "f.vti").exists()
+
+
+def test_3d_round_trip(capsys, tmp_path):
+    if importlib.util.find_spec("hcvis._surface") is None:
+        pytest.skip("the 3D engine (hcvis._surface) is not written yet")
+    cube = pv.Cube().triangulate().clean()
+    cube.save(str(tmp_path / "cube.obj"))
+    moved = cube.copy()
+    linear = np.array([[1.2, 0.1, 0.0], [0.0, 0.9, 0.2], [0.1, 0.0, 1.1]])
+    moved.points = np.asarray(cube.points, dtype=float) @ linear.T + [0.3, 0.0, -0.1]
+    moved.save(str(tmp_path / "moved.vtp"))
+    ball = pv.Sphere(radius=0.3)
+    ball.save(str(tmp_path / "ball.vtp"))
+    status, out, err = run(capsys, "compute", str(tmp_path / "cube.obj"), "--level", "4",
+                           "-o", str(tmp_path / "cube.vti"))
+    assert status == 0, err
+    status, out, err = run(capsys, "deform", str(tmp_path / "cube.obj"), str(tmp_path / "ball.vtp"),
+                           "--moved", str(tmp_path / "moved.vtp"), "--field", str(tmp_path / "cube.vti"),
+                           "-o", str(tmp_path / "posed.vtp"))
+    assert status == 0, err
+    posed = io.read_mesh(tmp_path / "posed.vtp")
+    expected = np.asarray(ball.points, dtype=float) @ linear.T + [0.3, 0.0, -0.1]
+    np.testing.assert_allclose(posed.points, expected, atol=1e-9)
+    status, out, err = run(capsys, "info", str(tmp_path / "cube.vti"))
+    assert status == 0 and "3D, 8 vertices" in out
