@@ -223,9 +223,9 @@ class Deformer:
             own |= ~in_grid & ~is_out
             own_rows.append(weights[own])
             own_index.append(rows[own])
-        self.outside = np.sort(np.concatenate(outside))
+        self.outside = np.sort(np.concatenate(outside)) if outside else np.zeros(0, np.int64)
         self.outside.setflags(write=False)
-        own_index_all = np.concatenate(own_index)
+        own_index_all = np.concatenate(own_index) if own_index else np.zeros(0, np.int64)
         own_weights = np.concatenate(own_rows) if own_rows else np.zeros((0, n))
 
         node_ids = np.concatenate(cols_nodes) if cols_nodes else np.zeros(0, dtype=np.int64)
@@ -417,15 +417,15 @@ def _mesh_points(mesh: "pv.DataSet | ArrayLike") -> tuple["pv.DataSet | None", N
 
 
 def _check_points(points: NDArray[np.float64], dim: int) -> NDArray[np.float64]:
-    if points.ndim != 2 or points.shape[1] not in (2, 3) or len(points) == 0:
+    if points.ndim != 2 or points.shape[1] not in (2, 3):
         raise HcvisInputError(
-            f"mesh points must have shape (M, 2) or (M, 3) with M >= 1, got {points.shape}"
+            f"mesh points must have shape (M, 2) or (M, 3), got {points.shape}"
         )
     bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
     if bad.size:
         raise HcvisInputError(f"mesh point {bad[0]} has a non-finite coordinate")
     if dim == 2 and points.shape[1] == 3:
-        scale = max(1.0, float(np.abs(points[:, :2]).max()))
+        scale = max(1.0, float(np.abs(points[:, :2]).max(initial=0.0)))
         off = np.flatnonzero(np.abs(points[:, 2]) > 1e-9 * scale)
         if off.size:
             raise HcvisInputError(

@@ -17,6 +17,7 @@ and for deforming many points at once). ``scripts/make_examples.py`` writes them
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
 
@@ -293,15 +294,36 @@ def load(name: str = DEFAULT) -> Example:
     """
     if name not in _MAKERS:
         raise HcvisInputError(f"no example called {name!r}: choose one of {', '.join(names())}")
+    import pyvista as pv
+
+    cage_vertices, outline, points, faces, lines, moved = _made(name)
+    mesh = pv.PolyData(points.copy(), faces=faces.copy(), lines=lines.copy())
+    return Example(
+        name=name,
+        cage=Cage(cage_vertices),
+        mesh=mesh,
+        outline=outline.copy(),
+        description=_DESCRIPTIONS[name],
+        moved_vertices=moved.copy(),
+    )
+
+
+@functools.lru_cache(maxsize=None)
+def _made(name: str):
+    """The arrays of an example, made once per process (the triangulation takes a while);
+    :func:`load` builds fresh objects from them so callers may change what they get."""
     cage_vertices, outline, spacing = _MAKERS[name]()
     cage = Cage(cage_vertices)
     mesh = _fill(outline, spacing=spacing)
     moved = _POSES[name](np.array(cage.vertices))
-    return Example(
-        name=name,
-        cage=cage,
-        mesh=mesh,
-        outline=outline,
-        description=_DESCRIPTIONS[name],
-        moved_vertices=moved,
+    arrays = (
+        np.array(cage.vertices),
+        np.array(outline),
+        np.array(mesh.points),
+        np.array(mesh.faces),
+        np.array(mesh.lines),
+        moved,
     )
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays

@@ -175,7 +175,7 @@ def test_points_off_the_plane_are_refused(figure_field):
         Deformer(figure_field, [[0.0, 1.5, 0.2]])
 
 
-@pytest.mark.parametrize("bad", [np.zeros((0, 2)), np.zeros((3,)), [[0.0, np.nan]], "abc"])
+@pytest.mark.parametrize("bad", [np.zeros((3,)), np.zeros((2, 4)), [[0.0, np.nan]], "abc"])
 def test_bad_points_are_refused(figure_field, bad):
     with pytest.raises(hcvis.HcvisInputError):
         Deformer(figure_field, bad)
@@ -250,3 +250,10 @@ def test_few_points_on_a_fine_grid_store_one_row_each(figure):
         d.deform(figure.cage.vertices @ linear.T + shift), points @ linear.T + shift, atol=1e-9
     )
     np.testing.assert_allclose(d.weights(), field.weights(points), atol=1e-12)
+
+
+def test_an_empty_mesh_binds_and_deforms_to_nothing(figure_field, figure):
+    d = Deformer(figure_field, pv.PolyData())
+    assert d.n_points == 0 and d.outside.size == 0
+    assert d.deform(figure.moved_vertices).shape == (0, 2)
+    assert d.deformed_mesh(figure.moved_vertices).n_points == 0
