@@ -410,6 +410,11 @@ class Painter2D:
         camera.up = (0.0, 1.0, 0.0)
         camera.parallel_scale = scale
         pl.ResetCameraClippingRange()
+        # text that fits a small picture as well as a large window
+        bar = self._scalar_bar
+        bar.GetTitleTextProperty().SetFontSize(int(np.clip(height / 48, 10, 18)))
+        for text in (bar.GetLabelTextProperty(), bar.GetAnnotationTextProperty()):
+            text.SetFontSize(int(np.clip(height / 56, 9, 15)))
 
     def _on_mesh(self, event: ModelEvent | None) -> None:
         import pyvista as pv
@@ -422,7 +427,9 @@ class Painter2D:
         else:
             copy = pv.wrap(mesh).copy(deep=True)
             if not isinstance(copy, pv.PolyData):
-                copy = copy.extract_surface(pass_pointid=False, pass_cellid=False)
+                copy = copy.extract_surface(
+                    pass_pointid=False, pass_cellid=False, algorithm="dataset_surface"
+                )
             copy.clear_data()
             self._replace(target, copy)
         has_polys = target.GetNumberOfPolys() + target.GetNumberOfStrips() > 0
@@ -532,7 +539,7 @@ class Painter2D:
         else:  # "pou-error"
             lut = _lut("magma", (POU_ERROR_FLOOR, 0.0))
             values = cache.pou_error_log10()
-            title = "log10 error\nof sum h = 1"
+            title = "log10 error"
         rgba = _map_colours(lut, values)
         bar_lut = lut
         if view.mode == "dominant":
