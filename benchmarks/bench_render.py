@@ -70,8 +70,7 @@ def bench_baseline(field, mesh, size, frames):
     def step(k):
         index = k % field.n_vertices
         grid.point_data["value"][:] = coordinates[:, index]
-        grid.point_data["value"].Modified() if hasattr(grid.point_data["value"], "Modified") \
-            else grid.GetPointData().GetArray("value").Modified()
+        grid.GetPointData().GetArray("value").Modified()
         lines.copy_from(grid.contour(isosurfaces=values, scalars="value"))
         pl.render()
 
