@@ -10,7 +10,10 @@ deform the same points for the same moved cages:
 * dense baseline: ``W @ moved`` with ``W`` the (M, 64) float64 weights (numpy / BLAS);
 * dense, blocked: the same product in blocks of 4096 rows (OpenBLAS then stays on one
   thread, which on a busy 2-core machine is much faster than its threaded product);
-* hcvis: ``Deformer.deform(moved)``, the grid-node store (see ``hcvis/deform.py``).
+* hcvis: ``Deformer.deform(moved)``, the grid-node store (see ``hcvis/deform.py``), for
+  moves of every vertex at once;
+* hcvis drag: the same, but each call moves one vertex further, as a drag does (the
+  deformer then updates its last result from that vertex's column).
 
 Times are medians over many calls: five rounds, each calling every method a number of
 times in a row (warm caches, as during a drag), so that the load of a shared machine
@@ -89,7 +92,7 @@ def main() -> None:
           f"speed-up against the faster dense variant; load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     header = (
-        f"{'level':>5} {'points':>9} {'dense ms':>9} {'blocked ms':>10} {'hcvis ms':>9} {'speed-up':>8} "
+        f"{'level':>5} {'points':>9} {'dense ms':>9} {'blocked ms':>10} {'hcvis ms':>9} {'drag ms':>9} {'speed-up':>8} "
         f"{'stored rows':>11} {'MB dense':>8} {'MB hcvis':>8} {'bind s':>7} "
         f"{'|hcvis-dense|':>13} {'similarity err':>14}"
     )
@@ -119,7 +122,16 @@ def main() -> None:
                 deformer.deform(moves[state["k"] % len(moves)])
                 state["k"] += 1
 
-            t_dense, t_blocked, t_ours = interleaved_medians([dense, dense_blocked, ours], repeats)
+            dragged = np.array(moves[0])
+
+            def drag():
+                k = state["k"] = state["k"] + 1
+                dragged[5] = moves[0][5] + 0.05 * np.array([np.cos(0.1 * k), np.sin(0.1 * k)])
+                deformer.deform(dragged)
+
+            t_dense, t_blocked, t_ours, t_drag = interleaved_medians(
+                [dense, dense_blocked, ours, drag], repeats
+            )
             # against the field itself (not the deformer's own store), on 20,000 points
             check = slice(0, 20_000)
             field_weights = field.weights(points[check])
@@ -138,7 +150,7 @@ def main() -> None:
             ) / 1e6
             print(
                 f"{level:>5} {m:>9,} {t_dense * 1e3:>9.2f} {t_blocked * 1e3:>10.2f} "
-                f"{t_ours * 1e3:>9.2f} {min(t_dense, t_blocked) / t_ours:>7.1f}x "
+                f"{t_ours * 1e3:>9.2f} {t_drag * 1e3:>9.2f} {min(t_dense, t_blocked) / t_ours:>7.1f}x "
                 f"{deformer.n_stored_rows:>11,} "
                 f"{dense_weights.nbytes / 1e6:>8.0f} {store_mb:>8.1f} {bind_seconds:>7.2f} "
                 f"{diff:>13.1e} {similarity_error:>14.1e}",

@@ -257,3 +257,24 @@ def test_an_empty_mesh_binds_and_deforms_to_nothing(figure_field, figure):
     assert d.n_points == 0 and d.outside.size == 0
     assert d.deform(figure.moved_vertices).shape == (0, 2)
     assert d.deformed_mesh(figure.moved_vertices).n_points == 0
+
+
+def test_a_drag_gives_what_a_fresh_deformer_gives(figure_field, figure):
+    d = Deformer(figure_field, figure.mesh)
+    fresh = Deformer(figure_field, figure.mesh)
+    rng = np.random.default_rng(2)
+    moved = np.array(figure.cage.vertices)
+    for step in range(150):  # past a refresh of the incremental update
+        vertex = step % 7 if step < 100 else rng.integers(0, len(moved))
+        moved[vertex] += rng.normal(scale=0.02, size=2)
+        if step % 40 == 39:
+            moved += rng.normal(scale=0.01, size=moved.shape)  # every vertex at once
+        out = d.deform(moved)
+    fresh_out = fresh.deform(moved)
+    np.testing.assert_allclose(out, fresh_out, rtol=0, atol=1e-13)
+    # the same moved cage twice, and the rest cage after a drag
+    np.testing.assert_array_equal(d.deform(moved), out)
+    np.testing.assert_array_equal(d.deform(figure.cage.vertices), d.points)
+    # the caller's array may change afterwards without fooling the deformer
+    moved[0] += 1.0
+    np.testing.assert_allclose(d.deform(moved), fresh.deform(moved), atol=1e-13)
