@@ -1,0 +1,182 @@
+"""The 3D scene (hcvis.scene3d.Scene3D), drawn off screen.
+
+Checks what the picture is made of, not only that it renders: the slices lie inside the
+cage on the three planes through the slice origin, carry the selected vertex's
+coordinate (the field's own values at their points), follow the selection and the
+moved cage in place, the isosurface sits where the coordinate has its value, and the
+rendered image shows the colour map's colours.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+import hcvis
+from hcvis import Cage, HcvisInputError
+from hcvis._surface import contains
+from hcvis.model import Model
+from hcvis.scene import Scene
+from hcvis.scene3d import Scene3D
+
+
+def l_prism() -> Cage:
+    poly = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=float)
+    n = len(poly)
+    v = np.r_[np.c_[poly, np.zeros(n)], np.c_[poly, np.ones(n)]]
+    fan = [(3, 4, 5), (3, 5, 0), (3, 0, 1), (3, 1, 2)]
+    faces = [(a, c, b) for a, b, c in fan] + [(a + n, b + n, c + n) for a, b, c in fan]
+    for i in range(n):
+        j = (i + 1) % n
+        faces += [(i, j, j + n), (i, j + n, i + n)]
+    return Cage(v, faces)
+
+
+@pytest.fixture
+def model() -> Model:
+    cage = l_prism()
+    mesh = pv.Box(bounds=(0.2, 1.8, 0.2, 0.8, 0.2, 0.8), level=3).triangulate()
+    m = Model(cage, level=4)
+    m.set_mesh(mesh)
+    m.compute()
+    return m
+
+
+@pytest.fixture
+def plotter():
+    pl = pv.Plotter(off_screen=True, window_size=(400, 300))
+    yield pl
+    pl.close()
+
+
+def test_scene_picks_the_3d_painter(model, plotter):
+    scene = Scene(plotter, model)
+    assert isinstance(scene.painter, Scene3D)
+    for name in ("slices", "isolines", "cage", "cage_edges", "handles", "selected", "mesh"):
+        assert name in scene.actors
+    assert scene.painter.datasets["slices"].n_points > 0
+    assert scene.painter.datasets["isolines"].n_points > 0
+
+
+def test_slices_are_the_fields_values_inside_the_cage(model, plotter):
+    painter = Scene(plotter, model).painter
+    painter.set_slice_origin([0.5, 0.5, 0.5])
+    ds = painter.datasets["slices"]
+    pts = np.asarray(ds.points)
+    # every point on one of the three planes through the origin, inside or on the cage
+    on_plane = np.isclose(pts, 0.5, atol=1e-9).any(axis=1)
+    assert on_plane.all()
+    assert contains(model.cage, pts, tol=1e-9).all()
+    # all three planes are there
+    for axis in range(3):
+        assert np.isclose(pts[:, axis], 0.5).sum() > 20
+    # the colours are vertex 0's coordinate (the field's values there)
+    w = model.field.weights(pts)
+    known = ~np.isnan(w[:, 0])
+    np.testing.assert_allclose(ds.point_data["value"][known], w[known, 0], atol=1e-12)
+
+
+def test_selection_changes_scalars_and_slices_follow_it(model, plotter):
+    painter = Scene(plotter, model).painter
+    assert painter.slices_follow_selection
+    model.select_vertex(7)
+    lower, upper = model.cage.bounds
+    vertex = model.cage.vertices[7]
+    np.testing.assert_allclose(painter.slice_origin, vertex + 0.1 * ((lower + upper) / 2 - vertex))
+    ds = painter.datasets["slices"]
+    values = np.asarray(ds.point_data["value"])
+    # the slices pass near vertex 7: its coordinate peaks on them next to it
+    pts = np.asarray(ds.points)
+    nearest = np.argmin(np.linalg.norm(pts - vertex, axis=1))
+    assert values[nearest] > 0.5 and values[nearest] >= np.percentile(values, 99)
+    w = model.field.weights(pts)
+    known = ~np.isnan(w[:, 0])
+    np.testing.assert_allclose(values[known], w[known, 7], atol=1e-12)
+    # with a fixed origin, a new selection only changes scalars, in the same dataset
+    painter.set_slice_origin([0.5, 0.5, 0.5])
+    before = np.asarray(ds.points).copy()
+    model.select_vertex(2)
+    assert painter.datasets["slices"] is ds
+    np.testing.assert_array_equal(np.asarray(ds.points), before)
+    assert "vertex 2" in painter.actors["scalar_bar"].GetTitle()
+
+
+def test_moving_the_cage_carries_slices_and_mesh_in_place(model, plotter):
+    painter = Scene(plotter, model).painter
+    painter.set_slice_origin([0.5, 0.5, 0.5])
+    ds = painter.datasets["slices"]
+    rest = np.asarray(ds.points).copy()
+    moved = model.cage.vertices.copy()
+    moved[[1, 2, 7, 8]] += [0.5, 0.0, 0.3]  # stretch the x arm
+    model.set_moved(moved)
+    assert painter.datasets["slices"] is ds
+    w = model.field.weights(rest)
+    w = np.where(np.isnan(w), 0.0, w)
+    got = np.asarray(ds.points)
+    inside = ~np.isnan(model.field.weights(rest)[:, 0])
+    np.testing.assert_allclose(got[inside], w[inside] @ moved, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(painter.datasets["cage"].points), moved)
+    np.testing.assert_allclose(np.asarray(painter.datasets["mesh"].points), model.deformed_points(), atol=1e-12)
+    assert painter.actors["rest_cage"].visibility
+    model.set_view(deform_field=False)
+    np.testing.assert_allclose(np.asarray(ds.points), rest)
+
+
+def test_isosurface_sits_at_its_value(model, plotter):
+    painter = Scene(plotter, model).painter
+    model.select_vertex(0)
+    painter.set_isosurface(0.3)
+    surface = painter.datasets["isosurface"]
+    assert surface.n_points > 0 and painter.actors["isosurface"].visibility
+    w = model.field.weights(np.asarray(surface.points))[:, 0]
+    w = w[~np.isnan(w)]
+    assert np.abs(w - 0.3).max() < 0.05
+    painter.set_isosurface(None)
+    assert surface.n_points == 0
+    with pytest.raises(HcvisInputError, match="between 0 and 1"):
+        painter.set_isosurface(1.5)
+
+
+def test_modes_and_bad_origin(model, plotter):
+    painter = Scene(plotter, model).painter
+    model.set_view(mode="dominant")
+    values = np.asarray(painter.datasets["slices"].point_data["value"])
+    assert values.min() >= 0 and values.max() <= model.cage.n_vertices - 1
+    assert np.allclose(values, np.round(values))
+    assert painter.datasets["isolines"].n_points == 0
+    model.set_view(mode="pou-error")
+    assert np.asarray(painter.datasets["slices"].point_data["value"]).max() < -8
+    with pytest.raises(HcvisInputError, match="three"):
+        painter.set_slice_origin([1, 2])
+
+
+def test_picture_shows_the_colour_map(model, plotter, tmp_path):
+    scene = Scene(plotter, model)
+    model.select_vertex(7)
+    path = tmp_path / "scene.png"
+    scene.screenshot(path)
+    import matplotlib.image
+
+    img = (matplotlib.image.imread(path)[..., :3] * 255).astype(int)
+    # viridis's bright yellow (its 1 end, at the selected vertex) and its dark purple
+    yellowish = (img[..., 0] > 180) & (img[..., 1] > 180) & (img[..., 2] < 90)
+    purple = (img[..., 0] > 50) & (img[..., 0] < 90) & (img[..., 1] < 40) & (img[..., 2] > 70)
+    assert yellowish.sum() > 3 and purple.sum() > 100
+    assert (img.std(axis=2) > 10).mean() > 0.05  # coloured pixels, not a blank picture
+
+
+def test_detach_removes_every_actor(model, plotter):
+    scene = Scene(plotter, model)
+    n_before = len(plotter.renderer.actors)
+    scene.detach()
+    assert len(plotter.renderer.actors) < n_before
+    model.select_vertex(3)  # no error: the painter no longer listens
+
+
+def test_a_model_without_a_field_draws_the_cage_only(plotter):
+    model = Model(l_prism(), level=4)
+    scene = Scene(plotter, model)
+    assert not scene.actors["slices"].visibility
+    assert scene.actors["cage"].visibility
+    scene.render()
