@@ -349,3 +349,49 @@ def test_3d_round_trip(capsys, tmp_path):
     np.testing.assert_allclose(posed.points, expected, atol=1e-9)
     status, out, err = run(capsys, "info", str(tmp_path / "cube.vti"))
     assert status == 0 and "3D, 8 vertices" in out
+
+
+def test_progress_is_drawn_only_on_a_terminal(tmp_path):
+    import pty
+
+    main_fd, child_fd = pty.openpty()
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "hcvis", "compute", data("figure_cage.csv"), "--level", LEVEL,
+             "-o", str(tmp_path / "f.vti")],
+            stdout=subprocess.PIPE, stderr=child_fd, timeout=300,
+        )
+        os.close(child_fd)
+        child_fd = -1
+        chunks = []
+        while True:
+            try:
+                chunk = os.read(main_fd, 4096)
+            except OSError:  # the terminal's other end is closed
+                break
+            if not chunk:
+                break
+            chunks.append(chunk)
+    finally:
+        if child_fd >= 0:
+            os.close(child_fd)
+        os.close(main_fd)
+    assert done.returncode == 0
+    drawn = b"".join(chunks).decode()
+    assert "[" in drawn and "#" in drawn  # a progress bar on the terminal
+    assert b"#" not in done.stdout  # and nothing of it on stdout
+    # --quiet: nothing, even on a terminal
+    main_fd, child_fd = pty.openpty()
+    done = subprocess.run(
+        [sys.executable, "-m", "hcvis", "compute", data("figure_cage.csv"), "--level", LEVEL,
+         "-o", str(tmp_path / "g.vti"), "--quiet"],
+        stdout=subprocess.PIPE, stderr=child_fd, timeout=300,
+    )
+    os.close(child_fd)
+    os.set_blocking(main_fd, False)
+    try:
+        quiet = os.read(main_fd, 4096)
+    except OSError:
+        quiet = b""
+    os.close(main_fd)
+    assert done.returncode == 0 and quiet == b"" and done.stdout == b""
