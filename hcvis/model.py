@@ -85,6 +85,8 @@ class ViewSettings:
     deform_field : bool
         When the cage has moved, draw the field (colour map and isolines) carried
         along by it, as the mesh is; False draws it on the rest cage.
+    show_vertex_numbers : bool
+        Write each cage vertex's index beside it.
     """
 
     selected_vertex: int = 0
@@ -97,6 +99,7 @@ class ViewSettings:
     show_cage: bool = True
     show_field: bool = True
     deform_field: bool = True
+    show_vertex_numbers: bool = False
 
     def isoline_values(self) -> NDArray[np.float64]:
         """(K,) float: the isoline values this setting stands for."""
@@ -129,9 +132,12 @@ class ModelEvent:
 
 _VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
 # view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
-_EXTRA_VIEW_FIELDS = ("mode", "show_mesh", "show_cage", "show_field", "deform_field")
+_EXTRA_VIEW_FIELDS = (
+    "mode", "show_mesh", "show_cage", "show_field", "deform_field", "show_vertex_numbers",
+)
 _BOOL_VIEW_FIELDS = (
     "show_edges", "show_labels", "show_mesh", "show_cage", "show_field", "deform_field",
+    "show_vertex_numbers",
 )
 
 

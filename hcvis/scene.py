@@ -302,6 +302,8 @@ class Painter2D:
             actor.prop.render_points_as_spheres = True
             actor.prop.lighting = False
 
+        self._add_vertex_numbers()
+
         self._scalar_bar = _make_scalar_bar()
         self.actors["scalar_bar"] = self._scalar_bar
         self.renderer.add_actor(self._scalar_bar, name=f"hcvis-scalar_bar-{id(self)}",
@@ -328,6 +330,50 @@ class Painter2D:
         self.actors[name] = actor
         self.datasets[name] = dataset
         return actor
+
+    def _add_vertex_numbers(self) -> None:
+        """The cage vertices' indices as 2D text beside each handle (made once)."""
+        import pyvista as pv
+        from vtkmodules.vtkRenderingCore import vtkActor2D
+        from vtkmodules.vtkRenderingLabel import vtkLabeledDataMapper
+
+        dataset = pv.PolyData()
+        mapper = vtkLabeledDataMapper()
+        mapper.SetInputData(dataset)
+        mapper.SetLabelModeToLabelFieldData()
+        mapper.SetFieldDataName("vertex_number")
+        text = mapper.GetLabelTextProperty()
+        text.SetColor(*pv.Color(COLORS["text"]).float_rgb)
+        text.SetFontSize(13)
+        text.SetBold(False)
+        text.SetItalic(False)
+        text.SetShadow(False)
+        text.SetJustificationToCentered()
+        text.SetVerticalJustificationToCentered()
+        actor = vtkActor2D()
+        actor.SetMapper(mapper)
+        actor.SetPickable(False)
+        self.renderer.add_actor(actor, name=f"hcvis-numbers-{id(self)}", reset_camera=False,
+                                render=False)
+        self.actors["numbers"] = actor
+        self.datasets["numbers"] = dataset
+
+    def _update_numbers(self) -> None:
+        """Place the vertex numbers just outside the (current) cage, in place."""
+        import pyvista as pv
+
+        if not self.model.view.show_vertex_numbers:
+            return
+        current = np.asarray(self.model.current_vertices, dtype=np.float64)
+        positions = _xyz(current + _outward(current) * 0.035 * self._size, self._z("selected"))
+        target = self.datasets["numbers"]
+        if target.n_points != len(current):
+            labelled = pv.PolyData(positions)
+            labelled.point_data["vertex_number"] = np.array([str(k) for k in range(len(current))])
+            self._replace(target, labelled)
+        else:
+            target.points[:] = positions
+            target.GetPoints().Modified()
 
     def _handlers(self) -> dict[str, Any]:
         return {
@@ -481,6 +527,8 @@ class Painter2D:
             self._update_selected()
         if "show_labels" in changed:
             self._update_labels()
+        if "show_vertex_numbers" in changed:
+            self._update_numbers()
         self._apply_visibility()
 
     # -- updates ----------------------------------------------------------------------
@@ -509,6 +557,7 @@ class Painter2D:
                     data.points[index, :2] = current[index]
                     data.GetPoints().Modified()
         self._update_selected()
+        self._update_numbers()
 
     def _update_selected(self) -> None:
         import pyvista as pv
@@ -649,6 +698,7 @@ class Painter2D:
         for name in ("cage", "handles", "selected"):
             self.actors[name].visibility = view.show_cage
         self.actors["rest_cage"].visibility = view.show_cage and moved
+        self.actors["numbers"].SetVisibility(bool(view.show_cage and view.show_vertex_numbers))
 
     def _style_mesh(self) -> None:
         """A filled mesh: its edges as an opaque light wireframe, or (edges hidden) a
@@ -977,6 +1027,18 @@ def _extrapolation_operator(
     fill = (base + average @ base).tocsr()
     mask = (known | ring2).ravel(order="F")
     return fill, mask
+
+
+def _outward(polygon: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, 2) unit vectors pointing out of the polygon at each vertex (edge-normal bisectors)."""
+    v = np.asarray(polygon, dtype=np.float64)[:, :2]
+    area = 0.5 * float(np.dot(v[:, 0], np.roll(v[:, 1], -1)) - np.dot(np.roll(v[:, 0], -1), v[:, 1]))
+    edges = np.roll(v, -1, axis=0) - v  # edge k: vertex k -> k + 1
+    normals = np.c_[edges[:, 1], -edges[:, 0]] * (1.0 if area >= 0 else -1.0)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    both = normals + np.roll(normals, 1, axis=0)  # edges k and k - 1 meet at vertex k
+    length = np.linalg.norm(both, axis=1, keepdims=True)
+    return np.where(length > 1e-9, both / np.maximum(length, 1e-300), normals)
 
 
 def _edge_weights(points: NDArray[np.float64], polygon: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -143,7 +143,7 @@ def test_render_moved_cage_and_other_modes(capsys, tmp_path):
     assert "moved cage" in out
     assert (np.abs(picture(rest) - picture(moved)).sum(axis=2) > 30).mean() > 0.01
     status, out, err = run(capsys, "render", "figure", *common, "--mode", "dominant",
-                           "--labels", "--no-edges", "-o", str(dominant))
+                           "--labels", "--no-edges", "--numbers", "-o", str(dominant))
     assert status == 0, err
     assert viridis_fraction(picture(dominant)) < viridis_fraction(picture(rest))
 

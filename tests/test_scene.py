@@ -335,6 +335,30 @@ def test_camera_keeps_still_for_a_cage_in_view_and_moves_for_one_out_of_it(plott
     assert camera.parallel_scale > 5 * before[1]
 
 
+def test_vertex_numbers_sit_beside_the_vertices_and_follow_them(plotter, l_field):
+    from hcvis.scene import _signed_depth
+
+    model = _model(l_field, isolines=0)
+    scene = Scene(plotter, model)
+    without = _picture(plotter)
+    assert not scene.actors["numbers"].GetVisibility()
+    model.set_view(show_vertex_numbers=True)
+    numbers = scene.painter.datasets["numbers"]
+    assert list(numbers.point_data["vertex_number"]) == [str(k) for k in range(6)]
+    positions = np.asarray(numbers.points)[:, :2]
+    assert (_signed_depth(positions, l_field.cage.vertices) < 0).all()  # outside the cage
+    distance = np.linalg.norm(positions - l_field.cage.vertices, axis=1)
+    assert (distance < 0.15).all()  # next to their vertex
+    with_numbers = _picture(plotter)
+    rows, cols = _pixels(plotter, positions)
+    for r, c in zip(rows, cols):  # dark text pixels appear at each label
+        before = without[r - 6 : r + 7, c - 6 : c + 7].sum(axis=2)
+        after = with_numbers[r - 6 : r + 7, c - 6 : c + 7].sum(axis=2)
+        assert (after < before - 200).sum() >= 3
+    model.move_vertex(4, (1.2, 2.5))
+    assert np.linalg.norm(numbers.points[4, :2] - (1.2, 2.5)) < 0.15
+
+
 def test_scene_without_cage_then_with_one(plotter, l_field):
     model = Model()
     scene = Scene(plotter, model)

@@ -59,6 +59,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--labels", action="store_true",
                         help="draw the grid nodes coloured by label")
     parser.add_argument("--no-edges", action="store_true", help="hide the mesh's edges")
+    parser.add_argument("--numbers", action="store_true",
+                        help="write each cage vertex's index beside it (to choose --vertex)")
     parser.add_argument("--size", default="1200x900", metavar="WxH",
                         help="picture size in pixels (default 1200x900)")
     parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
@@ -167,6 +169,8 @@ def run(args: argparse.Namespace) -> int:
         view["show_labels"] = True
     if args.no_edges:
         view["show_edges"] = False
+    if args.numbers:
+        view["show_vertex_numbers"] = True
     model.set_view(**view)  # checks every value before anything is computed
     if args.level is not None:
         model.level = args.level
