@@ -69,8 +69,11 @@ def test_horseshoe_arm_tips_barely_influence_each_other():
     tip_a = 0.5 * (example.cage.vertices[0] + example.cage.vertices[n - 1])
     tip_b = 0.5 * (example.cage.vertices[n // 2 - 1] + example.cage.vertices[n // 2])
     assert np.linalg.norm(tip_a - tip_b) < 0.5  # close in a straight line
-    w = field.weights(np.array([tip_b]) * 0.98 + 0.02 * np.array([0.0, 0.76]))
-    assert w[0, 0] < 1e-2
+    inward = 0.02 * np.array([0.0, 0.76])
+    near_b = field.weights([tip_b * 0.98 + inward])[0]
+    near_a = field.weights([tip_a * 0.98 + inward])[0]
+    assert near_a[0] + near_a[n - 1] > 0.9  # the tip's own vertices dominate there ...
+    assert near_b[0] + near_b[n - 1] < 1e-6  # ... and reach the other tip not at all
 
 
 @pytest.mark.parametrize("name", hcvis.examples.names())
