@@ -438,10 +438,14 @@ def test_3d_matches_ju_schaefer_warren_pseudocode(point):
 
 def test_3d_concave_cage_has_negative_values_and_stays_exact_near_faces():
     cage = dented_box()
-    # under the dent, above the floor; the dent's vertices reach below
-    pts = np.r_[_near_faces(cage, [1e-3, 1e-6, 1e-9, 1e-11, 0]), [[0.8, 0.8, 0.9], [-0.8, 0.0, 0.7]]]
+    beside_the_dent = np.array([[0.8, 0.8, 0.9], [-0.8, 0.0, 0.5]])  # inside; the dent's
+    # vertices reach below them
+    pts = np.r_[_near_faces(cage, [1e-3, 1e-6, 1e-9, 1e-11, 0]), beside_the_dent]
     w = mean_value_coordinates(cage, pts)
     assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
     assert np.abs(w @ cage.vertices - pts).max() <= 1e-9
-    corner_posts = mean_value_coordinates(cage, [[0.8, 0.8, 0.9], [-0.8, 0.0, 0.7]])
-    assert corner_posts.min() < -1e-3  # mean value coordinates go negative in 3D too
+    mvc = mean_value_coordinates(cage, beside_the_dent)
+    assert (mvc.min(axis=1) < -1e-3).all()  # mean value coordinates go negative in 3D too
+    harmonic = hcvis.harmonic_field(cage, level=4).weights(beside_the_dent)
+    assert harmonic.min() >= -1e-12  # harmonic coordinates do not, at the same points
+    np.testing.assert_allclose(harmonic.sum(axis=1), 1.0, atol=1e-9)
