@@ -99,7 +99,14 @@ class Deformer:
     points : (M, dim) float
         Rest positions of the bound points (read-only).
     outside : (K,) int
-        Indices of the points outside the cage.
+        Indices of the points outside the cage (sorted).
+    node_weights : (R, N) float
+        The dense part of the weight store: grid nodes used, then one identity row per
+        cage vertex, then points' own rows (see the module's notes).
+    interpolation : scipy.sparse.csr_matrix, (M, R)
+        The sparse part: ``weights() == interpolation @ node_weights``.
+    n_grid_nodes, n_own_rows : int
+        How many rows of :attr:`node_weights` are grid nodes, and points' own rows.
 
     Examples
     --------
@@ -149,7 +156,7 @@ class Deformer:
 
     @property
     def n_stored_rows(self) -> int:
-        """R, the rows of the dense part of the weight store (grid nodes + own rows)."""
+        """R, the rows of the dense part of the weight store (:attr:`node_weights`)."""
         return int(self.node_weights.shape[0])
 
     # -- binding ----------------------------------------------------------------------
@@ -176,7 +183,7 @@ class Deformer:
         outside: list[NDArray[np.int64]] = []
         # Bind in blocks of points sorted by grid cell, so that every cut cell is
         # handled (one least-squares solve) in as few blocks as possible.
-        cell_of = np.clip(np.floor((self.points - origin) / spacing).astype(np.int64), 0, dims - 2)
+        cell_of = np.floor(np.clip((self.points - origin) / spacing, 0, dims - 2)).astype(np.int64)
         order = np.argsort(cell_of @ strides, kind="stable")
         del cell_of
         for start in range(0, m, _BIND_BLOCK):
@@ -193,7 +200,8 @@ class Deformer:
             outside.append(rows[is_out])
             f = (pts - origin) / spacing
             in_grid = np.all((f >= 0) & (f <= dims - 1), axis=1)
-            cell = np.clip(np.floor(f).astype(np.int64), 0, dims - 2)
+            f = np.clip(f, 0, dims - 1)  # far-away points: no overflow below
+            cell = np.minimum(np.floor(f).astype(np.int64), dims - 2)
             frac = f - cell
             nodes = np.stack([cell @ strides + off @ strides for off in corners], axis=1)
             nodes = np.where(in_grid[:, None], nodes, 0)

@@ -278,3 +278,9 @@ def test_a_drag_gives_what_a_fresh_deformer_gives(figure_field, figure):
     # the caller's array may change afterwards without fooling the deformer
     moved[0] += 1.0
     np.testing.assert_allclose(d.deform(moved), fresh.deform(moved), atol=1e-13)
+
+
+def test_far_away_points_are_outside_without_numeric_warnings(figure_field):
+    with pytest.warns(UserWarning, match="2 of 3 mesh points are outside"):
+        d = Deformer(figure_field, [[1e12, -1e12], [0.0, 1.5], [-1e9, 3.0]])
+    np.testing.assert_array_equal(d.outside, [0, 2])
