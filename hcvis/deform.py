@@ -44,7 +44,7 @@ transform to about 1e-14 times the cage size, whatever the field's own solver to
 from __future__ import annotations
 
 import warnings
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -84,6 +84,9 @@ class Deformer:
     mesh : pyvista.DataSet or (M, dim) float
         The points to deform. A 2D cage takes ``z = 0`` meshes (points ``(M, 3)``) or
         ``(M, 2)`` arrays.
+    progress : callable, keyword-only, optional
+        ``progress(fraction, stage)`` between blocks of points while binding; it may
+        raise :class:`hcvis.Cancelled` to stop.
 
     Warns
     -----
@@ -119,7 +122,13 @@ class Deformer:
     True
     """
 
-    def __init__(self, field: "CoordinateField", mesh: "pv.DataSet | ArrayLike") -> None:
+    def __init__(
+        self,
+        field: "CoordinateField",
+        mesh: "pv.DataSet | ArrayLike",
+        *,
+        progress: "Callable[[float, str], None] | None" = None,
+    ) -> None:
         self.field = field
         self.cage = field.cage
         self.rest_vertices = np.asarray(field.cage.vertices, dtype=np.float64)
@@ -128,7 +137,7 @@ class Deformer:
         self.points.setflags(write=False)
         self._z = points3[:, 2].copy() if points3.shape[1] == 3 else None
         self._last: tuple | None = None  # (moved, node displacement, updates since full)
-        self._bind()
+        self._bind(progress)
         if self.outside.size:
             warnings.warn(
                 f"{self.outside.size} of {self.n_points} mesh points are outside the cage: "
@@ -160,7 +169,7 @@ class Deformer:
         return int(self.node_weights.shape[0])
 
     # -- binding ----------------------------------------------------------------------
-    def _bind(self) -> None:
+    def _bind(self, progress: "Callable[[float, str], None] | None") -> None:
         field = self.field
         grid = field.grid
         dim = self.dim
@@ -187,6 +196,8 @@ class Deformer:
         order = np.argsort(cell_of @ strides, kind="stable")
         del cell_of
         for start in range(0, m, _BIND_BLOCK):
+            if progress is not None:
+                progress(start / m, "binding the mesh")
             stop = min(m, start + _BIND_BLOCK)
             rows = order[start:stop]
             pts = self.points[rows]
@@ -271,6 +282,8 @@ class Deformer:
             (vals_all, (rows_all, cols_all)), shape=(m, len(dense))
         ).tocsr()
         self.interpolation.sum_duplicates()
+        if progress is not None:
+            progress(1.0, "binding the mesh")
         self.n_grid_nodes = int(len(used))
         self.n_own_rows = int(own_index_all.size)
         # When the mesh has fewer points than the grid nodes it touches (a small mesh on

@@ -284,3 +284,15 @@ def test_far_away_points_are_outside_without_numeric_warnings(figure_field):
     with pytest.warns(UserWarning, match="2 of 3 mesh points are outside"):
         d = Deformer(figure_field, [[1e12, -1e12], [0.0, 1.5], [-1e9, 3.0]])
     np.testing.assert_array_equal(d.outside, [0, 2])
+
+
+def test_binding_reports_progress_and_can_be_cancelled(figure_field, figure):
+    seen = []
+    Deformer(figure_field, figure.mesh, progress=lambda fraction, stage: seen.append((fraction, stage)))
+    assert seen[0][0] == 0.0 and seen[-1] == (1.0, "binding the mesh")
+
+    def stop(fraction, stage):
+        raise hcvis.Cancelled
+
+    with pytest.raises(hcvis.Cancelled):
+        Deformer(figure_field, figure.mesh, progress=stop)

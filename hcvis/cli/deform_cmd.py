@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        deformer = Deformer(field, mesh)
+        deformer = Deformer(field, mesh, progress=progress_printer(args))
     for warning in caught:
         if not getattr(args, "quiet", False):
             print(f"hcvis deform: warning: {warning.message}", file=sys.stderr)
