@@ -42,7 +42,7 @@ from qtpy.QtCore import Signal  # noqa: E402
 
 from .errors import Cancelled, HcvisInputError  # noqa: E402
 from .model import Model  # noqa: E402
-from .widgets import MODES, Tools  # noqa: E402
+from .widgets import MODES, Tools, replace_cage, warnings_to_messages  # noqa: E402
 
 __all__ = ["ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
 
@@ -208,12 +208,15 @@ class MainWindow(QtWidgets.QMainWindow):
         self._thread: QtCore.QThread | None = None
         self._worker: ComputeWorker | None = None
         self._camera_dim: int | None = None
+        self._shut_down = False
+        self._syncing = False
 
         self.setWindowTitle("hcvis")
         self.plotter = QtInteractor(self, auto_update=False)
         self.setCentralWidget(self.plotter)
         self.scene = Scene(self.plotter, self.model)
         self.tools = Tools(self.plotter, self.model, on_message=self.show_message)
+        self.tools.handles.on_drag_end = self._sync_actions  # undo is possible now
 
         self._build_status_bar()
         self._build_actions()
@@ -244,7 +247,8 @@ class MainWindow(QtWidgets.QMainWindow):
             action.setStatusTip(tip)
             action.setToolTip(f"{tip} ({action.shortcut().toString()})" if shortcut else tip)
         if checkable:
-            action.toggled.connect(slot)
+            # _sync_actions sets check marks to follow the model: not a user's choice
+            action.toggled.connect(lambda checked: None if self._syncing else slot(checked))
         else:
             action.triggered.connect(lambda _checked=False: slot())
         self.addAction(action)  # shortcuts work whatever has the focus
@@ -422,6 +426,13 @@ class MainWindow(QtWidgets.QMainWindow):
         )
 
     def _sync_actions(self) -> None:
+        self._syncing = True
+        try:
+            self._sync_actions_now()
+        finally:
+            self._syncing = False
+
+    def _sync_actions_now(self) -> None:
         model, named = self.model, self.actions_by_name
         self.field_label.setText(self.field_status())
         named["undo"].setEnabled(model.can_undo)
@@ -622,6 +633,14 @@ class MainWindow(QtWidgets.QMainWindow):
         self.progress_bar.setFormat(f"{stage} %p%")
 
     def _on_compute_finished(self, outcome: str, result: Any) -> None:
+        try:
+            outcome = self._use_result(outcome, result)
+        finally:
+            self._sync_actions()
+            self.plotter.render()
+            self.compute_finished.emit(outcome)
+
+    def _use_result(self, outcome: str, result: Any) -> str:
         worker, thread = self._worker, self._thread
         self._worker = self._thread = None
         if thread is not None:
@@ -634,11 +653,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.cancel_button.hide()
         if outcome == "ok":
             if worker is not None and self.model.cage is not None and result.cage == self.model.cage:
-                self.model.set_field(result)
                 self.show_message(
                     f"computed {result.family} coordinates at level {result.level} "
                     f"({' x '.join(str(d) for d in result.grid.dimensions if d > 1)} grid)"
                 )
+                with warnings_to_messages(self.show_message):
+                    self.model.set_field(result)
             else:
                 outcome = "discarded"
                 self.show_message("the cage changed while computing: press 5 again")
@@ -647,9 +667,7 @@ class MainWindow(QtWidgets.QMainWindow):
         else:
             self.last_error = str(result)
             self.show_message(f"computing failed: {result}")
-        self._sync_actions()
-        self.plotter.render()
-        self.compute_finished.emit(outcome)
+        return outcome
 
     # -- compute options ------------------------------------------------------------
     def ask_level(self) -> None:
@@ -728,8 +746,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.cancel_compute()
         self.tools.drawing.discard()
         self.tools.set_mode("handles")
-        self.model.set_cage(cage)
-        self.model.select_vertex(0)
+        if self.model.cage is not None:
+            self.model.select_vertex(0)
+        with warnings_to_messages(self.show_message):
+            self.model.set_cage(cage)
         self.reset_view()
         self.show_message(f"opened cage {os.path.basename(path)} ({cage.n_vertices} vertices)")
         if compute:
@@ -751,8 +771,9 @@ class MainWindow(QtWidgets.QMainWindow):
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot open the mesh", _reason(exc, path))
             return False
-        self.model.set_mesh(mesh, path=os.path.abspath(path))
         self.show_message(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
+        with warnings_to_messages(self.show_message):
+            self.model.set_mesh(mesh, path=os.path.abspath(path))
         self._after_edit()
         return True
 
@@ -768,7 +789,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.cancel_compute()
         self.tools.drawing.discard()
         self.tools.set_mode("handles")
-        apply_scene_file(self.model, scene_file)
+        with warnings_to_messages(self.show_message):
+            apply_scene_file(self.model, scene_file)
         self.scene_path = os.path.abspath(path)
         self.reset_view()
         self.show_message(f"opened scene {os.path.basename(path)}")
@@ -926,6 +948,9 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def shutdown(self) -> None:
         """Stop the computation, let go of the model and close the plotter."""
+        if self._shut_down:
+            return
+        self._shut_down = True
         if self._worker is not None:
             self._worker.cancel()
         if self._thread is not None:
@@ -942,7 +967,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
 def apply_scene_file(model: Model, scene_file: Any) -> None:
     """Make ``model`` hold what a :class:`hcvis.io.SceneFile` describes (no field yet)."""
-    model.set_cage(scene_file.cage)
+    replace_cage(model, scene_file.cage)
     model.level = scene_file.level
     model.family = scene_file.family
     model.set_mesh(scene_file.mesh, path=scene_file.mesh_path)
@@ -960,10 +985,9 @@ def apply_scene_file(model: Model, scene_file: Any) -> None:
 
 
 def _set_checked(action: QtGui.QAction, checked: bool) -> None:
+    # Not blockSignals: an exclusive QActionGroup learns of the change through them.
     if action.isChecked() != checked:
-        blocked = action.blockSignals(True)
         action.setChecked(checked)
-        action.blockSignals(blocked)
 
 
 def _reason(exc: BaseException, path: str) -> str:

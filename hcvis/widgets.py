@@ -25,6 +25,7 @@ Tools
 from __future__ import annotations
 
 import logging
+import warnings
 from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
@@ -390,15 +391,16 @@ class DrawingTool:
         pts = self.points
         k = len(pts)
         if self._draft_kind == "mesh":
-            with _kept_camera(self.plotter):
-                self.model.set_mesh(subdivided_polygon(pts, self.mesh_subdivisions) if k else None)
             self.on_message(f"mesh: {k} vertices (press 5 to compute, 3 to drag handles)")
+            with _kept_camera(self.plotter), warnings_to_messages(self.on_message):
+                self.model.set_mesh(subdivided_polygon(pts, self.mesh_subdivisions) if k else None)
             return
         problem = polygon_problem(pts)
         if problem is None:
-            with _kept_camera(self.plotter):  # the scene re-frames a new cage: not while drawing
-                self.model.set_cage(Cage(pts))
             self.on_message(f"cage: {k} vertices - field stale, press 5 to compute")
+            # the scene re-frames a new cage: not while drawing
+            with _kept_camera(self.plotter), warnings_to_messages(self.on_message):
+                replace_cage(self.model, Cage(pts))
         elif k >= 3:
             self.on_message(f"cage not valid: {problem}")
         else:
@@ -484,6 +486,8 @@ class HandleSet:
         self.enabled = False
         self.dragged: int | None = None
         self.errors: list[BaseException] = []
+        #: Called with no arguments after each drag ends (the window updates Undo).
+        self.on_drag_end: Callable[[], None] | None = None
         model.on("cage", self._on_cage)
         model.on("moved", self._on_moved)
         model.on("view", self._on_view)
@@ -583,6 +587,8 @@ class HandleSet:
         self._move(index, widget)
         self.dragged = None
         self.model.end_drag()
+        if self.on_drag_end is not None:
+            self.on_drag_end()
 
     # -- model events ---------------------------------------------------------------
     def _on_cage(self, event: "ModelEvent") -> None:
@@ -695,6 +701,39 @@ class Tools:
 
     def _on_cage(self, event: "ModelEvent") -> None:
         self.apply_style()
+
+
+class warnings_to_messages:
+    """Context manager: show warnings raised in the block as status messages.
+
+    Binding a mesh warns when some of its points are outside the cage; in the window
+    that is news for the status bar, not an error.
+    """
+
+    def __init__(self, on_message: MessageCallback) -> None:
+        self.on_message = on_message
+
+    def __enter__(self) -> None:
+        self._catcher = warnings.catch_warnings(record=True)
+        self._caught = self._catcher.__enter__()
+        warnings.simplefilter("always")
+
+    def __exit__(self, *exc: Any) -> None:
+        self._catcher.__exit__(*exc)
+        if exc[0] is None:
+            for caught in self._caught:
+                self.on_message(str(caught.message))
+
+
+def replace_cage(model: "Model", cage: Cage) -> None:
+    """``model.set_cage(cage)``, selecting vertex 0 first if the selection would not exist.
+
+    (``Model.set_cage`` emits ``"cage"`` before it clamps the selected vertex, so a
+    listener would otherwise see a selection past the new cage's end.)
+    """
+    if model.cage is not None and model.view.selected_vertex >= cage.n_vertices:
+        model.select_vertex(0)
+    model.set_cage(cage)
 
 
 class _kept_camera:

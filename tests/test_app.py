@@ -1,0 +1,429 @@
+"""The window (pytest-qt under Xvfb): keys, drawing by clicks, compute, drag, undo, files."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+import hcvis
+from hcvis.model import Model
+from hcvis.widgets import display_to_world, world_to_display
+
+pytestmark = pytest.mark.gui
+
+QtCore = pytest.importorskip("qtpy.QtCore")
+QtWidgets = pytest.importorskip("qtpy.QtWidgets")
+Qt = QtCore.Qt
+
+LEVEL = 5
+CAGE = np.array([[0.0, 0.0], [2.0, 0.0], [2.4, 1.0], [1.0, 1.6], [-0.3, 1.0]])
+
+
+def _mesh() -> pv.PolyData:
+    """A closed polyline inside CAGE plus a few inside points."""
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    xy = np.c_[1.0 + 0.7 * np.cos(t), 0.8 + 0.45 * np.sin(t)]
+    poly = pv.PolyData(np.c_[xy, np.zeros(len(xy))])
+    poly.lines = np.r_[len(xy) + 1, np.arange(len(xy)), 0]
+    return poly
+
+
+@pytest.fixture
+def make_window(qtbot):
+    from hcvis.app import MainWindow
+
+    def before_close(window):
+        window.confirm_close = False  # tests that check the question patch it
+        if window.computing:
+            window.cancel_compute()
+            window.wait_for_compute()
+
+    def make(model: Model | None = None, *, computed: bool = False):
+        if model is None:
+            model = Model(hcvis.Cage(CAGE), _mesh(), level=LEVEL)
+            if computed:
+                model.compute()
+            model.dirty = False
+        window = MainWindow(model)
+        qtbot.addWidget(window, before_close_func=before_close)
+        window.resize(800, 600)
+        window.show()
+        qtbot.waitExposed(window)
+        window.activateWindow()  # window shortcuts (keys 1-6) need an active window
+        qtbot.waitUntil(window.isActiveWindow, timeout=5000)
+        window.reset_view()
+        return window
+
+    return make
+
+
+def _qt_pos(window, xy):
+    """Qt widget position of VTK display position ``xy`` (Qt's y points down)."""
+    plotter = window.plotter
+    return QtCore.QPoint(int(round(xy[0])), int(round(plotter.height() - 1 - xy[1])))
+
+
+def _vtk_xy(window, pos):
+    return np.array([pos.x(), window.plotter.height() - 1 - pos.y()], dtype=float)
+
+
+def _click(qtbot, window, world_point):
+    pos = _qt_pos(window, world_to_display(window.plotter.renderer, world_point))
+    qtbot.mouseClick(window.plotter, Qt.MouseButton.LeftButton, pos=pos)
+    return pos
+
+
+def _key(qtbot, window, key, modifier=Qt.KeyboardModifier.NoModifier):
+    if not window.isActiveWindow():  # Xvfb has no window manager to keep it active
+        window.activateWindow()
+        qtbot.waitUntil(window.isActiveWindow, timeout=5000)
+    qtbot.keyClick(window.plotter, key, modifier)
+
+
+def _pixel(window) -> float:
+    return 2.0 * window.plotter.camera.parallel_scale / window.plotter.height()
+
+
+def _zoom_and_pan(window, zoom: float, pan: tuple[float, float]) -> None:
+    camera = window.plotter.camera
+    camera.zoom(zoom)
+    fx, fy, fz = camera.focal_point
+    px, py, pz = camera.position
+    camera.focal_point = (fx + pan[0], fy + pan[1], fz)
+    camera.position = (px + pan[0], py + pan[1], pz)
+    window.plotter.render()
+
+
+def _drag(qtbot, window, start_world, offsets):
+    """Press on ``start_world``, move through display ``offsets`` (pixels), release."""
+    plotter = window.plotter
+    start = world_to_display(plotter.renderer, start_world)
+    qtbot.mousePress(plotter, Qt.MouseButton.LeftButton, pos=_qt_pos(window, start))
+    pos = None
+    for offset in offsets:
+        pos = _qt_pos(window, start + np.asarray(offset, dtype=float))
+        qtbot.mouseMove(plotter, pos=pos)
+    qtbot.mouseRelease(plotter, Qt.MouseButton.LeftButton, pos=pos)
+    return display_to_world(plotter.renderer, *_vtk_xy(window, pos))[:2]
+
+
+# -- drawing by clicks -------------------------------------------------------------------
+@pytest.mark.parametrize("zoom, pan", [(1.0, (0.0, 0.0)), (3.0, (0.4, 0.25))])
+def test_a_cage_and_a_mesh_drawn_by_clicks_land_at_their_world_points(make_window, qtbot, zoom, pan):
+    window = make_window(Model(level=LEVEL))
+    window.reset_view()
+    window.plotter.camera.parallel_scale = 1.2
+    window.plotter.camera.focal_point = (0.8, 0.6, 0.0)
+    window.plotter.camera.position = (0.8, 0.6, 10.0)
+    _zoom_and_pan(window, zoom, pan)
+    tolerance = 1.01 * _pixel(window)  # a click lands on a whole pixel
+
+    _key(qtbot, window, Qt.Key.Key_2)
+    assert window.tools.mode == "cage"
+    cage_points = np.array([[0.5, 0.3], [1.3, 0.35], [1.4, 0.9], [0.9, 1.1], [0.45, 0.8]])
+    for point in cage_points:
+        _click(qtbot, window, point)
+    np.testing.assert_allclose(window.tools.drawing.points, cage_points, atol=tolerance)
+    assert window.model.cage.n_vertices == 5
+    np.testing.assert_allclose(window.model.cage.vertices, cage_points, atol=tolerance)
+
+    _key(qtbot, window, Qt.Key.Key_1)
+    assert window.tools.mode == "mesh"
+    mesh_points = np.array([[0.7, 0.5], [1.2, 0.5], [1.0, 0.85]])
+    for point in mesh_points:
+        _click(qtbot, window, point)
+    k = window.tools.drawing.mesh_subdivisions
+    drawn = np.asarray(window.model.mesh.points)
+    np.testing.assert_allclose(drawn[::k, :2], mesh_points, atol=tolerance)
+    np.testing.assert_allclose(drawn[:, 2], 0.0)
+    assert window.tools.errors == []
+
+
+def test_crossing_edges_are_highlighted_and_computing_is_refused(make_window, qtbot):
+    window = make_window(computed=True)
+    _key(qtbot, window, Qt.Key.Key_2)
+    for point in [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]:  # a bow tie
+        _click(qtbot, window, point)
+    assert window.tools.drawing.crossing.tolist() == [0, 2]
+    assert window.tools.drawing._crossing_actor.visibility
+    _key(qtbot, window, Qt.Key.Key_5)
+    assert not window.computing
+    message = window.statusBar().currentMessage()
+    assert message.startswith("cannot compute") and "cross" in message
+
+
+def test_editing_the_rest_cage_after_computing_marks_the_field_stale(make_window, qtbot):
+    window = make_window(computed=True)
+    assert "level 5" in window.field_label.text()
+    _key(qtbot, window, Qt.Key.Key_2)
+    for point in [[0.2, 0.2], [1.5, 0.2], [1.0, 1.2]]:
+        _click(qtbot, window, point)
+    assert window.model.field_stale
+    assert "stale" in window.field_label.text()
+
+
+# -- keys ------------------------------------------------------------------------------
+def test_key_5_computes_off_the_interface_thread(make_window, qtbot):
+    window = make_window()
+    assert window.model.field is None
+    with qtbot.waitSignal(window.compute_finished, timeout=60_000) as blocker:
+        _key(qtbot, window, Qt.Key.Key_5)
+        assert window.computing
+    assert blocker.args == ["ok"]
+    assert window.model.field is not None and not window.model.field_stale
+    assert window.model.field.level == LEVEL
+    assert window.model.deformer is not None
+    assert "harmonic, level 5" in window.field_label.text()
+    assert not window.progress_bar.isVisible()
+
+
+def test_the_window_answers_while_computing_and_cancel_stops_it(make_window, qtbot):
+    window = make_window()
+    window.set_level(10)  # long enough to still be running when we cancel
+    with qtbot.waitSignal(window.compute_finished, timeout=120_000) as blocker:
+        assert window.compute()
+        assert window.progress_bar.isVisible() and window.cancel_button.isVisible()
+        edges = window.model.view.show_edges
+        _key(qtbot, window, Qt.Key.Key_4)  # the interface still answers
+        assert window.model.view.show_edges is (not edges)
+        qtbot.mouseClick(window.cancel_button, Qt.MouseButton.LeftButton)
+    assert blocker.args == ["cancelled"]
+    assert window.model.field is None and not window.computing
+    assert "cancelled" in window.statusBar().currentMessage()
+
+
+def test_keys_1_to_6_do_what_they_say(make_window, qtbot):
+    window = make_window(computed=True)
+    tools, view, scene = window.tools, window.model.view, window.scene
+
+    _key(qtbot, window, Qt.Key.Key_1)
+    assert tools.mode == "mesh" and tools.drawing.kind == "mesh"
+    assert not any(w.GetEnabled() for w in tools.handles.widgets)
+    _key(qtbot, window, Qt.Key.Key_2)
+    assert tools.mode == "cage" and tools.drawing.kind == "cage"
+    _key(qtbot, window, Qt.Key.Key_3)
+    assert tools.mode == "handles" and tools.drawing.kind is None
+    assert len(tools.handles.widgets) == len(CAGE)
+    assert all(w.GetEnabled() for w in tools.handles.widgets)
+    assert window.actions_by_name["mode_handles"].isChecked()
+
+    edges = view.show_edges
+    _key(qtbot, window, Qt.Key.Key_4)
+    assert view.show_edges is (not edges)
+    assert window.actions_by_name["edges"].isChecked() is (not edges)
+    _key(qtbot, window, Qt.Key.Key_4)
+    assert view.show_edges is edges
+
+    assert not view.show_labels
+    _key(qtbot, window, Qt.Key.Key_6)
+    assert view.show_labels
+    labels = scene.painter.actors["labels"]
+    assert labels.visibility and scene.painter.datasets["labels"].n_points > 0
+    _key(qtbot, window, Qt.Key.Key_6)
+    assert not view.show_labels and not labels.visibility
+
+    field = window.model.field
+    window.set_level(4)
+    with qtbot.waitSignal(window.compute_finished, timeout=60_000):
+        _key(qtbot, window, Qt.Key.Key_5)
+    assert window.model.field is not field and window.model.field.level == 4
+
+
+# -- handles ---------------------------------------------------------------------------
+def test_a_dragged_handle_moves_the_mesh_exactly_where_the_deformer_says(make_window, qtbot):
+    window = make_window(computed=True)
+    model = window.model
+    _key(qtbot, window, Qt.Key.Key_3)
+    index = 2
+    end = _drag(qtbot, window, CAGE[index], [(5 * k, -3 * k) for k in range(1, 9)])
+    assert window.tools.errors == []
+    assert model.view.selected_vertex == index  # pressing the handle selected it
+    np.testing.assert_allclose(model.moved_vertices[index], end, atol=1.01 * _pixel(window))
+    others = [i for i in range(len(CAGE)) if i != index]
+    np.testing.assert_array_equal(model.moved_vertices[others], CAGE[others])
+    expected = hcvis.Deformer(model.field, _mesh()).deform(model.moved_vertices)
+    drawn = np.asarray(window.scene.painter.datasets["mesh"].points)[:, :2]
+    np.testing.assert_allclose(drawn, expected[:, :2], atol=1e-12)
+    assert not np.allclose(drawn, _mesh().points[:, :2])  # it really moved
+    # the whole drag is one undo step
+    assert model.can_undo
+    _key(qtbot, window, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert model.moved_vertices is None and not model.can_undo
+    drawn = np.asarray(window.scene.painter.datasets["mesh"].points)[:, :2]
+    np.testing.assert_allclose(drawn, _mesh().points[:, :2], atol=1e-12)
+
+
+def test_undo_and_redo_restore_positions(make_window, qtbot):
+    window = make_window(computed=True)
+    model = window.model
+    _key(qtbot, window, Qt.Key.Key_3)
+    _drag(qtbot, window, CAGE[1], [(4 * k, 4 * k) for k in range(1, 6)])
+    after_first = model.moved_vertices.copy()
+    _drag(qtbot, window, CAGE[3], [(-4 * k, 2 * k) for k in range(1, 6)])
+    after_second = model.moved_vertices.copy()
+    assert not np.array_equal(after_first, after_second)
+    handles = window.tools.handles
+
+    _key(qtbot, window, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    np.testing.assert_array_equal(model.moved_vertices, after_first)
+    np.testing.assert_allclose(handles.centers()[:, :2], after_first)
+    _key(qtbot, window, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    assert model.moved_vertices is None
+    np.testing.assert_allclose(handles.centers()[:, :2], CAGE)
+    redo = Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier
+    _key(qtbot, window, Qt.Key.Key_Z, redo)
+    np.testing.assert_array_equal(model.moved_vertices, after_first)
+    _key(qtbot, window, Qt.Key.Key_Z, redo)
+    np.testing.assert_array_equal(model.moved_vertices, after_second)
+    np.testing.assert_allclose(handles.centers()[:, :2], after_second)
+    window.actions_by_name["reset_cage"].trigger()
+    np.testing.assert_allclose(handles.centers()[:, :2], CAGE)
+
+
+# -- files -----------------------------------------------------------------------------
+def test_a_saved_scene_opens_as_it_was(make_window, qtbot, tmp_path):
+    window = make_window(computed=True)
+    model = window.model
+    model.move_vertex(2, (2.7, 1.3))
+    model.set_view(selected_vertex=3, cmap="plasma", isolines=4, show_edges=False)
+    path = str(tmp_path / "scene.json")
+    assert window.write_scene(path)
+    with open(path) as fh:
+        assert json.load(fh)["format"] == "hcvis-scene"
+    assert not model.dirty
+
+    other = make_window(Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=4))
+    with qtbot.waitSignal(other.compute_finished, timeout=60_000) as blocker:
+        assert other.open_scene(path)
+    assert blocker.args == ["ok"]
+    opened = other.model
+    assert opened.cage == model.cage
+    np.testing.assert_array_equal(opened.moved_vertices, model.moved_vertices)
+    assert opened.view.selected_vertex == 3 and opened.view.cmap == "plasma"
+    assert opened.view.isolines == 4 and opened.view.show_edges is False
+    assert opened.level == LEVEL and not opened.dirty and not opened.can_undo
+    np.testing.assert_allclose(opened.deformed_points(), model.deformed_points(), atol=1e-12)
+    assert other.scene_path == os.path.abspath(path)
+
+
+@pytest.mark.parametrize(
+    "what, name, content",
+    [
+        ("cage", "bad_cage.csv", "0 0\n1 0\nnot numbers\n"),
+        ("cage", "crossing.csv", "0 0\n1 1\n1 0\n0 1\n"),
+        ("mesh", "bad_mesh.vtp", "this is not VTK\n"),
+        ("scene", "bad_scene.json", '{"format": "hcvis-scene", "version": 1, "cage": 3}\n'),
+        ("scene", "garbage.json", "{not json"),
+    ],
+)
+def test_a_bad_file_shows_a_dialog_and_changes_nothing(make_window, tmp_path, monkeypatch, what, name, content):
+    window = make_window(computed=True)
+    model = window.model
+    model.move_vertex(1, (2.2, -0.1))
+    before = (model.cage, model.moved_vertices.copy(), model.mesh, model.field, model.dirty)
+    shown = []
+    monkeypatch.setattr(
+        QtWidgets.QMessageBox, "critical",
+        staticmethod(lambda parent, title, text, *a, **k: shown.append((title, text))),
+    )
+    path = tmp_path / name
+    path.write_text(content)
+    opener = {"cage": window.open_cage, "mesh": window.open_mesh, "scene": window.open_scene}[what]
+    assert opener(str(path)) is False
+    assert len(shown) == 1
+    title, text = shown[0]
+    assert what in title and name in text
+    assert model.cage is before[0] and model.mesh is before[2] and model.field is before[3]
+    np.testing.assert_array_equal(model.moved_vertices, before[1])
+    assert model.dirty == before[4] and not window.computing
+
+
+def test_opening_a_cage_computes_straight_away_and_shows_vertex_0(make_window, qtbot, tmp_path):
+    window = make_window(computed=True)
+    window.model.select_vertex(3)
+    path = tmp_path / "triangle.csv"
+    path.write_text("# x, y\n0, 0\n3, 0\n0, 2\n")
+    with qtbot.waitSignal(window.compute_finished, timeout=60_000) as blocker:
+        assert window.open_cage(str(path))
+    assert blocker.args == ["ok"]
+    model = window.model
+    assert model.cage.n_vertices == 3 and model.view.selected_vertex == 0
+    assert not model.field_stale and model.field.cage == model.cage
+
+
+def test_closing_with_unsaved_changes_asks_first(make_window, monkeypatch):
+    window = make_window(computed=True)
+    window.model.move_vertex(0, (0.1, -0.2))
+    answers = []
+    Buttons = QtWidgets.QMessageBox.StandardButton
+
+    def question(parent, title, text, *args, **kwargs):
+        answers.append(title)
+        return answer
+
+    monkeypatch.setattr(QtWidgets.QMessageBox, "question", staticmethod(question))
+    answer = Buttons.Cancel
+    assert not window.close()
+    assert window.isVisible() and answers == ["Unsaved changes"]
+    answer = Buttons.Discard
+    assert window.close()
+    assert len(answers) == 2
+
+
+def test_export_field_mesh_and_screenshot(make_window, tmp_path):
+    window = make_window(computed=True)
+    window.model.move_vertex(2, (2.6, 1.2))
+    assert window.export_field(str(tmp_path / "field.vti"))
+    loaded = hcvis.CoordinateField.load(str(tmp_path / "field.vti"))
+    assert loaded.cage == window.model.cage
+    assert window.export_deformed_mesh(str(tmp_path / "deformed.vtp"))
+    deformed = pv.read(str(tmp_path / "deformed.vtp"))
+    np.testing.assert_allclose(deformed.points[:, :2], window.model.deformed_points(), atol=1e-6)
+    window.save_screenshot(str(tmp_path / "window.png"))
+    image = np.asarray(pv.read(str(tmp_path / "window.png")).active_scalars)
+    assert image.shape[0] == window.width() * window.height()
+    assert len(np.unique(image.reshape(len(image), -1), axis=0)) > 50  # not blank
+
+
+# -- the command line ----------------------------------------------------------------------
+def _hcvis(*args, env=None):
+    return subprocess.run(
+        [sys.executable, "-m", "hcvis", *args], capture_output=True, text=True,
+        env=env, timeout=120,
+    )
+
+
+def test_hcvis_gui_without_a_display_fails_with_one_line(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
+    result = _hcvis("gui", env=env)
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and "display" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_hcvis_gui_with_a_bad_file_fails_with_one_line(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("1 2 3 4\n")
+    result = _hcvis("gui", str(bad), "--screenshot", str(tmp_path / "out.png"))
+    assert result.returncode == 2 and result.stderr.count("\n") == 1
+    assert "bad.csv" in result.stderr and not (tmp_path / "out.png").exists()
+
+
+def test_hcvis_gui_screenshot_saves_a_picture_of_the_computed_window(tmp_path):
+    cage = tmp_path / "cage.csv"
+    cage.write_text("\n".join(f"{x} {y}" for x, y in CAGE) + "\n")
+    out = tmp_path / "window.png"
+    result = _hcvis("gui", str(cage), "--level", "5", "--size", "640x480", "--screenshot", str(out))
+    assert result.returncode == 0, result.stderr
+    image = pv.read(str(out))
+    assert tuple(image.dimensions[:2]) == (640, 480)
+    rgb = np.asarray(image.active_scalars)[:, :3].astype(int)
+    # viridis' dark end (vertex 0's field is near 0 over most of the cage) is on screen
+    dark_purple = (np.abs(rgb - [68, 1, 84]).sum(axis=1) < 40).sum()
+    assert dark_purple > 2000
