@@ -14,6 +14,10 @@ from typing import TYPE_CHECKING, Callable, Iterator
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
+# read once at import (os.umask can only be read by setting it, which is not thread-safe)
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 __all__ = ["atomic_path", "atomic_write_text", "atomic_write_bytes", "atomic_write_vtk"]
 
 
@@ -31,6 +35,8 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
     _, ext = os.path.splitext(base)
     fd, tmp = tempfile.mkstemp(prefix=f".{base}.", suffix=f".tmp{ext}", dir=folder)
     os.close(fd)
+    # mkstemp makes the file private (0600); give it the mode a plain open() would
+    os.chmod(tmp, 0o666 & ~_UMASK)
     try:
         yield tmp
         os.replace(tmp, path)

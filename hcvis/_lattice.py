@@ -341,10 +341,11 @@ class Lattice:
         if m == 0:
             return out
         f = (points - self.origin) / self.spacing
-        cell = np.floor(f).astype(np.int64)
-        in_grid = np.all((cell >= 0) & (cell <= self.dims - 2), axis=1)
+        # compare as floats first: far-away (or non-finite) points would overflow int64
+        in_grid = np.all((f >= 0) & (f <= self.dims - 1), axis=1)
+        f = np.where(in_grid[:, None], f, 0.0)
         # points exactly on the upper grid face belong to the last cell
-        cell = np.clip(cell, 0, self.dims - 2)
+        cell = np.clip(np.floor(f).astype(np.int64), 0, self.dims - 2)
         frac = f - cell
         cell_dims = self.dims - 1
         flat_cell = cell @ _strides(cell_dims)

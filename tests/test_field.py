@@ -258,3 +258,15 @@ def test_solvers_agree(method):
     a = field.grid.point_data["coordinates"]
     b = reference.grid.point_data["coordinates"]
     np.testing.assert_allclose(a, b, atol=1e-11)
+
+
+def test_saved_files_get_the_usual_permissions(tmp_path):
+    import os
+    import stat
+
+    field = hcvis.harmonic_field([[0, 0], [1, 0], [0, 1]], level=3)
+    field.save(tmp_path / "f.vti")
+    umask = os.umask(0)
+    os.umask(umask)
+    mode = stat.S_IMODE(os.stat(tmp_path / "f.vti").st_mode)
+    assert mode == 0o666 & ~umask
