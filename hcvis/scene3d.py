@@ -217,14 +217,20 @@ class Scene3D:
         Set by :meth:`set_slice_origin`; by default they follow the selected vertex: they
         cross a tenth of the way from its rest position towards the centre of the cage's
         box, so each plane shows where that vertex's influence peaks (a plane exactly
-        through a vertex would lie on the faces of a box-like cage, and show nothing).
+        through a vertex would lie on the faces of a box-like cage, and show nothing) —
+        except the plane across the box's thinnest side, which halves the cage there
+        (for a flat cage such as the airplane's, the plane of the wings).
         """
         if self._slice_origin is not None:
             return self._slice_origin.copy()
         cage = self.model.cage
         lower, upper = cage.bounds
+        centre = 0.5 * (lower + upper)
         vertex = np.array(cage.vertices[self.model.view.selected_vertex], dtype=np.float64)
-        return vertex + FOLLOW_INSET * (0.5 * (lower + upper) - vertex)
+        origin = vertex + FOLLOW_INSET * (centre - vertex)
+        thinnest = int(np.argmin(upper - lower))
+        origin[thinnest] = centre[thinnest]
+        return origin
 
     @property
     def slices_follow_selection(self) -> bool:

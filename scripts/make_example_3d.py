@@ -4,17 +4,16 @@
 The mesh is :func:`pyvista.examples.load_airplane` (shipped inside the pyvista package:
 no download), a model nobody here made. The cage is made by this script, with no hand
 editing, so anyone can remake or change it (:func:`planform_cage`): the airplane's
-top-view outline as a star-shaped polygon of ``--sides`` vertices around its centre,
-grown until every mesh point is inside with a margin, extruded from below the mesh to
-above it (50 vertices with the default 24 sides). The wings and the tail each get
-their own cage vertices, so dragging them bends the wings.
+top-view outline (its triangles drawn into a coarse image, grown by 5 % of its size,
+traced and simplified), extruded from below the mesh to above it. The wings, the
+tail and the nose each get their own cage vertices, so dragging them bends the wings.
 
 Written (atomically, through hcvis.io):
 
 * ``data/3d/airplane_mesh.vtp`` — the mesh, centred at the origin, scaled to unit size;
 * ``data/3d/airplane_cage.vtp`` — the cage (a closed triangle surface);
-* ``data/3d/airplane_moved.csv`` — the cage with its wing-tip vertices raised and the
-  nose lowered (for ``hcvis deform`` / ``hcvis render --moved``);
+* ``data/3d/airplane_moved.csv`` — the cage with its wings bent up towards the tips
+  (for ``hcvis deform`` / ``hcvis render --moved``);
 * ``data/3d/airplane.json`` — a scene file tying them together (level 5).
 
 Usage::
@@ -45,77 +44,126 @@ def airplane_mesh():
     return mesh
 
 
-def planform_cage(mesh, *, sides: int = 24, margin: float = 0.04):
+def _simplify(points, tolerance: float):
+    """Douglas-Peucker simplification of a closed polyline (M, 2) (last != first)."""
+    keep = np.zeros(len(points), dtype=bool)
+    # split the loop at its two farthest-apart points, simplify both halves
+    start = 0
+    end = int(np.argmax(np.linalg.norm(points - points[0], axis=1)))
+    stack = [(start, end), (end, len(points))]
+    keep[start] = keep[end] = True
+    while stack:
+        a, b = stack.pop()
+        idx = np.arange(a + 1, b)
+        if idx.size == 0:
+            continue
+        p, q = points[a], points[b % len(points)]
+        d = q - p
+        rel = points[idx] - p
+        length = np.hypot(*d)
+        dist = np.abs(d[0] * rel[:, 1] - d[1] * rel[:, 0]) / length if length > 0 else np.hypot(rel[:, 0], rel[:, 1])
+        k = int(np.argmax(dist))
+        if dist[k] > tolerance:
+            m = int(idx[k])
+            keep[m] = True
+            stack += [(a, m), (m, b)]
+    return points[keep]
+
+
+def planform_cage(mesh, *, cells: int = 48, grow: float = 0.05, tolerance: float = 1.2):
     """A prism cage around ``mesh``: its top-view outline, extruded over its height.
 
-    The outline is a star-shaped polygon around the mesh's centre: ``sides`` directions,
-    each vertex as far out as the farthest mesh point within the neighbouring directions,
-    then pushed out (vertex by vertex) until every point is inside with ``margin`` (of
-    the mesh's size) to spare. Extruded from below the mesh to above it, with a centre
-    vertex on each cap so the caps fan into triangles.
+    The outline: the mesh's triangles drawn into a ``cells``-wide image of its top view,
+    grown by ``grow`` (a fraction of the mesh's size), traced at the 0.5 level
+    (contourpy, which matplotlib installs), simplified (Douglas-Peucker, ``tolerance``
+    pixels) and checked to hold every mesh point. The caps are the outline polygon
+    triangulated (ear clipping, VTK); the sides are quads split in two.
     """
+    import contourpy
+    import pyvista as pv
+    from scipy import ndimage
+
     import hcvis
     from hcvis._polygon import contains as polygon_contains
 
     points = np.asarray(mesh.points, dtype=np.float64)
     size = float(np.ptp(points, axis=0).max())
-    xy = points[:, :2]
-    angle = np.arctan2(xy[:, 1], xy[:, 0])
-    radius = np.hypot(xy[:, 0], xy[:, 1])
-    directions = np.linspace(-np.pi, np.pi, sides, endpoint=False)
-    half_window = 0.6 * np.pi / sides
-    r = np.empty(sides)
-    for k, theta in enumerate(directions):
-        near = np.abs((angle - theta + np.pi) % (2 * np.pi) - np.pi) <= half_window
-        r[k] = radius[near].max() if near.any() else 0.1 * size
-    r = r + margin * size
-    outline = np.c_[r * np.cos(directions), r * np.sin(directions)]
-    grown = xy * (1.0 + margin) + margin * size * xy / np.maximum(radius, 1e-12)[:, None] * 0.5
-    for _ in range(100):
-        inside = polygon_contains(hcvis.Cage(outline), grown)
-        if inside.all():
-            break
-        # push out the two outline vertices around each point still outside
-        k = np.floor((angle[~inside] + np.pi) / (2 * np.pi / sides)).astype(int) % sides
-        bump = np.zeros(sides, dtype=bool)
-        bump[k] = True
-        bump[(k + 1) % sides] = True
-        outline[bump] *= 1.02
-    else:  # pragma: no cover - the loop always ends for a bounded mesh
-        raise RuntimeError("could not grow the outline around the mesh")
-    z0 = points[:, 2].min() - margin * size
-    z1 = points[:, 2].max() + margin * size
-    n = sides
-    vertices = np.r_[
-        np.c_[outline, np.full(n, z0)],
-        np.c_[outline, np.full(n, z1)],
-        [[0.0, 0.0, z0], [0.0, 0.0, z1]],
-    ]
-    bottom, top = 2 * n, 2 * n + 1
-    faces = []
+    tri = mesh.triangulate().regular_faces
+    # points spread over every triangle, so thin parts (wings) fill their pixels
+    u = np.linspace(0, 1, 7)
+    a, b = np.meshgrid(u, u)
+    keep = a + b <= 1
+    bary = np.c_[1 - a[keep] - b[keep], a[keep], b[keep]]
+    samples = np.einsum("kd,fdj->fkj", bary, points[tri][:, :, :2]).reshape(-1, 2)
+    pixel = size / cells
+    pad = int(np.ceil(grow * size / pixel)) + 3
+    lower = samples.min(axis=0) - pad * pixel
+    shape = np.ceil((samples.max(axis=0) + pad * pixel - lower) / pixel).astype(int) + 1
+    image = np.zeros((shape[1], shape[0]), dtype=bool)  # rows: y, columns: x
+    ij = np.floor((samples - lower) / pixel).astype(int)
+    image[ij[:, 1], ij[:, 0]] = True
+    image = ndimage.binary_fill_holes(image)
+    radius = max(1, int(round(grow * size / pixel)))
+    yy, xx = np.mgrid[-radius : radius + 1, -radius : radius + 1]
+    image = ndimage.binary_dilation(image, structure=xx**2 + yy**2 <= radius**2)
+    x = lower[0] + pixel * (np.arange(shape[0]) + 0.5)
+    y = lower[1] + pixel * (np.arange(shape[1]) + 0.5)
+    lines = contourpy.contour_generator(x, y, image.astype(np.float64)).lines(0.5)
+    loop = max(lines, key=len)
+    if np.allclose(loop[0], loop[-1]):
+        loop = loop[:-1]
+    outline = _simplify(np.asarray(loop, dtype=np.float64), tolerance * pixel)
+    area = 0.5 * np.sum(outline[:, 0] * np.roll(outline[:, 1], -1) - np.roll(outline[:, 0], -1) * outline[:, 1])
+    if area < 0:
+        outline = outline[::-1]
+    if not polygon_contains(hcvis.Cage(outline), points[:, :2]).all():
+        raise RuntimeError("the outline does not hold the mesh: raise grow")
+    n = len(outline)
+    cap = pv.PolyData(np.c_[outline, np.zeros(n)], faces=np.r_[n, np.arange(n)]).triangulate()
+    cap_tri = cap.regular_faces
+    # every cap triangle counter-clockwise seen from above
+    o = outline[cap_tri]
+    ccw = (o[:, 1, 0] - o[:, 0, 0]) * (o[:, 2, 1] - o[:, 0, 1]) - (o[:, 2, 0] - o[:, 0, 0]) * (o[:, 1, 1] - o[:, 0, 1]) > 0
+    cap_tri[~ccw] = cap_tri[~ccw][:, ::-1]
+    margin = grow * size
+    z0 = points[:, 2].min() - margin
+    z1 = points[:, 2].max() + margin
+    vertices = np.r_[np.c_[outline, np.full(n, z0)], np.c_[outline, np.full(n, z1)]]
+    faces = [tuple(t[::-1]) for t in cap_tri] + [tuple(t + n) for t in cap_tri]
     for i in range(n):
         j = (i + 1) % n
-        faces += [(i, j, j + n), (i, j + n, i + n), (top, i + n, j + n), (bottom, j, i)]
+        faces += [(i, j, j + n), (i, j + n, i + n)]
     return hcvis.Cage(vertices, faces)
 
 
+def wing_axis(cage) -> int:
+    """0 or 1: the horizontal axis along the wings (the cage's wider side)."""
+    return int(np.argmax(np.ptp(cage.vertices[:, :2], axis=0)))
+
+
 def moved_cage(cage):
-    """Wing tips up and the nose down: a deformation that shows the mesh following."""
+    """Wings bent up towards their tips: a deformation that shows the mesh following."""
     v = np.array(cage.vertices, dtype=np.float64)
-    reach = np.abs(v[:, 1]) / np.abs(v[:, 1]).max()
+    along = v[:, wing_axis(cage)]
+    reach = np.abs(along) / np.abs(along).max()
     moved = v.copy()
-    tips = reach > 0.55
-    moved[tips, 2] += 0.3 * reach[tips]  # wings bend up towards their tips
-    nose = v[:, 0] > 0.8 * v[:, 0].max()
-    moved[nose, 2] -= 0.15
+    tips = reach > 0.5
+    moved[tips, 2] += 0.45 * (reach[tips] - 0.5)
     return moved
+
+
+def tip_vertex(cage) -> int:
+    """The top outer corner of a wing tip: a vertex whose field the slices show well."""
+    v = cage.vertices
+    along = v[:, wing_axis(cage)]
+    return int(np.argmax(along + 0.5 * v[:, 2]))
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "..", "data", "3d"))
-    parser.add_argument("--sides", type=int, default=24,
-                        help="vertices of the top-view outline (the cage has 2 * sides + 2)")
+    parser.add_argument("--cells", type=int, default=48,
+                        help="resolution of the top-view image the outline is traced in")
     parser.add_argument("--level", type=int, default=5)
     args = parser.parse_args(argv)
 
@@ -123,7 +171,7 @@ def main(argv=None) -> int:
 
     os.makedirs(args.out, exist_ok=True)
     mesh = airplane_mesh()
-    cage = planform_cage(mesh, sides=args.sides)
+    cage = planform_cage(mesh, cells=args.cells)
     moved = moved_cage(cage)
     mesh_path = os.path.join(args.out, "airplane_mesh.vtp")
     cage_path = os.path.join(args.out, "airplane_cage.vtp")
@@ -138,7 +186,7 @@ def main(argv=None) -> int:
         mesh=mesh,
         mesh_path="airplane_mesh.vtp",
         level=args.level,
-        selected_vertex=int(np.argmax(np.abs(cage.vertices[:, 0]) + np.abs(cage.vertices[:, 1]))),
+        selected_vertex=tip_vertex(cage),
         isolines=8,
         show_edges=False,
     )

@@ -83,7 +83,9 @@ def test_selection_changes_scalars_and_slices_follow_it(model, plotter):
     model.select_vertex(7)
     lower, upper = model.cage.bounds
     vertex = model.cage.vertices[7]
-    np.testing.assert_allclose(painter.slice_origin, vertex + 0.1 * ((lower + upper) / 2 - vertex))
+    expected = vertex + 0.1 * ((lower + upper) / 2 - vertex)
+    expected[2] = 0.5  # the plane across the thinnest side (z) halves the cage
+    np.testing.assert_allclose(painter.slice_origin, expected)
     ds = painter.datasets["slices"]
     values = np.asarray(ds.point_data["value"])
     # the slices pass near vertex 7: its coordinate peaks on them next to it
