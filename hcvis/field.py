@@ -392,8 +392,42 @@ def harmonic_field(
         cage = Cage(cage)
     level = _check_level(level, cage.dim)
     grid = make_grid(cage, level)
+    _check_memory(cage, grid, level)
     lattice = solve_harmonic(cage, grid, solver=solver, progress=progress)
     return HarmonicField(cage, grid, level, _lattice=lattice)
+
+
+def estimate_bytes(cage: Cage, n_points: int) -> int:
+    """Rough peak memory (bytes) of :func:`harmonic_field` on a grid of ``n_points`` nodes.
+
+    The stored coordinates (n_points, N) float64, the right-hand sides and the solution
+    (at most n_points rows each, N columns), and in 2D the sparse Cholesky factor
+    (measured: about 30 entries a row on these grids, 12 bytes an entry). The 3D solver
+    checks its own factor or multigrid hierarchy before it starts.
+    """
+    n = cage.n_vertices
+    total = 8 * n * n_points * 3
+    if cage.dim == 2:
+        total += 12 * 30 * n_points
+    return int(total)
+
+
+def _check_memory(cage: Cage, grid: "pv.ImageData", level: int) -> None:
+    from ._solvers3d import available_bytes
+    from .errors import ResourceError
+
+    need = estimate_bytes(cage, grid.n_points)
+    have = available_bytes()
+    if have is None or need <= 0.9 * have:
+        return
+    fits = level - 1
+    while fits > 1 and estimate_bytes(cage, make_grid(cage, fits).n_points) > 0.9 * have:
+        fits -= 1
+    raise ResourceError(
+        f"level {level} needs about {need / 1e9:.1f} GB of memory for "
+        f"{grid.n_points:,} grid nodes and {cage.n_vertices} coordinates, but only "
+        f"{have / 1e9:.1f} GB are available: use level {fits} or lower"
+    )
 
 
 def coordinate_field(

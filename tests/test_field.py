@@ -270,3 +270,13 @@ def test_saved_files_get_the_usual_permissions(tmp_path):
     os.umask(umask)
     mode = stat.S_IMODE(os.stat(tmp_path / "f.vti").st_mode)
     assert mode == 0o666 & ~umask
+
+
+def test_a_level_too_large_for_memory_is_refused_before_it_starts(monkeypatch):
+    import hcvis._solvers3d as solvers3d
+
+    monkeypatch.setattr(solvers3d, "available_bytes", lambda: 50_000_000)
+    cage = hcvis.Cage(star())
+    with pytest.raises(hcvis.ResourceError, match=r"level 9 needs about .* use level \d or lower"):
+        hcvis.harmonic_field(cage, level=9)
+    hcvis.harmonic_field(cage, level=5)  # a small one still works
