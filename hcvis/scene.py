@@ -477,9 +477,12 @@ class Painter2D:
                     pass_pointid=False, pass_cellid=False, algorithm="dataset_surface"
                 )
             copy.clear_data()
+            if copy.n_points:
+                _points_view(copy)[:, 2] = self._z("mesh")  # its layer, set once
             self._replace(target, copy)
         has_polys = target.GetNumberOfPolys() + target.GetNumberOfStrips() > 0
         actor.prop.line_width = 1.0 if has_polys else 2.0
+        actor.prop.point_size = 2.0  # a point cloud: many fat points are slow to draw
         self._mesh_has_polys = has_polys
         self._on_moved(None)
         self._apply_visibility()
@@ -509,10 +512,7 @@ class Painter2D:
         if target.n_points:
             points = self.model.deformed_points()
             if points is not None and len(points) == target.n_points:
-                view = target.points
-                view[:, :2] = points[:, :2]
-                view[:, 2] = self._z("mesh")
-                target.GetPoints().Modified()
+                _write_points(target, points[:, :2])
         self._apply_visibility()
 
     def _on_view(self, event: ModelEvent) -> None:
@@ -553,8 +553,8 @@ class Painter2D:
                 handles.points = _xyz(current, self._z("handles"))
                 self.datasets["rest_cage"].points = _xyz(cage.vertices, self._z("rest_cage"))
             else:  # one vertex moved: write just that point
-                for data, layer in ((cage_data, "cage"), (handles, "handles")):
-                    data.points[index, :2] = current[index]
+                for data in (cage_data, handles):
+                    _points_view(data)[index, :2] = current[index]
                     data.GetPoints().Modified()
         self._update_selected()
         self._update_numbers()
@@ -639,8 +639,7 @@ class Painter2D:
             if follows or self._field_warped:
                 xy = (cache.surface_weights @ self.model.current_vertices if follows
                       else cache.surface_rest)
-                surface.points[:, :2] = xy
-                surface.GetPoints().Modified()
+                _write_points(surface, xy)
                 self._field_warped = follows
         self._warp_isolines()
 
@@ -657,8 +656,7 @@ class Painter2D:
             xy = self._isoline_weights @ self.model.current_vertices
         else:
             xy = self._isoline_rest
-        lines.points[:, :2] = xy
-        lines.GetPoints().Modified()
+        _write_points(lines, xy)
         self._isolines_warped = follows
 
     def _update_labels(self) -> None:
@@ -1177,6 +1175,26 @@ def _make_scalar_bar() -> Any:
     bar.GetTitleTextProperty().SetFontSize(16)
     bar.SetPickable(False)
     return bar
+
+
+def _points_view(dataset: Any) -> NDArray[Any]:
+    """(n, 3) numpy view of a dataset's VTK points (writes go straight to VTK)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    return vtk_to_numpy(dataset.GetPoints().GetData())
+
+
+def _write_points(dataset: Any, xy: NDArray[np.float64], *, z: float | None = None) -> None:
+    """Set a dataset's x, y (and z) in place and mark its points modified.
+
+    Writes through a plain numpy view: pyvista's array wrapper adds about 0.3 ms a
+    write, which matters for a 100,000-point mesh on every mouse move.
+    """
+    view = _points_view(dataset)
+    view[:, :2] = xy
+    if z is not None:
+        view[:, 2] = z
+    dataset.GetPoints().Modified()
 
 
 def _renderer_size(renderer: Any) -> tuple[int, int]:
