@@ -17,7 +17,8 @@ level 8 (a 261 x 281 grid), 10 isolines, window 1024 x 768:
 * ``scene``: :class:`hcvis.scene.Scene` as ``hcvis render`` and the window use it
   (texture on the triangulated cage, flying-edges isolines, no MSAA);
 * ``scene, drag``: one mouse-move of a drag (move a handle: the mesh, the field's
-  surface and the isolines follow) and re-render.
+  surface and the isolines follow) and re-render; also with the mesh replaced by a
+  100,000-point polyline, timing the update (model + scene, before drawing) apart.
 
 Each frame is timed from the model change to the end of ``render_window.Render()``;
 the figures are medians over ``--frames`` frames after two warm-up frames.
@@ -77,6 +78,42 @@ def bench_baseline(field, mesh, size, frames):
     result = _median_ms(step, frames)
     pl.close()
     return result
+
+
+def big_polyline(n_points: int = 100_000):
+    """A closed circle of ``n_points`` points inside the figure's body."""
+    import pyvista as pv
+
+    angle = np.linspace(0.0, 2 * np.pi, n_points, endpoint=False)
+    ring = np.c_[0.3 * np.cos(angle), 1.0 + 0.3 * np.sin(angle), np.zeros(n_points)]
+    return pv.PolyData(ring, lines=np.r_[n_points + 1, np.arange(n_points), 0])
+
+
+def bench_drag_update(model, size, frames):
+    """(update-only, whole frame) medians for a drag with the current mesh."""
+    import pyvista as pv
+
+    from hcvis.scene import Scene
+
+    pl = pv.Plotter(off_screen=True, window_size=size)
+    scene = Scene(pl, model)
+    pl.show(auto_close=False)
+    rest = model.cage.vertices
+    hand = min(26, model.cage.n_vertices - 1)
+    model.select_vertex(hand)
+    model.begin_drag()
+
+    def move(k):
+        angle = 2 * np.pi * k / 24
+        model.move_vertex(hand, rest[hand] + 0.3 * np.array([np.cos(angle), np.sin(angle)]))
+
+    update = _median_ms(move, frames)
+    frame = _median_ms(lambda k: (move(k), pl.render()), frames)
+    model.end_drag()
+    model.reset_moved()
+    scene.detach()
+    pl.close()
+    return update, frame
 
 
 def bench_scene(model, size, frames, *, multi_samples, drag=False):
@@ -146,7 +183,14 @@ def main(argv=None) -> int:
          bench_scene(model, size, args.frames, multi_samples=0, drag=True)),
     ]
     print(f"\n{'case':<50} {'median ms':>10} {'min':>7} {'max':>7}")
-    for name, (median, low, high) in rows:
+    for name, (median, low, high) in rows[:4]:
+        print(f"{name:<50} {median:>10.1f} {low:>7.1f} {high:>7.1f}")
+    model.set_mesh(big_polyline())
+    update, frame = bench_drag_update(model, size, args.frames)
+    rows.append(("100,000-point polyline: drag update, no drawing", update))
+    rows.append(("100,000-point polyline: drag step + render", frame))
+    print(f"\n{'case':<50} {'median ms':>10} {'min':>7} {'max':>7}")
+    for name, (median, low, high) in rows[4:]:
         print(f"{name:<50} {median:>10.1f} {low:>7.1f} {high:>7.1f}")
     switch = rows[2][1][0]
     baseline = rows[0][1][0]
