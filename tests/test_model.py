@@ -275,3 +275,31 @@ def test_scene_file_round_trip(tmp_path):
     assert again.view == model.view
     np.testing.assert_allclose(again.mesh.points, mesh.points)
     assert not again.dirty and not again.can_undo
+
+
+def test_dirty_follows_edits_and_mark_saved():
+    model = Model(hcvis.Cage(SQUARE))
+    assert not model.dirty
+    model.set_view(cmap="plasma")
+    assert model.dirty
+    model.mark_saved()
+    assert not model.dirty
+    model.set_view(cmap="plasma")  # no change, still clean
+    assert not model.dirty
+    model.move_vertex(0, (0.1, 0.1))
+    assert model.dirty
+    model.mark_saved()
+    model.undo()
+    assert model.dirty
+
+
+def test_view_setting_names_match_the_scene_file_round_trip():
+    # every ViewSettings field is kept by a scene file: by its own key or in "extra"
+    import dataclasses
+
+    from hcvis.io import SceneFile
+    from hcvis.model import _EXTRA_VIEW_FIELDS
+
+    own = {f.name for f in dataclasses.fields(SceneFile)}
+    for name in (f.name for f in dataclasses.fields(ViewSettings)):
+        assert name in own or name in _EXTRA_VIEW_FIELDS, name
