@@ -15,15 +15,24 @@ What a 2D scene shows (bottom to top)
   get linearly extrapolated values so the texture and the isolines reach the cage.
   Other modes: ``"dominant"`` (which vertex has the largest coordinate) and
   ``"pou-error"`` (log10 |sum_i h_i - 1|).
-* ``"mesh"``: the mesh, deformed when the cage has moved (edges toggleable).
-* ``"isolines"``: contour lines of the selected coordinate (pyvista's contour filter on
-  the ImageData), clipped to the cage.
+* ``"mesh"``: the mesh, deformed when the cage has moved: an opaque wireframe, or
+  (``show_edges`` off) a light translucent veil.
+* ``"isolines"``: contour lines of the selected coordinate on the grid's ImageData,
+  by ``vtkFlyingEdges2D`` (VTK's contour filter for 2D images: 1.5 ms for 10 levels at
+  level 8, against 7.6 ms through ``pyvista.ImageData.contour``), clipped to the cage;
+  white over the colour map's dark colours, near-black over its light ones.
 * ``"labels"``: grid nodes coloured by label (outside / next to the cage / inside).
 * ``"rest_cage"`` (when the cage has moved), ``"cage"``, ``"handles"`` and
-  ``"selected"``: the cage's edges, its vertices, and the selected vertex, highlighted.
+  ``"selected"``: the cage's edges, its vertices, and the selected vertex, highlighted;
+  ``"numbers"``: each vertex's index beside it (when ``show_vertex_numbers``).
 
-The coordinate field is a function on the *rest* cage, so it is drawn there, with the
-rest cage's outline; the moved cage and the deformed mesh are drawn on top.
+When the cage has moved, the field's surface and isolines are carried along by it
+(each rest point p goes to sum_i h_i(p) C'_i, as the mesh's points do), unless the view
+setting ``deform_field`` is off.
+
+Everything lies in the z = 0 plane, layered by tiny z offsets, seen from +z through a
+parallel projection. Nothing is translucent by default (a translucent layer costs a
+whole extra pass on a software renderer).
 
 3D cages are drawn by ``hcvis.scene3d.Scene3D(plotter, model)``; :class:`Scene` picks
 the painter from the cage's dimension and swaps it when that changes.
@@ -254,7 +263,6 @@ class Painter2D:
         self._attached = True
         self._field_cache: _FieldCache | None = None
         self._labels_built_for: Any = None
-        self._mode_lut: Any = None
         self._mesh_has_polys = False
         self._size = 1.0
         self._field_warped = False  # is the field surface at moved positions now?
@@ -604,7 +612,6 @@ class Painter2D:
             iso_mapper.scalar_range = (0.0, 1.0)
         self._scalar_bar.SetTitle(title)
         self._scalar_bar.SetNumberOfLabels(5 if view.mode == "pou-error" else 6)
-        self._mode_lut = lut
 
     def _update_isolines(self) -> None:
         import pyvista as pv
