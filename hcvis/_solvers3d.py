@@ -401,6 +401,7 @@ def block_pcg(
     *,
     rtol: float,
     max_iterations: int = 200,
+    check: Callable[[], None] | None = None,
 ) -> tuple[NDArray, int]:
     """Preconditioned CG on every column of ``B`` (n, k) at once, in ``B``'s dtype.
 
@@ -408,6 +409,8 @@ def block_pcg(
     the matrix and the preconditioner); the Polak-Ribiere form of beta keeps it stable
     under a slightly inexact (float32) preconditioner. Stops when every column's
     residual is below ``rtol`` times its right-hand side's norm.
+
+    ``check()``, when given, is called every iteration (it may raise to stop).
 
     Returns ``(X, iterations)``.
     """
@@ -422,6 +425,8 @@ def block_pcg(
     P = Z.copy()
     rz = np.einsum("ij,ij->j", R, Z)
     for it in range(1, max_iterations + 1):
+        if check is not None:
+            check()
         AP = A @ P
         pap = np.einsum("ij,ij->j", P, AP)
         alpha = np.where(pap > 0, rz / np.where(pap > 0, pap, 1), 0).astype(dtype)
@@ -447,7 +452,12 @@ def block_pcg(
 INNER_RTOL = 1e-4
 
 
-def _refined_block(vcycle: BlockVCycle, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+def _refined_block(
+    vcycle: BlockVCycle,
+    b: NDArray[np.float64],
+    rtol: float,
+    check: Callable[[], None] | None = None,
+) -> NDArray[np.float64]:
     """Iterative refinement: float64 residuals, float32 multigrid-CG corrections.
 
     ``b`` (n, k) and the result are in the cycle's (red-black) order.
@@ -461,11 +471,17 @@ def _refined_block(vcycle: BlockVCycle, b: NDArray[np.float64], rtol: float) -> 
     for _ in range(12):
         if res <= rtol:
             return x
-        d, _ = block_pcg(A32, r.astype(np.float32), vcycle, rtol=max(INNER_RTOL, rtol / res))
+        d, _ = block_pcg(
+            A32, r.astype(np.float32), vcycle, rtol=max(INNER_RTOL, rtol / res), check=check
+        )
         x += d
         r = b - A64 @ x
         res = float((np.linalg.norm(r, axis=0) / scale).max())
     raise RuntimeError(f"multigrid CG did not converge (relative residual {res:.1e})")
+
+
+class _Stopped(Exception):
+    """Raised inside a block solve when the solve as a whole was stopped."""
 
 
 def _workers() -> int:
@@ -487,10 +503,18 @@ def _solve_amg(A, B, rtol: float, report) -> NDArray[np.float64]:
     starts = list(range(0, k, BLOCK))
     done = 0
 
+    import threading
+
+    stop_now = threading.Event()
+
+    def check() -> None:
+        if stop_now.is_set():
+            raise _Stopped
+
     def one_block(start: int) -> int:
         stop = min(k, start + BLOCK)
         b = _dense_columns(B, start, stop)[perm]
-        X[perm, start:stop] = _refined_block(vcycle, b, rtol)
+        X[perm, start:stop] = _refined_block(vcycle, b, rtol, check)
         return stop - start
 
     # scipy's sparse products and numpy release the GIL: blocks run on all cores
@@ -503,6 +527,9 @@ def _solve_amg(A, B, rtol: float, report) -> NDArray[np.float64]:
                 done += fut.result()
                 report(0.1 + 0.9 * done / k, f"solved {done} of {k} (multigrid CG)")
         except BaseException:
+            # a progress callback raised (hcvis.Cancelled): stop the running blocks at
+            # their next iteration, drop the waiting ones
+            stop_now.set()
             for fut in futures:
                 fut.cancel()
             raise

@@ -32,7 +32,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import HcvisInputError
-from .scene import COLORS, POU_ERROR_FLOOR, _categorical_lut, _lut, _make_scalar_bar, _vertex_colours
+from .scene import (
+    COLORS,
+    POU_ERROR_FLOOR,
+    _annotated_lut,
+    _categorical_lut,
+    _lut,
+    _make_scalar_bar,
+    _vertex_colours,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -435,7 +443,11 @@ class Scene3D:
         mapper.scalar_range = lut.scalar_range
         mapper.SetScalarModeToUsePointFieldData()
         mapper.SelectColorArray("value")
-        self._scalar_bar.SetLookupTable(lut)
+        bar_lut = lut
+        if self.model.view.mode == "dominant" and self.model.cage.n_vertices <= 20:
+            # one named swatch a vertex (more would not fit: then the plain bar)
+            bar_lut = _annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
+        self._scalar_bar.SetLookupTable(bar_lut)
         self._scalar_bar.SetTitle(title)
         self._mode_lut = lut
         self._update_isolines()

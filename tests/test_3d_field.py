@@ -227,3 +227,18 @@ def test_solver_chooses_by_size_and_refuses_what_cannot_fit(monkeypatch):
     A = sp.identity(200_000, format="csr")
     with pytest.raises(hcvis.ResourceError, match=r"needs about .* GB of memory but only 0\.0 GB"):
         solve_spd_3d(A, np.ones((200_000, 50)))
+
+
+def test_a_progress_callback_can_cancel_the_multigrid_solve():
+    A, B = lattice_system(icosphere(1), 5)
+    stages = []
+
+    def progress(fraction, stage):
+        stages.append(stage)
+        if stage.startswith("solved"):
+            raise hcvis.Cancelled()
+
+    with pytest.raises(hcvis.Cancelled):
+        solve_spd_3d(A, B, method="amg", progress=progress)
+    assert any(s.startswith("multigrid ready") for s in stages)
+    assert sum(s.startswith("solved") for s in stages) == 1
