@@ -15,7 +15,8 @@ deform the same points for the same moved cages:
 * hcvis drag: the same, but each call moves one vertex further, as a drag does (the
   deformer then updates its last result from that vertex's column).
 
-Times are medians over many calls: five rounds, each calling every method a number of
+Times are wall-clock medians over many calls (``hcvis cpu``: the median CPU time of the
+same calls, which leaves out waiting for a core on a loaded machine): five rounds, each calling every method a number of
 times in a row (warm caches, as during a drag), so that the load of a shared machine
 hits all methods alike. The accuracy columns check the identities on
 the same run: the largest difference from ``field.weights(p) @ moved`` for a random move (on 20,000 of
@@ -55,18 +56,24 @@ def points_inside(cage, n: int, seed: int = 0):
 
 
 def interleaved_medians(functions, repeats: int, *, rounds: int = 5):
-    """Median time of each function: ``rounds`` rounds, each running every function
-    ``repeats // rounds`` times in a row (warm, as on a drag), so that the load of a
-    shared machine is spread over all of them alike."""
-    times = [[] for _ in functions]
+    """Median wall time and median CPU time of each function.
+
+    ``rounds`` rounds, each running every function ``repeats // rounds`` times in a row
+    (warm, as on a drag), so that the load of a shared machine is spread over all of
+    them alike. CPU time (this process, all threads) leaves out the time the process
+    waited for a core, but counts the spinning of idle BLAS threads.
+    """
+    wall = [[] for _ in functions]
+    cpu = [[] for _ in functions]
     for _ in range(rounds):
         for k, f in enumerate(functions):
             f()  # warm up after the other functions ran
             for _ in range(max(1, repeats // rounds)):
-                start = time.perf_counter()
+                start, start_cpu = time.perf_counter(), time.process_time()
                 f()
-                times[k].append(time.perf_counter() - start)
-    return [float(np.median(t)) for t in times]
+                cpu[k].append(time.process_time() - start_cpu)
+                wall[k].append(time.perf_counter() - start)
+    return [float(np.median(t)) for t in wall], [float(np.median(t)) for t in cpu]
 
 
 def main() -> None:
@@ -92,7 +99,7 @@ def main() -> None:
           f"speed-up against the faster dense variant; load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     header = (
-        f"{'level':>5} {'points':>9} {'dense ms':>9} {'blocked ms':>10} {'hcvis ms':>9} {'drag ms':>9} {'speed-up':>8} "
+        f"{'level':>5} {'points':>9} {'dense ms':>9} {'blocked ms':>10} {'hcvis ms':>9} {'hcvis cpu':>9} {'drag ms':>9} {'speed-up':>8} "
         f"{'stored rows':>11} {'MB dense':>8} {'MB hcvis':>8} {'bind s':>7} "
         f"{'|hcvis-dense|':>13} {'similarity err':>14}"
     )
@@ -129,7 +136,7 @@ def main() -> None:
                 dragged[5] = moves[0][5] + 0.05 * np.array([np.cos(0.1 * k), np.sin(0.1 * k)])
                 deformer.deform(dragged)
 
-            t_dense, t_blocked, t_ours, t_drag = interleaved_medians(
+            (t_dense, t_blocked, t_ours, t_drag), cpu = interleaved_medians(
                 [dense, dense_blocked, ours, drag], repeats
             )
             # against the field itself (not the deformer's own store), on 20,000 points
@@ -150,7 +157,8 @@ def main() -> None:
             ) / 1e6
             print(
                 f"{level:>5} {m:>9,} {t_dense * 1e3:>9.2f} {t_blocked * 1e3:>10.2f} "
-                f"{t_ours * 1e3:>9.2f} {t_drag * 1e3:>9.2f} {min(t_dense, t_blocked) / t_ours:>7.1f}x "
+                f"{t_ours * 1e3:>9.2f} {cpu[2] * 1e3:>9.2f} {t_drag * 1e3:>9.2f} "
+                f"{min(t_dense, t_blocked) / t_ours:>7.1f}x "
                 f"{deformer.n_stored_rows:>11,} "
                 f"{dense_weights.nbytes / 1e6:>8.0f} {store_mb:>8.1f} {bind_seconds:>7.2f} "
                 f"{diff:>13.1e} {similarity_error:>14.1e}",
