@@ -296,3 +296,12 @@ def test_binding_reports_progress_and_can_be_cancelled(figure_field, figure):
 
     with pytest.raises(hcvis.Cancelled):
         Deformer(figure_field, figure.mesh, progress=stop)
+
+
+def test_an_image_grid_mesh_becomes_a_structured_grid(figure_field, figure):
+    image = pv.ImageData(dimensions=(6, 8, 1), origin=(-0.25, 1.2, 0.0), spacing=(0.1, 0.1, 1.0))
+    d = Deformer(figure_field, image)
+    moved = figure.cage.vertices * 1.5 + [0.2, 0.0]
+    out = d.deformed_mesh(moved)
+    assert isinstance(out, pv.StructuredGrid) and out.dimensions == image.dimensions
+    np.testing.assert_allclose(out.points[:, :2], np.asarray(image.points)[:, :2] * 1.5 + [0.2, 0.0], atol=1e-9)
