@@ -10,6 +10,7 @@ look at the new pictures).
 
 from __future__ import annotations
 
+import gc
 import sys
 
 import numpy as np
@@ -44,6 +45,19 @@ def plotter():
     pl = pv.Plotter(off_screen=True, window_size=SIZE)
     yield pl
     pl.close()
+
+
+@pytest.fixture(autouse=True)
+def _collect_old_scenes():
+    """Free each test's scenes and plotters before the next test renders.
+
+    A scene and its model refer to each other (the model's callbacks), so they are
+    freed by the garbage collector, whenever it runs; freeing VTK objects of a closed
+    window in the middle of another window's render leaves that window's OpenGL
+    context not current ("Could not create shader object"). Collect between tests.
+    """
+    yield
+    gc.collect()
 
 
 def _picture(pl: pv.Plotter) -> np.ndarray:
