@@ -219,11 +219,13 @@ def render_png(
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
         raise HcvisInputError(f"picture size must be 16 to 8192 pixels a side, got {width}x{height}")
     pl = pv.Plotter(off_screen=True, window_size=(width, height))
+    scene = None
     try:
         scene = Scene(pl, model)
         scene.screenshot(path)
-        scene.detach()
     finally:
+        if scene is not None:
+            scene.detach()  # the model no longer refers to this scene
         pl.close()
 
 
