@@ -77,6 +77,8 @@ LABEL_COLORS = {
     LABEL_BOUNDARY: "#ff8c00",
     LABEL_INSIDE: "#1f77b4",
 }
+#: Texels a grid cell in the dominant-vertex view (smooth borders between regions).
+DOMINANT_TEXELS_PER_CELL = 4
 #: Smallest log10 partition-of-unity error shown (the colour range's lower end).
 POU_ERROR_FLOOR = -16.0
 
@@ -267,6 +269,7 @@ class Painter2D:
         self._labels_built_for: Any = None
         self._mesh_has_polys = False
         self._size = 1.0
+        self._texture_factor = 1  # texels a grid cell (finer for the dominant view)
         self._field_warped = False  # is the field surface at moved positions now?
         self._isolines_warped = False
         self._isoline_rest: NDArray[np.float64] | None = None
@@ -505,6 +508,7 @@ class Painter2D:
                 self._replace(self.datasets["field"],
                               self._field_cache.field_surface(self._z("field")))
                 self._texture_image.copy_from(self._field_cache.empty_texture())
+                self._texture_factor = 1
                 self._labels_built_for = None
                 self._field_warped = False
             self._update_colours()
@@ -593,12 +597,13 @@ class Painter2D:
             n = cache.field.n_vertices
             lut = _categorical_lut(_vertex_colours(n))
             lut.scalar_range = (-0.5, n - 0.5)
-            values = cache.dominant()
+            values = cache.dominant_fine(DOMINANT_TEXELS_PER_CELL)
             title = "largest h"
         else:  # "pou-error"
             lut = _lut("magma", (POU_ERROR_FLOOR, 0.0))
             values = cache.pou_error_log10()
             title = "log10 error"
+        self._use_texture_factor(DOMINANT_TEXELS_PER_CELL if view.mode == "dominant" else 1)
         rgba = _map_colours(lut, values)
         bar_lut = lut
         if view.mode == "dominant":
@@ -614,6 +619,15 @@ class Painter2D:
             iso_mapper.scalar_range = (0.0, 1.0)
         self._scalar_bar.SetTitle(title)
         self._scalar_bar.SetNumberOfLabels(5 if view.mode == "pou-error" else 6)
+
+    def _use_texture_factor(self, factor: int) -> None:
+        """Give the texture ``factor`` texels a grid cell (and matching coordinates)."""
+        cache = self._field_cache
+        if self._texture_factor == factor:
+            return
+        self._texture_image.copy_from(cache.empty_texture(factor))
+        self.datasets["field"].active_texture_coordinates = cache.texture_coordinates(factor)
+        self._texture_factor = factor
 
     def _update_isolines(self) -> None:
         import pyvista as pv
@@ -865,11 +879,11 @@ class _FieldCache:
             clipped.point_data["isoline_value"] = values_on_lines
         return clipped
 
-    def empty_texture(self) -> "pv.ImageData":
-        """An RGBA image (uint8, all zero) of the grid's nodes, for the texture."""
+    def empty_texture(self, factor: int = 1) -> "pv.ImageData":
+        """An RGBA image (uint8, all zero) with ``factor`` texels a grid cell."""
         import pyvista as pv
 
-        image = pv.ImageData(dimensions=self.dims)
+        image = pv.ImageData(dimensions=self.texture_dims(factor))
         image.point_data["rgba"] = np.zeros((image.n_points, 4), dtype=np.uint8)
         image.point_data.active_scalars_name = "rgba"
         return image
@@ -949,12 +963,60 @@ class _FieldCache:
         return pv.wrap(triangulator.GetOutput())
 
     def _set_texture_coordinates(self, surface: "pv.PolyData") -> None:
-        xy = np.asarray(surface.points)[:, :2]
+        surface.active_texture_coordinates = self.texture_coordinates(1)
+
+    def texture_dims(self, factor: int) -> tuple[int, int, int]:
+        """Dimensions of a texture with ``factor`` texels per grid cell along each axis."""
         nx, ny = self.dims[:2]
-        # texel k's centre is at texture coordinate (k + 0.5) / n; grid node k is texel k
-        s = ((xy[:, 0] - self.origin[0]) / self.spacing + 0.5) / nx
-        t = ((xy[:, 1] - self.origin[1]) / self.spacing + 0.5) / ny
-        surface.active_texture_coordinates = np.c_[s, t]
+        return (factor * (nx - 1) + 1, factor * (ny - 1) + 1, 1)
+
+    def texture_coordinates(self, factor: int) -> NDArray[np.float64]:
+        """(M, 2) texture coordinates of the surface's rest points for a texture of
+        ``factor`` texels a cell (texel k sits on the grid at k / factor cells)."""
+        tx, ty, _ = self.texture_dims(factor)
+        step = self.spacing / factor
+        xy = self.surface_rest
+        # texel k's centre is at texture coordinate (k + 0.5) / n
+        s = ((xy[:, 0] - self.origin[0]) / step + 0.5) / tx
+        t = ((xy[:, 1] - self.origin[1]) / step + 0.5) / ty
+        return np.c_[s, t]
+
+    def dominant_fine(self, factor: int) -> NDArray[np.float64]:
+        """Dominant vertex on a texture ``factor`` times finer than the grid.
+
+        In each cell the candidates are the dominant vertices of its four corners; at
+        each fine texel the candidates' coordinates are interpolated bilinearly and the
+        largest wins, so region borders are smooth to 1/factor of a cell rather than
+        stair steps of whole cells. Returns (n_texels,) float, x-fastest.
+        """
+        cached = getattr(self, "_dominant_fine", None)
+        if cached is not None and cached[0] == factor:
+            return cached[1]
+        nx, ny = self.dims[:2]
+        coarse = self.dominant().astype(np.intp).reshape((nx, ny), order="F")
+        filled = np.asarray(self.fill @ np.where(self.inside[:, None], self.coordinates, 0.0))
+        filled = filled.reshape((nx, ny, -1), order="F")
+        corners = ((0, 0), (1, 0), (0, 1), (1, 1))
+        cand = np.stack([coarse[di : nx - 1 + di, dj : ny - 1 + dj] for di, dj in corners],
+                        axis=-1)  # (nx-1, ny-1, 4) candidate vertices a cell
+        ii, jj = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1), indexing="ij")
+        values = np.stack(
+            [np.take_along_axis(filled[ii + di, jj + dj], cand, axis=-1) for di, dj in corners],
+            axis=-2,
+        )  # (nx-1, ny-1, 4 corners, 4 candidates)
+        tx, ty, _ = self.texture_dims(factor)
+        result = np.empty((tx, ty))
+        for a in range(factor + 1):
+            for b in range(factor + 1):
+                u, v = a / factor, b / factor
+                w = np.array([(1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v])
+                inter = np.einsum("k,xykc->xyc", w, values)
+                best = np.take_along_axis(cand, inter.argmax(axis=-1)[..., None], axis=-1)[..., 0]
+                # texel (factor * i + a, factor * j + b) of cell (i, j); a = factor is
+                # the next cell's a = 0 (same value at the shared edge)
+                result[a : factor * (nx - 1) + a : factor, b : factor * (ny - 1) + b : factor] = best
+        self._dominant_fine = (factor, result.ravel(order="F"))
+        return self._dominant_fine[1]
 
 
 def _extrapolation_operator(

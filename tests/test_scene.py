@@ -214,6 +214,14 @@ def test_dominant_vertex_view_colours_by_largest_coordinate(plotter, l_field):
     expected = palette[weights[clear].argmax(axis=1)]
     assert np.abs(image[rows, cols] - expected).max() <= 3
     assert not scene.actors["isolines"].visibility
+    # back to one coordinate: the texture and its coordinates return to grid resolution
+    import matplotlib
+
+    model.set_view(mode="coordinate", isolines=0, selected_vertex=1)
+    image = _picture(plotter)
+    rows, cols = _pixels(plotter, points[:40])
+    viridis = np.round(255 * matplotlib.colormaps["viridis"](weights[:40, 1]))[:, :3]
+    assert np.abs(image[rows, cols] - viridis).max() <= 12
 
 
 def test_partition_of_unity_view_shows_tiny_errors(plotter, l_field):
