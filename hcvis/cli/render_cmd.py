@@ -84,8 +84,10 @@ def parse_isolines(text: str) -> int | list[float]:
     """``"10"`` -> 10, ``"0.2,0.5"`` -> [0.2, 0.5]."""
     text = text.strip()
     try:
-        if "," not in text and "." not in text:
-            return int(text)
+        return int(text)
+    except ValueError:
+        pass
+    try:
         return [float(part) for part in text.split(",") if part.strip()]
     except ValueError:
         raise HcvisInputError(
