@@ -201,11 +201,15 @@ def _solve_direct(A, B, method: str, report) -> NDArray[np.float64]:
         solve = lu.solve
     n, k = B.shape
     X = np.empty((n, k), dtype=np.float64)
-    block = 32
+    # CHOLMOD's supernodal solve gains from many columns at once, given column-major:
+    # 162 columns at level 6 took 5.6 s in blocks of 32, 3.6 s in 81, 2.5 s in one
+    # Fortran-ordered block. Blocks of up to 96 keep progress reports and Cancel.
+    n_blocks = -(-k // 96)
+    block = -(-k // n_blocks)
     for start in range(0, k, block):
         stop = min(k, start + block)
         report(0.4 + 0.6 * start / k, f"solving {start + 1}-{stop} of {k}")
-        X[:, start:stop] = solve(_dense_columns(B, start, stop))
+        X[:, start:stop] = solve(np.asfortranarray(_dense_columns(B, start, stop)))
     report(1.0, "solved")
     return X
 
@@ -447,9 +451,10 @@ def block_pcg(
     return X, max_iterations
 
 
-#: Residual reduction asked of each float32 CG run inside the float64 refinement loop
-#: (float32 CG reaches 1e-5 reliably; 1e-4 per round measured cheapest in total).
-INNER_RTOL = 1e-4
+#: Residual reduction asked of each float32 CG run inside the float64 refinement loop.
+#: Measured at level 7 on one block of 16 columns (iterations per round, CPU time):
+#: 1e-4 [5, 11, 3] 12.2 s; 1e-5 [7, 12] 10.5 s; 1e-6 [9, 9] 9.2 s; 1e-7 [11, 8] 12.2 s.
+INNER_RTOL = 1e-6
 
 
 def _refined_block(
