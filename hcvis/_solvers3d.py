@@ -73,10 +73,23 @@ def _cholmod_available() -> bool:
     return True
 
 
+def _pyamg_available() -> bool:
+    try:
+        import pyamg  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def choose_method(n_unknowns: int) -> str:
-    """``"cholmod"`` (or ``"superlu"`` without scikit-sparse) for small systems, else ``"amg"``."""
-    if n_unknowns <= DIRECT_MAX_UNKNOWNS:
-        return "cholmod" if _cholmod_available() else "superlu"
+    """``"cholmod"`` (or ``"superlu"`` without scikit-sparse) for small systems, else ``"amg"``.
+
+    Without pyamg (a dependency, but an installation may lack it) large systems go to
+    the direct solver too, whose memory estimate then refuses what cannot fit.
+    """
+    direct = "cholmod" if _cholmod_available() else "superlu"
+    if n_unknowns <= DIRECT_MAX_UNKNOWNS or not _pyamg_available():
+        return direct
     return "amg"
 
 
@@ -95,8 +108,9 @@ def estimate_solve_bytes(n_unknowns: int, n_rhs: int, nnz: int, method: str) -> 
         factor = 2 * 12 * nnz_l * (3 if method == "superlu" else 1)
         return int(factor + 2 * result)
     hierarchy = 1.6 * nnz * (12 + 8) + 40 * n_unknowns
-    work = 12 * 4 * n_unknowns * min(BLOCK, n_rhs)
-    return int(hierarchy + work + result + 8 * n_unknowns * min(BLOCK, n_rhs) * 2)
+    # per running block: about twelve float32 and four float64 (n, BLOCK) arrays
+    per_block = (12 * 4 + 4 * 8) * n_unknowns * min(BLOCK, n_rhs)
+    return int(hierarchy + _workers() * per_block + result)
 
 
 def _check_memory(need: int, what: str) -> None:
@@ -165,6 +179,8 @@ def solve_spd_3d(
 
     if method in ("cholmod", "superlu"):
         return _solve_direct(A, B, method, report)
+    if not _pyamg_available():
+        raise ValueError("the 3D multigrid solver needs pyamg (pip install pyamg)")
     return _solve_amg(A, B, rtol, report)
 
 
