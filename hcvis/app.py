@@ -214,6 +214,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.setWindowTitle("hcvis")
         self.plotter = QtInteractor(self, auto_update=False)
         self.setCentralWidget(self.plotter)
+        self._swallow_vtk_keys()
         self.scene = Scene(self.plotter, self.model)
         self.tools = Tools(self.plotter, self.model, on_message=self.show_message)
         self.tools.handles.on_drag_end = self._sync_actions  # undo is possible now
@@ -229,6 +230,27 @@ class MainWindow(QtWidgets.QMainWindow):
         self.plotter.setFocus()
 
     # -- building -------------------------------------------------------------------
+    def _swallow_vtk_keys(self) -> None:
+        """Keep key presses from VTK's and pyvista's own bindings.
+
+        Every key of the window is a Qt action. VTK's default keys would act on the
+        view behind the model's back ("3" stereo, "w" wireframe, "e" and "q" quit,
+        "i" switches a handle off, pyvista's "v" tilts the 2D view).
+        """
+        interactor = self.plotter.iren.interactor
+
+        def swallow(obj: Any, _event: str, tags: dict[str, int] = {}) -> None:
+            for tag in tags.values():
+                command = obj.GetCommand(tag)
+                if command is not None:
+                    command.SetAbortFlag(1)
+
+        tags: dict[str, int] = {}
+        for event in ("KeyPressEvent", "KeyReleaseEvent", "CharEvent"):
+            tags[event] = interactor.AddObserver(
+                event, lambda obj, ev, tags=tags: swallow(obj, ev, {ev: tags[ev]}), 100.0
+            )
+
     def _action(
         self,
         text: str,

@@ -427,3 +427,14 @@ def test_hcvis_gui_screenshot_saves_a_picture_of_the_computed_window(tmp_path):
     # viridis' dark end (vertex 0's field is near 0 over most of the cage) is on screen
     dark_purple = (np.abs(rgb - [68, 1, 84]).sum(axis=1) < 40).sum()
     assert dark_purple > 2000
+
+
+def test_vtk_and_pyvista_key_bindings_do_not_act_behind_the_models_back(make_window, qtbot):
+    window = make_window(computed=True)
+    camera = window.plotter.camera_position
+    widgets_on = [w.GetEnabled() for w in window.tools.handles.widgets]
+    for key in (Qt.Key.Key_V, Qt.Key.Key_W, Qt.Key.Key_I, Qt.Key.Key_3, Qt.Key.Key_Q):
+        _key(qtbot, window, key)
+    assert window.isVisible() and window.plotter.camera_position == camera
+    assert [w.GetEnabled() for w in window.tools.handles.widgets] == widgets_on
+    assert window.tools.mode == "handles"
