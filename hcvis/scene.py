@@ -716,9 +716,11 @@ class Painter2D:
         self.actors["labels"].visibility = has_field and view.show_labels
         self.actors["mesh"].visibility = view.show_mesh and model.mesh is not None
         self._style_mesh()
-        for name in ("cage", "handles", "selected"):
+        # show_edges is the seed's key 4: the mesh's and the cage's edges together
+        self.actors["cage"].visibility = view.show_cage and view.show_edges
+        for name in ("handles", "selected"):
             self.actors[name].visibility = view.show_cage
-        self.actors["rest_cage"].visibility = view.show_cage and moved
+        self.actors["rest_cage"].visibility = view.show_cage and view.show_edges and moved
         self.actors["numbers"].SetVisibility(bool(view.show_cage and view.show_vertex_numbers))
 
     def _style_mesh(self) -> None:

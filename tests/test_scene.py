@@ -329,6 +329,21 @@ def test_view_changes_update_in_place(plotter, l_field):
     assert not scene.actors["cage"].visibility
 
 
+def test_show_edges_hides_the_cage_and_mesh_edges_not_the_handles(plotter, l_field):
+    import pyvista as pv
+
+    ring = pv.PolyData(np.c_[_sample_points(30), np.zeros(30)]).delaunay_2d()
+    model = Model(l_field.cage, ring)
+    model.set_field(l_field)
+    scene = Scene(plotter, model)
+    mesh_prop = scene.actors["mesh"].prop
+    assert scene.actors["cage"].visibility and mesh_prop.style == "Wireframe"
+    model.set_view(show_edges=False)
+    assert not scene.actors["cage"].visibility
+    assert scene.actors["handles"].visibility and scene.actors["selected"].visibility
+    assert mesh_prop.style == "Surface" and mesh_prop.opacity < 1
+
+
 def test_stale_field_is_hidden_and_new_cage_redraws(plotter, l_field):
     model = _model(l_field)
     scene = Scene(plotter, model)
