@@ -27,9 +27,10 @@ So the deformer stores
 * ``interpolation`` : (M, R) sparse, about 2**dim entries a row (nothing for a point
   outside the cage);
 
-and deforms with ``p + interpolation @ (node_weights @ (C' - C))``; during a drag, when
-only one or a few vertices moved since the last call, the dense product is updated from
-their columns alone. (When the mesh has
+and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. During a drag, when
+only one or a few vertices moved since the last call, the last result is updated with
+those vertices' weight columns ``interpolation @ node_weights[:, i]`` (made once per
+dragged vertex): one pass over the points, nothing else read. (When the mesh has
 fewer points than the grid nodes it touches, one dense row per point is smaller, and
 the deformer stores that instead.) The dense product has
 R rows (grid nodes, not mesh points), the sparse one a handful of entries a row. It is the
@@ -66,7 +67,7 @@ _BIND_BLOCK = 32768
 #: 31,000 x 64 rows, benchmarks/bench_deform.py); blocks this size run on one thread.
 _PRODUCT_BLOCK = 4096
 #: A call that moves at most this many vertices since the last one updates the last
-#: result from their columns of ``node_weights`` (a drag moves one vertex) ...
+#: result from those vertices' weight columns (a drag moves one vertex) ...
 _INCREMENTAL_VERTICES = 4
 #: ... and after this many such updates a full product is made again.
 _REFRESH_STEPS = 64
@@ -136,7 +137,8 @@ class Deformer:
         self.points = _check_points(points3, self.cage.dim)
         self.points.setflags(write=False)
         self._z = points3[:, 2].copy() if points3.shape[1] == 3 else None
-        self._last: tuple | None = None  # (moved, node displacement, updates since full)
+        self._last: tuple | None = None  # (moved, its points, updates since a full product)
+        self._columns: dict[int, NDArray[np.float64]] = {}  # weight columns of dragged vertices
         self._bind(progress)
         if self.outside.size:
             warnings.warn(
@@ -324,39 +326,43 @@ class Deformer:
             If ``moved_vertices`` does not match the cage's shape or is not finite.
         """
         moved = self.cage.moved(moved_vertices)
-        node_displacement = self._node_displacement(moved)
+        if np.array_equal(moved, self.rest_vertices):
+            self._last = None  # the rest cage: the rest points, bit for bit
+            return np.array(self.points)
+        last = self._last
+        if last is not None:
+            last_moved, last_points, steps = last
+            changed = np.flatnonzero(np.any(moved != last_moved, axis=1))
+            if changed.size == 0:
+                return last_points.copy()
+            if changed.size <= _INCREMENTAL_VERTICES and steps < _REFRESH_STEPS:
+                # a drag: p' = last p' + sum over moved vertices of h_i(p) * step_i
+                first, *others = (int(v) for v in changed)
+                out = np.multiply(self._column(first)[:, None], moved[first] - last_moved[first])
+                out += last_points
+                for vertex in others:
+                    out += self._column(vertex)[:, None] * (moved[vertex] - last_moved[vertex])
+                self._last = (moved, out.copy(), steps + 1)
+                return out
+        node_displacement = _blocked_product(self.node_weights, moved - self.rest_vertices)
         out = np.array(self.points)
-        if node_displacement is None:  # the rest cage: the rest points, bit for bit
-            return out
         for axis in range(out.shape[1]):  # one sparse matrix-vector product per axis:
             # faster than one product with a (R, dim) block (scipy's csr_matvecs)
             out[:, axis] += self.interpolation @ np.ascontiguousarray(node_displacement[:, axis])
+        self._last = (moved, out.copy(), 0)
         return out
 
-    def _node_displacement(self, moved: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        """``node_weights @ (moved - rest)``, updated from the last call when only a few
-        vertices moved since (a drag moves one): then only their columns are read.
-
-        A full product is made every ``_REFRESH_STEPS`` updates, so rounding never builds
-        up; ``None`` for the rest cage.
-        """
-        if np.array_equal(moved, self.rest_vertices):
-            self._last = None
-            return None
-        last = self._last
-        if last is not None:
-            last_moved, last_displacement, steps = last
-            changed = np.flatnonzero(np.any(moved != last_moved, axis=1))
-            if changed.size == 0:
-                return last_displacement
-            if changed.size <= _INCREMENTAL_VERTICES and steps < _REFRESH_STEPS:
-                step = moved[changed] - last_moved[changed]
-                node_displacement = last_displacement + self.node_weights[:, changed] @ step
-                self._last = (moved, node_displacement, steps + 1)
-                return node_displacement
-        node_displacement = _blocked_product(self.node_weights, moved - self.rest_vertices)
-        self._last = (moved, node_displacement, 0)
-        return node_displacement
+    def _column(self, vertex: int) -> NDArray[np.float64]:
+        """(M,) float: the bound weight of cage vertex ``vertex`` at every point (cached
+        for the few vertices dragged last)."""
+        columns = self._columns
+        column = columns.pop(vertex, None)
+        if column is None:
+            column = self.interpolation @ np.ascontiguousarray(self.node_weights[:, vertex])
+            if len(columns) >= _INCREMENTAL_VERTICES:
+                columns.pop(next(iter(columns)))  # the least recently used
+        columns[vertex] = column  # most recently used last
+        return column
 
     def deformed_mesh(self, moved_vertices: ArrayLike) -> "pv.DataSet":
         """A copy of the mesh (same connectivity and arrays) with the deformed points.

@@ -267,6 +267,8 @@ def test_a_drag_gives_what_a_fresh_deformer_gives(figure_field, figure):
     for step in range(150):  # past a refresh of the incremental update
         vertex = step % 7 if step < 100 else rng.integers(0, len(moved))
         moved[vertex] += rng.normal(scale=0.02, size=2)
+        if step % 10 == 5:
+            moved[[11, 12]] += rng.normal(scale=0.02, size=(2, 2))  # three vertices at once
         if step % 40 == 39:
             moved += rng.normal(scale=0.01, size=moved.shape)  # every vertex at once
         out = d.deform(moved)
