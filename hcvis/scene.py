@@ -516,18 +516,25 @@ class Painter2D:
             self._warp_field()
         else:
             self._field_cache = None
+        # a field computed after the cage moved comes with a new binding: the mesh
+        # follows the moved cage through it
+        self._update_mesh_points()
         self._update_labels()
         self._apply_visibility()
 
     def _on_moved(self, event: ModelEvent | None) -> None:
         self._update_cage_actors(index=None if event is None else event.index)
         self._warp_field()
+        self._update_mesh_points()
+        self._apply_visibility()
+
+    def _update_mesh_points(self) -> None:
+        """Put the drawn mesh where the model's current binding and moved cage say."""
         target = self.datasets["mesh"]
         if target.n_points:
             points = self.model.deformed_points()
             if points is not None and len(points) == target.n_points:
                 _write_points(target, points[:, :2])
-        self._apply_visibility()
 
     def _on_view(self, event: ModelEvent) -> None:
         changed = event.changed

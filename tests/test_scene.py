@@ -281,6 +281,19 @@ def test_moved_cage_moves_the_mesh_and_cage_in_place(plotter, l_field):
     assert not scene.actors["rest_cage"].visibility
 
 
+def test_a_field_computed_after_the_cage_moved_puts_the_mesh_where_it_belongs(plotter, l_field):
+    points = np.c_[_sample_points(40), np.zeros(40)]
+    model = Model(l_field.cage, pv.PolyData(points))
+    scene = Scene(plotter, model)
+    moved = np.array(L_CAGE)
+    moved[4] += (0.5, 0.7)
+    model.set_moved(moved)  # no field yet: nothing can follow
+    np.testing.assert_allclose(scene.painter.datasets["mesh"].points[:, :2], points[:, :2])
+    model.set_field(l_field)  # binding arrives: the mesh follows the moved cage
+    expected = hcvis.Deformer(l_field, points).deform(moved)
+    np.testing.assert_allclose(scene.painter.datasets["mesh"].points[:, :2], expected, atol=1e-12)
+
+
 def test_the_field_follows_the_moved_cage(plotter, l_field):
     model = _model(l_field, selected_vertex=4, isolines=4)
     scene = Scene(plotter, model)
