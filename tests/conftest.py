@@ -23,3 +23,20 @@ def pytest_configure(config: pytest.Config) -> None:
         "VTK_DEFAULT_OPENGL_WINDOW",
         "vtkXOpenGLRenderWindow" if has_display else "vtkEGLRenderWindow",
     )
+
+
+@pytest.fixture(autouse=True)
+def _free_render_windows_between_tests():
+    """Collect garbage after every test that may have rendered.
+
+    Scenes and models refer to each other (callbacks), so their VTK objects are freed
+    by the garbage collector whenever it runs; freeing a closed window's objects in the
+    middle of another window's render leaves that context not current ("Could not
+    create shader object"). Collecting between tests keeps each test's windows its own.
+    """
+    yield
+    import gc
+    import sys
+
+    if "vtkmodules.vtkRenderingCore" in sys.modules:
+        gc.collect()
