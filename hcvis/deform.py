@@ -168,7 +168,20 @@ class Deformer:
     @property
     def n_stored_rows(self) -> int:
         """R, the rows of the dense part of the weight store (:attr:`node_weights`)."""
-        return int(self.node_weights.shape[0])
+        return int(self._node_weights_t.shape[1])
+
+    @property
+    def node_weights(self) -> NDArray[np.float64]:
+        """(R, N) float, read-only: the dense part of the weight store.
+
+        Kept transposed, (N, R) C-ordered, which makes both products of :meth:`deform`
+        and a vertex's weight column contiguous; this is a view.
+        """
+        return self._node_weights_t.T
+
+    def _set_node_weights(self, rows: NDArray[np.float64]) -> None:
+        self._node_weights_t = np.ascontiguousarray(rows.T)
+        self._node_weights_t.setflags(write=False)
 
     # -- binding ----------------------------------------------------------------------
     def _bind(self, progress: "Callable[[float, str], None] | None") -> None:
@@ -265,8 +278,7 @@ class Deformer:
         # Dense part: the grid nodes used, the cage vertices (identity rows), own rows.
         dense = np.vstack([node_values[used], np.eye(n), own_weights])
         positions = np.vstack([node_positions, self.rest_vertices, self.points[own_index_all]])
-        self.node_weights = _exact_affine(dense, positions, self.rest_vertices)
-        self.node_weights.setflags(write=False)
+        self._set_node_weights(_exact_affine(dense, positions, self.rest_vertices))
 
         cat = lambda parts, dtype: (np.concatenate(parts) if parts else np.zeros(0, dtype))  # noqa: E731
         rows_all = np.concatenate([
@@ -295,10 +307,9 @@ class Deformer:
         point_bytes = inside_rows.size * (8 * n + 12)
         if point_bytes < grid_bytes:
             per_point = np.asarray(self.interpolation[inside_rows] @ self.node_weights)
-            self.node_weights = _exact_affine(
-                per_point, self.points[inside_rows], self.rest_vertices
+            self._set_node_weights(
+                _exact_affine(per_point, self.points[inside_rows], self.rest_vertices)
             )
-            self.node_weights.setflags(write=False)
             self.interpolation = sp.csr_matrix(
                 (np.ones(inside_rows.size), (inside_rows, np.arange(inside_rows.size))),
                 shape=(m, inside_rows.size),
@@ -344,11 +355,14 @@ class Deformer:
                     out += self._column(vertex)[:, None] * (moved[vertex] - last_moved[vertex])
                 self._last = (moved, out.copy(), steps + 1)
                 return out
-        node_displacement = _blocked_product(self.node_weights, moved - self.rest_vertices)
+        # (dim, R): node displacements, one contiguous row per axis
+        node_displacement = _blocked_product_t(
+            np.ascontiguousarray((moved - self.rest_vertices).T), self._node_weights_t
+        )
         out = np.array(self.points)
         for axis in range(out.shape[1]):  # one sparse matrix-vector product per axis:
             # faster than one product with a (R, dim) block (scipy's csr_matvecs)
-            out[:, axis] += self.interpolation @ np.ascontiguousarray(node_displacement[:, axis])
+            out[:, axis] += self.interpolation @ node_displacement[axis]
         self._last = (moved, out.copy(), 0)
         return out
 
@@ -358,7 +372,7 @@ class Deformer:
         columns = self._columns
         column = columns.pop(vertex, None)
         if column is None:
-            column = self.interpolation @ np.ascontiguousarray(self.node_weights[:, vertex])
+            column = self.interpolation @ self._node_weights_t[vertex]
             if len(columns) >= _INCREMENTAL_VERTICES:
                 columns.pop(next(iter(columns)))  # the least recently used
         columns[vertex] = column  # most recently used last
@@ -400,6 +414,15 @@ class Deformer:
             f"Deformer(n_points={self.n_points}, n_vertices={self.cage.n_vertices}, "
             f"outside={self.outside.size}, stored_rows={self.n_stored_rows})"
         )
+
+
+def _blocked_product_t(left: NDArray[np.float64], matrix: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``left @ matrix`` for a wide ``matrix`` (N, R), in blocks of columns (see above)."""
+    out = np.empty((left.shape[0], matrix.shape[1]))
+    for start in range(0, matrix.shape[1], _PRODUCT_BLOCK):
+        stop = start + _PRODUCT_BLOCK
+        np.matmul(left, matrix[:, start:stop], out=out[:, start:stop])
+    return out
 
 
 def _blocked_product(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> NDArray[np.float64]:
