@@ -641,6 +641,9 @@ class SceneFile:
     isolines : int or list of float
         A number of isolines, or the isoline values.
     show_edges, show_labels : bool
+    extra : dict
+        Any other top-level keys of the file (for example the window's ``"view"``
+        settings), written back as they are. Must be JSON-serialisable.
     """
 
     cage: Cage
