@@ -526,10 +526,24 @@ def _dump_json(value: Any, indent: str = "") -> str:
     if isinstance(value, dict) and value:
         items = [f"{inner}{json.dumps(str(k))}: {_dump_json(v, inner)}" for k, v in value.items()]
         return "{\n" + ",\n".join(items) + "\n" + indent + "}"
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
     if isinstance(value, list) and value and all(isinstance(v, (list, dict)) for v in value):
         items = [inner + _dump_json(v, inner) for v in value]
         return "[\n" + ",\n".join(items) + "\n" + indent + "]"
-    return json.dumps(value, allow_nan=False)
+    try:
+        return json.dumps(value, allow_nan=False, default=_json_default)
+    except (TypeError, ValueError) as exc:
+        raise HcvisInputError(f"cannot be written as JSON: {exc}") from None
+
+
+def _json_default(value: Any) -> Any:
+    """numpy scalars and arrays as plain JSON values."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 def _points_json(points: NDArray[np.float64], faces: NDArray[np.int64] | None = None) -> str:

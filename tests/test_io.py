@@ -341,3 +341,14 @@ def test_is_scene_file(tmp_path):
     assert io.is_scene_file(tmp_path / "s.json")
     assert not io.is_scene_file(tmp_path / "c.json")
     assert not io.is_scene_file(tmp_path / "none.json")
+
+
+def test_scene_extra_with_numpy_values_and_a_bad_value(tmp_path):
+    io.write_scene(tmp_path / "s.json", _scene(extra={"view": {"opacity": np.float64(0.5),
+                                                               "ids": np.arange(3)}}))
+    assert io.read_scene(tmp_path / "s.json").extra == {"view": {"opacity": 0.5, "ids": [0, 1, 2]}}
+    with pytest.raises(hcvis.HcvisInputError, match="cannot be written as JSON"):
+        io.write_scene(tmp_path / "t.json", _scene(extra={"view": {"thing": object()}}))
+    with pytest.raises(hcvis.HcvisInputError, match="cannot be written as JSON"):
+        io.write_scene(tmp_path / "t.json", _scene(isolines=[0.5, float("nan")]))
+    assert not (tmp_path / "t.json").exists() and _leftovers(tmp_path) == []
