@@ -10,9 +10,10 @@ project's 2-core machine, 162-vertex icosphere cage:
   passed 10 GB and several minutes, so
 * above that, preconditioned conjugate gradients with a smoothed-aggregation algebraic
   multigrid V-cycle (pyamg's hierarchy, our own V-cycle applied to blocks of
-  right-hand sides at once, Jacobi smoothing), in float32 storage, wrapped in float64
-  iterative refinement so the result is as accurate as a direct solve (relative
-  residual below ``RTOL`` in every column).
+  right-hand sides at once, red-black Gauss-Seidel on the fine level), in float32
+  storage, wrapped in float64 iterative refinement (relative residual below ``RTOL``
+  in every column: partition of unity then holds to about 1e-9 at level 7), the blocks
+  spread over the cores in threads.
 
 Before a solve the memory it needs is estimated and :class:`hcvis.ResourceError` is
 raised, with the estimate, if the machine does not have it (``MemAvailable``).
@@ -43,7 +44,7 @@ ProgressCallback = Callable[[float, str], None]
 #: Above this many unknowns the iterative solver is used (measured crossover).
 DIRECT_MAX_UNKNOWNS = 400_000
 #: Relative residual ||b - A x|| / ||b|| reached in every column by the iterative solver.
-RTOL = 1e-10
+RTOL = 1e-11
 #: Right-hand sides per block of the iterative solver (float32 (n, k) blocks).
 BLOCK = 16
 
