@@ -27,19 +27,23 @@ So the deformer stores
 * ``interpolation`` : (M, R) sparse, about 2**dim entries a row (nothing for a point
   outside the cage);
 
-and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. During a drag, when
-only one or a few vertices moved since the last call, the last result is updated with
-those vertices' weight columns ``interpolation @ node_weights[:, i]`` (made once per
-dragged vertex): one pass over the points, nothing else read. (When the mesh has
-fewer points than the grid nodes it touches, one dense row per point is smaller, and
-the deformer stores that instead.) The dense product has
-R rows (grid nodes, not mesh points), the sparse one a handful of entries a row. It is the
-same arithmetic as the dense product, not an approximation: every point's
+and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. The dense product has
+R rows (grid nodes, not mesh points), the sparse one a handful of entries a row. It is
+the same arithmetic as the dense product, not an approximation: every point's
 representation is checked against the field's own weights to 1e-12 when binding, and a
 point that fails keeps its own row. The grid-node rows are then corrected by the
 least-norm change that makes partition of unity and linear reproduction hold to rounding
 at their nodes, so translating, rotating or scaling the cage moves the mesh by the same
 transform to about 1e-14 times the cage size, whatever the field's own solver tolerance.
+When the mesh has fewer points than the grid nodes it touches, one dense row per point
+is smaller, and the deformer stores that instead.
+
+During a drag, when only one or a few vertices moved since the last call, the last result
+is updated with those vertices' weight columns ``interpolation @ node_weights[:, i]``
+(made once per dragged vertex and kept for the last few): one pass over the points,
+nothing else read. A full product is made again every ``_REFRESH_STEPS`` updates, so
+rounding never builds up. This keeps state between calls: a deformer is not meant to be
+shared between threads.
 """
 
 from __future__ import annotations
