@@ -228,8 +228,10 @@ def _is_number(token: str) -> bool:
 
 
 def _parse_json_vertices(
-    path: str, *, columns: tuple[int, ...]
+    path: str, *, columns: tuple[int, ...], moved: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.int64] | None]:
+    """Vertices (and faces) of a JSON point list; of a scene file, its cage -- or, with
+    ``moved``, its moved cage when it has one."""
     text = _read_text(path)
     try:
         data = json.loads(text)
@@ -239,6 +241,8 @@ def _parse_json_vertices(
         scene_cage = data.get("cage")
         if not isinstance(scene_cage, dict):
             raise FileFormatError(f"{path}: a scene file without a 'cage' object")
+        if moved and data.get("moved_vertices") is not None:
+            scene_cage = {"vertices": data["moved_vertices"]}
         data = scene_cage
     if not isinstance(data, dict) or "vertices" not in data:
         raise FileFormatError(
@@ -390,7 +394,7 @@ def _read_vertices(
     if ext in TEXT_EXTENSIONS:
         return _parse_text_points(path, columns=(2,) if what == "a cage" else (2, 3)), None
     if ext in JSON_EXTENSIONS:
-        return _parse_json_vertices(path, columns=(2, 3))
+        return _parse_json_vertices(path, columns=(2, 3), moved=what == "points")
     return _vtk_vertices(path, allow_3d=True)
 
 
@@ -442,7 +446,8 @@ def read_points(path: str | os.PathLike[str]) -> NDArray[np.float64]:
     """Read an ordered list of points, such as a moved cage, without checking it as a cage.
 
     A moved cage may fold over itself, so it is not validated here; its vertex count is
-    checked against the rest cage by :meth:`hcvis.Cage.moved`.
+    checked against the rest cage by :meth:`hcvis.Cage.moved`. Of a scene file this
+    reads the moved cage (the cage itself when the scene is at rest).
 
     Parameters
     ----------

@@ -352,3 +352,12 @@ def test_scene_extra_with_numpy_values_and_a_bad_value(tmp_path):
     with pytest.raises(hcvis.HcvisInputError, match="cannot be written as JSON"):
         io.write_scene(tmp_path / "t.json", _scene(isolines=[0.5, float("nan")]))
     assert not (tmp_path / "t.json").exists() and _leftovers(tmp_path) == []
+
+
+def test_points_of_a_scene_file_are_its_moved_cage(tmp_path):
+    scene = _scene()
+    io.write_scene(tmp_path / "s.json", scene)
+    np.testing.assert_array_equal(io.read_points(tmp_path / "s.json"), scene.moved_vertices)
+    assert io.read_cage(tmp_path / "s.json") == scene.cage
+    io.write_scene(tmp_path / "rest.json", _scene(moved_vertices=None))
+    np.testing.assert_array_equal(io.read_points(tmp_path / "rest.json"), scene.cage.vertices)
