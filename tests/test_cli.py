@@ -395,3 +395,11 @@ def test_progress_is_drawn_only_on_a_terminal(tmp_path):
         quiet = b""
     os.close(main_fd)
     assert done.returncode == 0 and quiet == b"" and done.stdout == b""
+
+
+def test_moved_cage_from_a_scene_file(capsys, tmp_path):
+    a, b = str(tmp_path / "a.vtp"), str(tmp_path / "b.vtp")
+    common = ["deform", data("figure_cage.csv"), data("figure_mesh.vtp"), "--level", "4"]
+    assert run(capsys, *common, "--moved", data("figure.json"), "-o", a)[0] == 0
+    assert run(capsys, *common, "--moved", data("figure_moved.csv"), "-o", b)[0] == 0
+    np.testing.assert_array_equal(io.read_mesh(a).points, io.read_mesh(b).points)
