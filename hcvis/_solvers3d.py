@@ -284,6 +284,46 @@ def _power_rho(a: sp.csr_matrix, diag: NDArray[np.float64], steps: int = 30) -> 
     return rho
 
 
+def _smoothed_aggregation(
+    A: sp.csr_matrix, *, max_coarse: int = 500, max_levels: int = 10
+) -> tuple[list[sp.csr_matrix], list[sp.csr_matrix]]:
+    """Smoothed-aggregation hierarchy: matrices A_0 = A, A_1, ... and prolongators P_l.
+
+    Aggregates from pyamg (symmetric strength, theta 0; standard aggregation); the
+    tentative prolongator of the constant vector; one Jacobi smoothing step
+    P = (I - 4/3 / rho(D^-1 A) D^-1 A) T; Galerkin coarse matrices P^T A P. The same
+    recipe as pyamg's ``smoothed_aggregation_solver`` with its defaults, built with
+    plain CSR products: pyamg's own set-up spent 6 of its 9.5 s at level 7 in
+    ``abs()`` of a 1x1-block BSR matrix, or an Arnoldi estimate of rho otherwise.
+    """
+    from pyamg.aggregation import fit_candidates, standard_aggregation
+    from pyamg.strength import symmetric_strength_of_connection
+
+    matrices = [sp.csr_matrix(A)]
+    prolongators: list[sp.csr_matrix] = []
+    while matrices[-1].shape[0] > max_coarse and len(matrices) < max_levels:
+        a = matrices[-1]
+        strength = symmetric_strength_of_connection(a, theta=0.0)
+        aggregates = standard_aggregation(strength)[0]
+        if aggregates.shape[1] == 0 or aggregates.shape[1] >= a.shape[0]:
+            break
+        tentative = sp.csr_matrix(fit_candidates(aggregates, np.ones((a.shape[0], 1)))[0])
+        diag = a.diagonal()
+        rho = (
+            float(np.max(np.asarray(abs(a).sum(axis=1)).ravel() / diag))
+            if len(matrices) == 1
+            else 1.05 * _power_rho(a, diag)
+        )
+        smooth = sp.diags((4.0 / 3.0 / rho) / diag) @ a
+        p = (tentative - smooth @ tentative).tocsr()
+        p.eliminate_zeros()
+        coarse = (p.T @ (a @ p)).tocsr()
+        coarse = 0.5 * (coarse + coarse.T)  # exactly symmetric despite rounding
+        prolongators.append(p)
+        matrices.append(sp.csr_matrix(coarse))
+    return matrices, prolongators
+
+
 class BlockVCycle:
     """A symmetric multigrid V-cycle applied to (n, k) float32 blocks.
 
@@ -313,7 +353,6 @@ class BlockVCycle:
         max_coarse: int = 500,
         dtype=np.float32,
     ):
-        import pyamg
         import scipy.linalg as sla
 
         A = sp.csr_matrix(A, dtype=np.float64)
@@ -326,21 +365,11 @@ class BlockVCycle:
             self.n_red = int((colour == 0).sum())
             A = A[self.perm][:, self.perm].tocsr()
         self.A = A  # the reordered float64 matrix
-        ml = pyamg.smoothed_aggregation_solver(
-            A,
-            symmetry="symmetric",
-            strength=("symmetric", {"theta": 0.0}),
-            # "local" (Gershgorin) weighting skips pyamg's Arnoldi estimate of
-            # rho(D^-1 A), which took most of the setup time (4.4 of 5.2 s at level 6)
-            smooth=("jacobi", {"omega": 4.0 / 3.0, "weighting": "local"}),
-            max_coarse=max_coarse,
-            keep=False,
-        )
+        matrices, prolongators = _smoothed_aggregation(A, max_coarse=max_coarse)
         self.coarse_sweeps = coarse_sweeps
         self.dtype = dtype
         self.levels: list[_Level] = []
-        for i, lvl in enumerate(ml.levels[:-1]):
-            a = sp.csr_matrix(lvl.A)
+        for i, (a, p) in enumerate(zip(matrices[:-1], prolongators)):
             diag = a.diagonal()
             if i == 0:
                 # the lattice matrix is diagonally dominant: Gershgorin's bound (<= 2) is
@@ -349,11 +378,12 @@ class BlockVCycle:
             else:
                 rho = 1.1 * _power_rho(a, diag)
             omega = 4.0 / (3.0 * rho)
+            p32 = p.astype(dtype)
             self.levels.append(
                 _Level(
                     a.astype(dtype),
-                    sp.csr_matrix(lvl.P).astype(dtype),
-                    sp.csr_matrix(lvl.R).astype(dtype),
+                    p32,
+                    p32.T.tocsr(),
                     (omega / diag).astype(dtype)[:, None],
                 )
             )
@@ -364,11 +394,10 @@ class BlockVCycle:
             self._a_rb = a32[:nr, nr:].tocsr()
             self._a_br = a32[nr:, :nr].tocsr()
             self._r_red = fine.R[:, :nr].tocsr()
-            self._dinv = (1.0 / sp.csr_matrix(ml.levels[0].A).diagonal()).astype(dtype)[:, None]
-        coarse = ml.levels[-1].A.toarray()
-        self.coarse = sla.cho_factor(coarse)
-        self.n_levels = len(ml.levels)
-        self.operator_complexity = float(ml.operator_complexity())
+            self._dinv = (1.0 / matrices[0].diagonal()).astype(dtype)[:, None]
+        self.coarse = sla.cho_factor(matrices[-1].toarray())
+        self.n_levels = len(matrices)
+        self.operator_complexity = float(sum(m.nnz for m in matrices) / matrices[0].nnz)
 
     @property
     def fine_matrix32(self) -> sp.csr_matrix:
