@@ -9,7 +9,7 @@ project's 2-core machine, 162-vertex icosphere cage:
   in about 2 s. Its fill grows like n^1.37: at level 7 (1.06 M unknowns) the factor
   passed 10 GB and several minutes, so
 * above that, preconditioned conjugate gradients with a smoothed-aggregation algebraic
-  multigrid V-cycle (pyamg's hierarchy, our own V-cycle applied to blocks of
+  multigrid V-cycle (pyamg's aggregates, our own set-up and V-cycle applied to blocks of
   right-hand sides at once, red-black Gauss-Seidel on the fine level), in float32
   storage, wrapped in float64 iterative refinement (relative residual below ``RTOL``
   in every column: partition of unity then holds to about 1e-9 at level 7), the blocks
@@ -327,9 +327,9 @@ def _smoothed_aggregation(
 class BlockVCycle:
     """A symmetric multigrid V-cycle applied to (n, k) float32 blocks.
 
-    The hierarchy (aggregates, prolongators, Galerkin coarse matrices) is pyamg's
-    smoothed aggregation; the cycle is ours so that every operation is a sparse x dense
-    product on a whole block. Smoothing, chosen by measurement (PCG iterations to 1e-10
+    The hierarchy is smoothed aggregation (:func:`_smoothed_aggregation`: pyamg's
+    aggregates, Jacobi-smoothed prolongators, Galerkin coarse matrices); the cycle is
+    ours so that every operation is a sparse x dense product on a whole block. Smoothing, chosen by measurement (PCG iterations to 1e-10
     at level 6: Jacobi everywhere 17, this 13; pyamg's own symmetric Gauss-Seidel 10
     but one right-hand side at a time and twice the work per cycle):
 
