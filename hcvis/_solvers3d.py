@@ -418,10 +418,10 @@ class BlockVCycle:
         np.multiply(d_red, b_red, out=x_red)
         np.subtract(b_black, self._a_br @ x_red, out=x_black)
         x_black *= d_black
-        # residual: zero on black rows, -A_rb x_black on red ones
-        r_red = self._a_rb @ x_black
-        r_red *= -1
-        x += self.levels[0].P @ self._cycle(1, self._r_red @ r_red)
+        # residual: zero on black rows, -A_rb x_black on red ones; the cycle is linear,
+        # so the coarse correction of the negated residual is subtracted
+        minus_r_red = self._a_rb @ x_black
+        x -= self.levels[0].P @ self._cycle(1, self._r_red @ minus_r_red)
         np.subtract(b_black, self._a_br @ x_red, out=x_black)
         x_black *= d_black
         np.subtract(b_red, self._a_rb @ x_black, out=x_red)
@@ -473,6 +473,7 @@ def block_pcg(
         return X, 0
     Z = precondition(R)
     P = Z.copy()
+    step = np.empty_like(P)  # reused: fewer passes over (n, k) memory per iteration
     rz = np.einsum("ij,ij->j", R, Z)
     for it in range(1, max_iterations + 1):
         if check is not None:
@@ -480,10 +481,12 @@ def block_pcg(
         AP = A @ P
         pap = np.einsum("ij,ij->j", P, AP)
         alpha = np.where(pap > 0, rz / np.where(pap > 0, pap, 1), 0).astype(dtype)
-        X += P * alpha
+        np.multiply(P, alpha, out=step)
+        X += step
         R_old_z = Z  # for Polak-Ribiere
-        R -= AP * alpha
-        res = np.linalg.norm(R, axis=0)
+        np.multiply(AP, alpha, out=AP)
+        R -= AP
+        res = np.sqrt(np.einsum("ij,ij->j", R, R))
         if np.all(res <= target):
             return X, it
         Z = precondition(R)
