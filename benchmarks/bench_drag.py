@@ -176,6 +176,7 @@ def bench_baseline(model, handle: int, frames: int) -> dict[str, float]:
     mesh = model.mesh
     scene = Scene(pl, model)  # the same field, cage and isolines underneath
     scene.painter.actors["mesh"].visibility = False
+    look = scene.painter.actors["mesh"].GetProperty()
     weights = model.field.weights(np.asarray(mesh.points)[:, :2])
     weights = np.nan_to_num(weights)  # (points outside would stay put; none here)
     faces = mesh.faces if mesh.faces.size else None
@@ -192,8 +193,8 @@ def bench_baseline(model, handle: int, frames: int) -> dict[str, float]:
         xy = weights @ moved
         poly = pv.PolyData(np.column_stack([xy, np.full(len(xy), 1e-3)]), faces=faces,
                            lines=lines)
-        pl.add_mesh(poly, color="#f4f4f4", show_edges=False, name="baseline-mesh",
-                    reset_camera=False, render=False)
+        actor = pl.add_mesh(poly, name="baseline-mesh", reset_camera=False, render=False)
+        actor.SetProperty(look)  # drawn exactly as the scene draws the mesh
         t1 = time.perf_counter()
         pl.render()
         t2 = time.perf_counter()

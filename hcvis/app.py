@@ -484,6 +484,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.setWindowTitle(title + (" *" if model.dirty else ""))
 
     def _on_model_event(self, event: Any) -> None:
+        if event.type == "moved" and self.model.dragging:
+            return  # nothing in the menus changes during a drag: updated when it ends
         if event.type == "cage" and self._camera_dim != self.model.dim:
             self.reset_view()
         self._sync_actions()
@@ -538,22 +540,22 @@ class MainWindow(QtWidgets.QMainWindow):
         plotter.render()
 
     def _content_bounds(self) -> tuple[float, ...] | None:
-        boxes = []
+        """(xmin, xmax, ymin, ymax, zmin, zmax) around the cage and the mesh, padded."""
+        dim = self.model.dim
+        points = []
         if self.model.cage is not None:
-            lower, upper = self.model.cage.bounds
-            boxes.append((lower, upper))
+            points.append(np.asarray(self.model.cage.vertices))
         if self.model.mesh is not None and self.model.mesh.n_points:
-            points = np.asarray(self.model.mesh.points)
-            boxes.append((points.min(axis=0)[: len(boxes[0][0]) if boxes else 3],
-                          points.max(axis=0)[: len(boxes[0][0]) if boxes else 3]))
-        if not boxes:
+            mesh_points = np.asarray(self.model.mesh.points)
+            points.append(mesh_points[:, : dim or 3])
+        if not points:
             return None
-        dim = len(boxes[0][0])
-        lower = np.min([np.asarray(b[0])[:dim] for b in boxes], axis=0)
-        upper = np.max([np.asarray(b[1])[:dim] for b in boxes], axis=0)
-        pad = 0.08 * float(np.max(upper - lower))
+        width = max(p.shape[1] for p in points)
+        stacked = np.vstack([np.pad(p, ((0, 0), (0, width - p.shape[1]))) for p in points])
+        lower, upper = stacked.min(axis=0), stacked.max(axis=0)
+        pad = 0.08 * float(np.max(upper - lower) or 1.0)
         lower, upper = lower - pad, upper + pad
-        if dim == 2:
+        if width == 2:
             return (lower[0], upper[0], lower[1], upper[1], 0.0, 0.0)
         return (lower[0], upper[0], lower[1], upper[1], lower[2], upper[2])
 
