@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 import pyvista as pv
 
-import hcvis
 from hcvis import Cage, HcvisInputError
 from hcvis._surface import contains
 from hcvis.model import Model
