@@ -312,6 +312,13 @@ def validate_surface(
             f"{sizes[piece[0]]} faces, face {src[other]} in another of "
             f"{sizes[piece[other]]}): a cage must be one closed surface"
         )
+    crossing = _self_intersection(v, tri)
+    if crossing is not None:
+        edge, face, point = crossing
+        raise CageError(
+            f"the surface intersects itself: edge ({edge[0]}, {edge[1]}) passes through "
+            f"{face_name(face)} at {_fmt(point)}"
+        )
     # orientation from the signed volume
     centre = v.mean(axis=0)
     q0, q1, q2 = p0 - centre, p1 - centre, p2 - centre
@@ -323,6 +330,59 @@ def validate_surface(
     if flipped:
         tri = tri[:, [0, 2, 1]]
     return np.ascontiguousarray(tri, dtype=np.int64), bool(flipped)
+
+
+def _self_intersection(
+    v: NDArray[np.float64], tri: NDArray[np.int64]
+) -> tuple[tuple[int, int], int, NDArray[np.float64]] | None:
+    """An edge that meets a triangle it does not touch: ``((a, b), face, point)`` or None.
+
+    Two triangles of a closed surface that cross each other do so along a segment whose
+    ends lie on edges of one or the other, so testing every edge against every triangle
+    sharing no vertex with it finds every crossing (faces overlapping in one plane
+    excepted). Pairs whose bounding boxes are apart are skipped; the rest go through
+    Moeller-Trumbore, inclusively (an edge touching a face counts).
+    """
+    edges = np.unique(np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    a, b = v[edges[:, 0]], v[edges[:, 1]]
+    t0, t1, t2 = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+    scale = float(np.ptp(v, axis=0).max())
+    slack = 1e-9 * scale
+    e_lo, e_hi = np.minimum(a, b) - slack, np.maximum(a, b) + slack
+    f_lo = np.minimum(np.minimum(t0, t1), t2)
+    f_hi = np.maximum(np.maximum(t0, t1), t2)
+    e1, e2 = t1 - t0, t2 - t0
+    step = max(1, _CHUNK // max(len(tri), 1))
+    eps = 1e-9
+    for lo in range(0, len(edges), step):
+        sl = slice(lo, lo + step)
+        near = np.ones((len(edges[sl]), len(tri)), dtype=bool)
+        for k in range(3):
+            near &= (e_lo[sl, None, k] <= f_hi[None, :, k]) & (e_hi[sl, None, k] >= f_lo[None, :, k])
+        ei, fi = np.nonzero(near)
+        ei = ei + lo
+        shares = np.zeros(ei.size, dtype=bool)
+        for k in range(3):
+            shares |= (tri[fi, k] == edges[ei, 0]) | (tri[fi, k] == edges[ei, 1])
+        ei, fi = ei[~shares], fi[~shares]
+        if ei.size == 0:
+            continue
+        d = b[ei] - a[ei]
+        pvec = np.cross(d, e2[fi])
+        det = np.einsum("ij,ij->i", e1[fi], pvec)
+        tvec = a[ei] - t0[fi]
+        qvec = np.cross(tvec, e1[fi])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.einsum("ij,ij->i", tvec, pvec) / det
+            w = np.einsum("ij,ij->i", d, qvec) / det
+            t = np.einsum("ij,ij->i", e2[fi], qvec) / det
+            hit = (np.abs(det) > 1e-14 * scale**3) & (u >= -eps) & (w >= -eps)
+            hit &= (u + w <= 1 + eps) & (t >= -eps) & (t <= 1 + eps)
+        if hit.any():
+            k = int(np.flatnonzero(hit)[0])
+            point = a[ei[k]] + t[k] * d[k]
+            return (int(edges[ei[k], 0]), int(edges[ei[k], 1])), int(fi[k]), point
+    return None
 
 
 # ======================================================================================

@@ -170,6 +170,20 @@ def test_bad_face_arrays(faces, message):
         Cage(TET_V, faces)
 
 
+def test_self_intersecting_surface_is_refused():
+    # the north pole of an icosphere pushed through its south side
+    sphere = pv.Icosphere(nsub=1)
+    v = np.asarray(sphere.points).copy()
+    v[np.argmax(v[:, 2])] = [0.0, 0.0, -1.5]
+    with pytest.raises(CageError, match=r"intersects itself: edge \(\d+, \d+\) passes through face \d+"):
+        Cage(v, sphere.regular_faces)
+    # a concave but valid cage (the dented cube) is accepted
+    box = pv.Cube(x_length=2, y_length=2, z_length=2).triangulate().subdivide(1).clean()
+    w = np.asarray(box.points).copy()
+    w[np.flatnonzero(np.all(np.isclose(w, [0, 0, 1]), axis=1))[0]] = [0, 0, -0.9]
+    assert Cage(w, box.regular_faces).n_vertices == len(w)
+
+
 def test_unused_vertex_is_refused():
     with pytest.raises(CageError, match=r"cage vertex 4 .* is used by no face"):
         Cage(np.r_[TET_V, [[3, 3, 3]]], TET_F)
