@@ -1,7 +1,10 @@
 """One drag update of the window with a 100,000-point mesh: hcvis against rebuilding.
 
-Run:  python benchmarks/bench_drag.py            (about a minute on 2 cores)
+Run:  python benchmarks/bench_drag.py            (a few minutes on 2 busy cores)
       python benchmarks/bench_drag.py --quick    (fewer frames)
+      QT_QPA_PLATFORM=xcb VTK_DEFAULT_OPENGL_WINDOW=vtkXOpenGLRenderWindow \
+        xvfb-run -a -s "-screen 0 1280x1024x24" python benchmarks/bench_drag.py --window
+                                                  (also the real window, under Xvfb)
 
 Setup: the built-in "figure" cage (34 vertices), its harmonic field at level 7 (the
 window's default), and a triangulated mesh of >= 100,000 points filling the figure.
@@ -205,11 +208,56 @@ def bench_baseline(model, handle: int, frames: int) -> dict[str, float]:
     return {"before": _median_ms(before), "whole": _median_ms(whole)}
 
 
+def bench_window(model, handle: int, frames: int) -> dict[str, float]:
+    """The same drag in the real window (Qt, pyvistaqt) under the current display."""
+    os.environ.setdefault("QT_API", "pyqt6")
+    from qtpy import QtCore, QtWidgets
+    from qtpy.QtTest import QTest
+
+    from hcvis.app import MainWindow
+    from hcvis.widgets import world_to_display
+
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
+    window = MainWindow(model)
+    window.resize(SIZE[0], SIZE[1] + 90)  # + menus, toolbar and status bar
+    window.show()
+    QTest.qWaitForWindowExposed(window)
+    window.reset_view()
+    plotter = window.plotter
+    start = model.cage.vertices[handle].copy()
+    radius = 0.05 * float(np.ptp(model.cage.vertices, axis=0).max())
+
+    def qt_pos(world):
+        x, y = world_to_display(plotter.renderer, world)
+        return QtCore.QPoint(int(round(x)), int(round(plotter.height() - 1 - y)))
+
+    left = QtCore.Qt.MouseButton.LeftButton
+    QTest.mousePress(plotter, left, pos=qt_pos(start))
+    whole = []
+    for k in range(frames):
+        pos = qt_pos(_path(start, k + 1, frames, radius))
+        t0 = time.perf_counter()
+        QTest.mouseMove(plotter, pos)
+        app.processEvents()  # the repaint of the view
+        whole.append(time.perf_counter() - t0)
+    QTest.mouseRelease(plotter, left, pos=pos)
+    if model.moved_vertices is None or window.tools.errors:
+        raise RuntimeError(f"the window's drag did not move the handle ({window.tools.errors})")
+    window.confirm_close = False
+    window.close()
+    model.reset_moved()
+    return {"whole": _median_ms(whole), "size": (plotter.width(), plotter.height())}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer frames")
     parser.add_argument("--frames", type=int, default=None)
     parser.add_argument("--level", type=int, default=7)
+    parser.add_argument(
+        "--window", action="store_true",
+        help="also drag in the real Qt window (needs a display: run under xvfb-run)",
+    )
     args = parser.parse_args(argv)
     frames = args.frames or (40 if args.quick else 150)
 
@@ -247,6 +295,10 @@ def main(argv=None) -> int:
         print(f"{'  baseline: dense W @ C, new mesh actor':<52}"
               f"{base['before']:>15.2f}{base['whole']:>13.1f}")
         print(f"{'  drawn mesh vs Deformer.deform, max difference':<52}{ours['error']:>15.1e}")
+        if args.window:
+            shown = bench_window(model, handle, frames)
+            label = f"  the Qt window ({shown['size'][0]}x{shown['size'][1]} view)"
+            print(f"{label:<52}{'':>15}{shown['whole']:>13.1f}")
     print()
     for kind, ours in results.items():
         print(f"targets, {kind}: before drawing <= 5 ms "

@@ -19,6 +19,7 @@ pytestmark = pytest.mark.gui
 
 QtCore = pytest.importorskip("qtpy.QtCore")
 QtWidgets = pytest.importorskip("qtpy.QtWidgets")
+QtGui = pytest.importorskip("qtpy.QtGui")
 Qt = QtCore.Qt
 
 LEVEL = 5
@@ -77,6 +78,21 @@ def _click(qtbot, window, world_point):
     pos = _qt_pos(window, world_to_display(window.plotter.renderer, world_point))
     qtbot.mouseClick(window.plotter, Qt.MouseButton.LeftButton, pos=pos)
     return pos
+
+
+def _picture(window) -> np.ndarray:
+    """(height, width, 3) uint8: what the view shows now (as Qt draws it)."""
+    window.plotter.render()
+    QtWidgets.QApplication.processEvents()
+    image = window.plotter.grabFramebuffer().convertToFormat(QtGui.QImage.Format.Format_RGB888)
+    height, width = image.height(), image.width()
+    data = np.frombuffer(image.constBits().asstring(image.sizeInBytes()), dtype=np.uint8)
+    return data.reshape(height, image.bytesPerLine())[:, : 3 * width].reshape(height, width, 3)
+
+
+def _qt_xy(window, world) -> tuple[int, int]:
+    pos = _qt_pos(window, world_to_display(window.plotter.renderer, world))
+    return pos.x(), pos.y()
 
 
 def _key(qtbot, window, key, modifier=Qt.KeyboardModifier.NoModifier):
@@ -241,7 +257,17 @@ def test_a_dragged_handle_moves_the_mesh_exactly_where_the_deformer_says(make_wi
     model = window.model
     _key(qtbot, window, Qt.Key.Key_3)
     index = 2
+    model.select_vertex(index)  # so that only the drag changes the picture
+    before = _picture(window)
     end = _drag(qtbot, window, CAGE[index], [(5 * k, -3 * k) for k in range(1, 9)])
+    after = _picture(window)
+    # the picture on screen followed: pixels changed around the old and new handle
+    changed = np.abs(after.astype(int) - before.astype(int)).sum(axis=2) > 60
+    for world in (CAGE[index], end):
+        x, y = _qt_xy(window, world)
+        assert changed[y - 6 : y + 7, x - 6 : x + 7].any()
+    x, y = _qt_xy(window, CAGE[0])  # far from the moved vertex: as it was
+    assert not changed[y - 6 : y + 7, x - 6 : x + 7].any()
     assert window.tools.errors == []
     assert model.view.selected_vertex == index  # pressing the handle selected it
     np.testing.assert_allclose(model.moved_vertices[index], end, atol=1.01 * _pixel(window))
