@@ -124,6 +124,7 @@ class Scene3D:
         self._slice_weights: NDArray[np.float64] | None = None  # (M, N)
         self._slice_rest: NDArray[np.float64] | None = None  # (M, 3)
         self._mode_lut: Any = None
+        self._slice_widgets: list[Any] = []
 
         sl = self._add("slices", pv.PolyData(), scalars=True)
         sl.prop.lighting = False
@@ -206,6 +207,12 @@ class Scene3D:
                 f"hcvis-{name}-{id(self)}", reset_camera=False, render=False
             )
         self.actors.clear()
+        registry = getattr(getattr(self.plotter, "widgets", None), "plane_widgets", [])
+        for widget in self._slice_widgets:
+            widget.Off()
+            if widget in registry:
+                registry.remove(widget)
+        self._slice_widgets.clear()
 
     @staticmethod
     def _check_point(point: ArrayLike) -> NDArray[np.float64]:
@@ -250,6 +257,48 @@ class Scene3D:
         self._slice_origin = None if point is None else self._check_point(point)
         self._build_slices()
         self._apply_visibility()
+
+    def enable_slice_widgets(self) -> list[Any]:
+        """Add one plane widget per slice (VTK widgets: no Qt): drag one to move its slice.
+
+        Each widget stays normal to its axis; on release it calls
+        :meth:`set_slice_origin` with the new coordinate along that axis (so the slices
+        stop following the selection). Needs a plotter with an interactor (the window's,
+        or an off-screen ``pv.Plotter``). Returns the three widgets (x, y, z).
+        """
+        if self._slice_widgets:
+            return list(self._slice_widgets)
+        lower, upper = self.model.cage.bounds
+        pad = 0.02 * float((upper - lower).max())
+        bounds = (lower[0] - pad, upper[0] + pad, lower[1] - pad, upper[1] + pad,
+                  lower[2] - pad, upper[2] + pad)
+        for axis, name in enumerate("xyz"):
+
+            def moved(normal: Any, origin: Any, axis: int = axis) -> None:
+                point = self.slice_origin
+                point[axis] = float(origin[axis])
+                self.set_slice_origin(point)
+
+            widget = self.plotter.add_plane_widget(
+                moved,
+                normal=name,
+                origin=tuple(self.slice_origin),
+                bounds=bounds,
+                assign_to_axis=name,
+                normal_rotation=False,
+                outline_translation=False,
+                interaction_event="end",
+                test_callback=False,
+                outline_opacity=0.0,
+                color=COLORS_3D["cage_edges"],
+            )
+            self._slice_widgets.append(widget)
+        return list(self._slice_widgets)
+
+    def _place_slice_widgets(self) -> None:
+        origin = self.slice_origin
+        for widget in self._slice_widgets:
+            widget.SetOrigin(*origin)
 
     def set_isosurface(self, value: float | None) -> None:
         """Show the surface where the selected coordinate equals ``value`` (None: hide)."""
@@ -412,6 +461,7 @@ class Scene3D:
         self._slice_field = field
         merged.point_data["value"] = np.zeros(len(rest))
         self.datasets["slices"].copy_from(merged)
+        self._place_slice_widgets()
         self._update_scalars()
         self._warp_slices()
 

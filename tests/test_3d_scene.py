@@ -181,3 +181,21 @@ def test_a_model_without_a_field_draws_the_cage_only(plotter):
     assert not scene.actors["slices"].visibility
     assert scene.actors["cage"].visibility
     scene.render()
+
+
+def test_plane_widgets_move_the_slices(model, plotter):
+    painter = Scene(plotter, model).painter
+    painter.set_slice_origin([0.5, 0.5, 0.5])
+    widgets = painter.enable_slice_widgets()
+    assert len(widgets) == 3
+    # drag the x widget to x = 1.5 (what a release after a drag does)
+    widgets[0].SetOrigin(1.5, 0.5, 0.5)
+    widgets[0].InvokeEvent("EndInteractionEvent")
+    np.testing.assert_allclose(painter.slice_origin, [1.5, 0.5, 0.5])
+    pts = np.asarray(painter.datasets["slices"].points)
+    assert np.isclose(pts[:, 0], 1.5).sum() > 20
+    # the other widgets follow a new origin
+    painter.set_slice_origin([0.4, 0.6, 0.3])
+    np.testing.assert_allclose(widgets[2].GetOrigin(), [0.4, 0.6, 0.3])
+    painter.detach()
+    assert not widgets[0].GetEnabled()
