@@ -22,6 +22,8 @@ What it shows
 * ``"cage"`` (translucent surface), ``"cage_edges"``, ``"rest_cage"`` (edges of the rest
   cage once it has moved), ``"handles"`` (the cage vertices) and ``"selected"``.
 * ``"mesh"``: the mesh's surface, deformed when the cage has moved.
+* ``"labels"`` (``view.show_labels``): the grid nodes of the three grid planes nearest
+  the slices, coloured by label (outside / next to the cage / inside).
 """
 
 from __future__ import annotations
@@ -32,8 +34,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import HcvisInputError
+from .field import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
 from .scene import (
     COLORS,
+    LABEL_COLORS,
     POU_ERROR_FLOOR,
     _annotated_lut,
     _categorical_lut,
@@ -136,6 +140,13 @@ class Scene3D:
         surf = self._add("isosurface", pv.PolyData())
         surf.prop.color = COLORS_3D["isosurface"]
         surf.prop.opacity = 0.55
+        labels = self._add("labels", pv.PolyData(), scalars=True)
+        labels.prop.point_size = 4.0
+        labels.prop.lighting = False
+        labels.mapper.lookup_table = _categorical_lut(
+            [LABEL_COLORS[k] for k in (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE)]
+        )
+        labels.mapper.scalar_range = (-0.5, 2.5)
         mesh = self._add("mesh", pv.PolyData())
         mesh.prop.color = COLORS_3D["mesh"]
         mesh.prop.edge_color = COLORS["mesh_edges"]
@@ -383,6 +394,7 @@ class Scene3D:
             self.datasets["slices"].copy_from(_empty())
             self.datasets["isolines"].copy_from(_empty())
             self.datasets["isosurface"].copy_from(_empty())
+            self.datasets["labels"].copy_from(_empty())
         self._apply_visibility()
 
     def _on_moved(self, event: "ModelEvent | None") -> None:
@@ -462,8 +474,36 @@ class Scene3D:
         merged.point_data["value"] = np.zeros(len(rest))
         self.datasets["slices"].copy_from(merged)
         self._place_slice_widgets()
+        self._build_labels(field, at)
         self._update_scalars()
         self._warp_slices()
+
+    def _build_labels(self, field: Any, at: NDArray[np.float64]) -> None:
+        """The grid nodes of the three grid planes nearest the slices, coloured by label."""
+        import pyvista as pv
+
+        grid = field.grid
+        dims = np.asarray(grid.dimensions)
+        origin = np.asarray(grid.origin, dtype=np.float64)
+        spacing = float(grid.spacing[0])
+        label = np.asarray(grid.point_data["label"]).reshape(tuple(dims), order="F")
+        points, values = [], []
+        for axis in range(3):
+            k = int(np.clip(np.rint((at[axis] - origin[axis]) / spacing), 0, dims[axis] - 1))
+            index = [slice(None)] * 3
+            index[axis] = slice(k, k + 1)
+            ijk = np.stack(
+                np.meshgrid(*[np.arange(dims[a])[index[a]] for a in range(3)], indexing="ij"),
+                axis=-1,
+            ).reshape(-1, 3)
+            points.append(origin + spacing * ijk)
+            values.append(label[tuple(index)].reshape(-1))
+        cloud = pv.PolyData(np.concatenate(points))
+        cloud.point_data["label"] = np.concatenate(values).astype(np.float64)
+        self.datasets["labels"].copy_from(cloud)
+        mapper = self.actors["labels"].mapper
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectColorArray("label")
 
     def _scalar_values(self) -> tuple[NDArray[np.float64], Any, str]:
         view = self.model.view
@@ -567,6 +607,7 @@ class Scene3D:
         self.actors["slices"].visibility = has_field and view.show_field
         self.actors["isolines"].visibility = has_field and view.show_field and view.mode == "coordinate"
         self.actors["isosurface"].visibility = has_field and self.isosurface_value is not None
+        self.actors["labels"].visibility = has_field and view.show_labels
         self.actors["scalar_bar"].SetVisibility(has_field and view.show_field)
         self.actors["mesh"].visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
         self.actors["mesh"].prop.show_edges = bool(view.show_edges)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import pyvista as pv
 
+import hcvis.field as hcvis_labels
 from hcvis import Cage, HcvisInputError
 from hcvis._surface import contains
 from hcvis.model import Model
@@ -199,3 +200,18 @@ def test_plane_widgets_move_the_slices(model, plotter):
     np.testing.assert_allclose(widgets[2].GetOrigin(), [0.4, 0.6, 0.3])
     painter.detach()
     assert not widgets[0].GetEnabled()
+
+
+def test_labels_show_the_grid_nodes_of_the_slice_planes(model, plotter):
+    painter = Scene(plotter, model).painter
+    painter.set_slice_origin([0.5, 0.5, 0.5])
+    assert not painter.actors["labels"].visibility
+    model.set_view(show_labels=True)
+    assert painter.actors["labels"].visibility
+    cloud = painter.datasets["labels"]
+    labels = np.asarray(cloud.point_data["label"])
+    assert set(np.unique(labels)) == {hcvis_labels.LABEL_OUTSIDE, hcvis_labels.LABEL_BOUNDARY, hcvis_labels.LABEL_INSIDE}
+    pts = np.asarray(cloud.points)
+    inside = labels == hcvis_labels.LABEL_INSIDE
+    assert contains(model.cage, pts[inside]).all()
+    assert not contains(model.cage, pts[labels == hcvis_labels.LABEL_OUTSIDE]).any()
