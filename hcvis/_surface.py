@@ -807,40 +807,62 @@ def first_crossing(
     ta, tb, tc = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
     e1, e2 = tb - ta, tc - ta
     eps = 1e-12
+    slack = max(tol, 1e-12 * float(np.ptp(v, axis=0).max()))
+    f_lo = np.minimum(np.minimum(ta, tb), tc) - slack
+    f_hi = np.maximum(np.maximum(ta, tb), tc) + slack
     t_out = np.full(m, np.inf)
     face_out = np.zeros(m, dtype=np.int64)
     w_out = np.zeros((m, 3))
-    step = max(1, _CHUNK // max(n_f, 1))
+    # Only (segment, triangle) pairs whose bounding boxes meet are tested: the engine's
+    # segments are at most a cell long, so that leaves a handful of triangles each
+    # (binding a 20k-point mesh: 13 s -> well under 1 s in this function).
+    step = max(1, (4 * _CHUNK) // max(n_f, 1))
     for lo in range(0, m, step):
         p = starts[lo : lo + step]
-        d = ends[lo : lo + step] - p
-        rows = np.arange(len(p))
-        # Moeller-Trumbore, all segments of the block against all triangles
-        pvec = np.cross(d[:, None, :], e2[None])  # (B, F, 3)
-        det = np.einsum("fk,bfk->bf", e1, pvec)
-        tvec = p[:, None, :] - ta[None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / det
-            u = np.einsum("bfk,bfk->bf", tvec, pvec) * inv
-            qvec = np.cross(tvec, e1[None])
-            w = np.einsum("bk,bfk->bf", d, qvec) * inv
-            t = np.einsum("fk,bfk->bf", e2, qvec) * inv
-            ok = (det != 0) & (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps)
-            ok &= (t >= 0) & (t <= 1)
-        t = np.where(ok, t, np.inf)
-        best = np.argmin(t, axis=1)
-        tbest = t[rows, best]
-        ub = np.clip(u[rows, best], 0, 1)
-        wbv = np.clip(w[rows, best], 0, 1)
+        q = ends[lo : lo + step]
+        s_lo, s_hi = np.minimum(p, q), np.maximum(p, q)
+        near = np.ones((len(p), n_f), dtype=bool)
+        for k in range(3):
+            near &= (s_lo[:, None, k] <= f_hi[None, :, k]) & (s_hi[:, None, k] >= f_lo[None, :, k])
+        si, fi = np.nonzero(near)
+        best_t = np.full(len(p), np.inf)
+        best_f = np.zeros(len(p), dtype=np.int64)
+        best_u = np.zeros(len(p))
+        best_w = np.zeros(len(p))
+        if si.size:
+            d = q[si] - p[si]
+            pvec = np.cross(d, e2[fi])
+            det = np.einsum("ij,ij->i", e1[fi], pvec)
+            tvec = p[si] - ta[fi]
+            qvec = np.cross(tvec, e1[fi])
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = 1.0 / det
+                u = np.einsum("ij,ij->i", tvec, pvec) * inv
+                w = np.einsum("ij,ij->i", d, qvec) * inv
+                t = np.einsum("ij,ij->i", e2[fi], qvec) * inv
+                ok = (det != 0) & (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps)
+                ok &= (t >= 0) & (t <= 1)
+            si, fi, u, w, t = si[ok], fi[ok], u[ok], w[ok], t[ok]
+            if si.size:
+                order = np.lexsort((t, si))
+                first = order[np.r_[True, si[order][1:] != si[order][:-1]]]
+                rows = si[first]
+                best_t[rows] = t[first]
+                best_f[rows] = fi[first]
+                best_u[rows] = u[first]
+                best_w[rows] = w[first]
+        ub = np.clip(best_u, 0, 1)
+        wbv = np.clip(best_w, 0, 1)
         wts = np.stack([np.clip(1 - ub - wbv, 0, 1), ub, wbv], axis=1)
         # starts on the cage
-        on, near, wcl = _near_surface(p, ta, tb, tc, tol)
-        tbest = np.where(on, 0.0, tbest)
-        best = np.where(on, near, best)
+        on, nearest, wcl = _near_surface(p, ta, tb, tc, tol)
+        best_t = np.where(on, 0.0, best_t)
+        best_f = np.where(on, nearest, best_f)
         wts = np.where(on[:, None], wcl, wts)
-        wts /= np.where(wts.sum(axis=1, keepdims=True) > 0, wts.sum(axis=1, keepdims=True), 1)
-        t_out[lo : lo + step] = tbest
-        face_out[lo : lo + step] = best
+        total = wts.sum(axis=1, keepdims=True)
+        wts /= np.where(total > 0, total, 1)
+        t_out[lo : lo + step] = best_t
+        face_out[lo : lo + step] = best_f
         w_out[lo : lo + step] = wts
     return t_out, faces[face_out].astype(np.int64), w_out
 
