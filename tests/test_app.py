@@ -427,10 +427,11 @@ def _hcvis(*args, env=None):
 
 def test_hcvis_gui_without_a_display_fails_with_one_line(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
-    result = _hcvis("gui", env=env)
-    assert result.returncode == 2
-    assert result.stderr.count("\n") == 1 and "display" in result.stderr
-    assert "Traceback" not in result.stderr
+    for args in (["gui"], []):  # `hcvis` alone opens the window too
+        result = _hcvis(*args, env=env)
+        assert result.returncode == 2
+        assert result.stderr.count("\n") == 1 and "display" in result.stderr
+        assert "Traceback" not in result.stderr
 
 
 def test_hcvis_gui_with_a_bad_file_fails_with_one_line(tmp_path):
