@@ -214,6 +214,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.setWindowTitle("hcvis")
         self.plotter = QtInteractor(self, auto_update=False)
         self.setCentralWidget(self.plotter)
+        # pyvistaqt adds a dropped file as a raw actor behind the model's back: the
+        # window takes drops instead (open_files).
+        self.plotter.setAcceptDrops(False)
+        self.setAcceptDrops(True)
         self._swallow_vtk_keys()
         self.scene = Scene(self.plotter, self.model)
         self.tools = Tools(self.plotter, self.model, on_message=self.show_message)
@@ -822,6 +826,36 @@ class MainWindow(QtWidgets.QMainWindow):
         if compute:
             self._compute_soon()
         return True
+
+    def open_files(self, paths: list[str]) -> bool:
+        """Open dropped files: a scene, or a cage, or a cage and then a mesh."""
+        from .io import is_scene_file
+
+        paths = [os.fspath(p) for p in paths]
+        if len(paths) == 1 and is_scene_file(paths[0]):
+            return self.open_scene(paths[0])
+        if len(paths) not in (1, 2):
+            self.error_dialog(
+                "Cannot open these files", "drop a scene, a cage, or a cage and a mesh"
+            )
+            return False
+        if not self.open_cage(paths[0], compute=len(paths) == 1):
+            return False
+        if len(paths) == 2:
+            if not self.open_mesh(paths[1]):
+                return False
+            self._compute_soon()
+        return True
+
+    def dragEnterEvent(self, event: QtGui.QDragEnterEvent) -> None:  # noqa: N802
+        if event.mimeData().hasUrls():
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QtGui.QDropEvent) -> None:  # noqa: N802
+        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+        if paths:
+            event.acceptProposedAction()
+            self.open_files(paths)
 
     def _compute_soon(self) -> None:
         if self.computing:

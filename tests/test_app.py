@@ -465,3 +465,22 @@ def test_vtk_and_pyvista_key_bindings_do_not_act_behind_the_models_back(make_win
     assert window.isVisible() and window.plotter.camera_position == camera
     assert [w.GetEnabled() for w in window.tools.handles.widgets] == widgets_on
     assert window.tools.mode == "handles"
+
+
+def test_dropped_files_open_through_the_model_not_as_raw_actors(make_window, qtbot, tmp_path):
+    window = make_window(computed=True)
+    assert not window.plotter.acceptDrops() and window.acceptDrops()
+    cage = tmp_path / "square.csv"
+    cage.write_text("0 0\n2 0\n2 2\n0 2\n")
+    mesh = tmp_path / "mesh.csv"
+    mesh.write_text("0.5 0.5\n1.5 0.5\n1.5 1.5\n0.5 1.5\n")
+    def named_actors():  # (the handle widgets' actors are unnamed, and rebuilt)
+        return {name for name in window.plotter.actors if "Addr=" not in name}
+
+    actors_before = named_actors()
+    with qtbot.waitSignal(window.compute_finished, timeout=60_000) as blocker:
+        assert window.open_files([str(cage), str(mesh)])
+    assert blocker.args == ["ok"]
+    assert window.model.cage.n_vertices == 4 and window.model.mesh.n_points == 4
+    assert window.model.deformer is not None
+    assert named_actors() == actors_before
