@@ -129,6 +129,7 @@ class Scene3D:
         self._slice_rest: NDArray[np.float64] | None = None  # (M, 3)
         self._mode_lut: Any = None
         self._slice_widgets: list[Any] = []
+        self._mesh_point_ids: NDArray[np.int64] | None = None
 
         sl = self._add("slices", pv.PolyData(), scalars=True)
         sl.prop.lighting = False
@@ -369,13 +370,19 @@ class Scene3D:
 
         mesh = self.model.mesh
         target = self.datasets["mesh"]
+        self._mesh_point_ids = None
         if mesh is None:
             target.copy_from(pv.PolyData())
         else:
             surface = pv.wrap(mesh)
             if not isinstance(surface, pv.PolyData):
-                surface = surface.extract_surface(pass_pointid=False, pass_cellid=False, algorithm="dataset_surface")
-            # keep the mesh's point order, so deformed points can be copied straight in
+                # a volume mesh: draw its surface, remembering which mesh point each is
+                surface = surface.extract_surface(
+                    pass_pointid=True, pass_cellid=False, algorithm="dataset_surface"
+                )
+                self._mesh_point_ids = np.asarray(
+                    surface.point_data["vtkOriginalPointIds"], dtype=np.int64
+                )
             copy = surface.copy(deep=True)
             copy.clear_data()
             target.copy_from(copy)
@@ -409,6 +416,8 @@ class Scene3D:
         target = self.datasets["mesh"]
         if target.n_points:
             points = model.deformed_points()
+            if points is not None and self._mesh_point_ids is not None:
+                points = points[self._mesh_point_ids]
             if points is not None and len(points) == target.n_points:
                 target.points[:] = points
                 target.GetPoints().Modified()

@@ -215,3 +215,21 @@ def test_labels_show_the_grid_nodes_of_the_slice_planes(model, plotter):
     inside = labels == hcvis_labels.LABEL_INSIDE
     assert contains(model.cage, pts[inside]).all()
     assert not contains(model.cage, pts[labels == hcvis_labels.LABEL_OUTSIDE]).any()
+
+
+def test_a_volume_mesh_is_drawn_by_its_surface_and_follows(plotter):
+    cage = l_prism()
+    grid = pv.ImageData(dimensions=(6, 3, 3), spacing=(0.3, 0.3, 0.3), origin=(0.2, 0.2, 0.2))
+    volume = grid.cast_to_unstructured_grid()
+    model = Model(cage, level=4)
+    model.set_mesh(volume)
+    model.compute()
+    painter = Scene(plotter, model).painter
+    surface = painter.datasets["mesh"]
+    assert 0 < surface.n_points < volume.n_points or surface.n_points == volume.n_points
+    moved = cage.vertices.copy()
+    moved[[1, 2, 7, 8]] += [0.4, 0.0, 0.0]
+    model.set_moved(moved)
+    ids = painter._mesh_point_ids
+    np.testing.assert_allclose(np.asarray(surface.points), model.deformed_points()[ids], atol=1e-12)
+    assert np.abs(np.asarray(surface.points) - np.asarray(volume.points)[ids]).max() > 0.05
