@@ -219,14 +219,14 @@ def test_labels_show_the_grid_nodes_of_the_slice_planes(model, plotter):
 
 def test_a_volume_mesh_is_drawn_by_its_surface_and_follows(plotter):
     cage = l_prism()
-    grid = pv.ImageData(dimensions=(6, 3, 3), spacing=(0.3, 0.3, 0.3), origin=(0.2, 0.2, 0.2))
+    grid = pv.ImageData(dimensions=(6, 4, 4), spacing=(0.25, 0.22, 0.22), origin=(0.2, 0.15, 0.15))
     volume = grid.cast_to_unstructured_grid()
     model = Model(cage, level=4)
     model.set_mesh(volume)
     model.compute()
     painter = Scene(plotter, model).painter
     surface = painter.datasets["mesh"]
-    assert 0 < surface.n_points < volume.n_points or surface.n_points == volume.n_points
+    assert 0 < surface.n_points < volume.n_points  # interior points are not drawn
     moved = cage.vertices.copy()
     moved[[1, 2, 7, 8]] += [0.4, 0.0, 0.0]
     model.set_moved(moved)
