@@ -212,7 +212,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self._syncing = False
 
         self.setWindowTitle("hcvis")
-        self.plotter = QtInteractor(self, auto_update=False)
+        # off_screen=False whatever pyvista.OFF_SCREEN says: an off-screen QtInteractor
+        # has no interactor, so no handles and no picking
+        self.plotter = QtInteractor(self, auto_update=False, off_screen=False)
         self.setCentralWidget(self.plotter)
         # pyvistaqt adds a dropped file as a raw actor behind the model's back: the
         # window takes drops instead (open_files).
