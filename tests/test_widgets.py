@@ -184,3 +184,17 @@ def test_handles_are_off_while_drawing(plotter):
     tools.set_mode("handles")
     assert all(w.GetEnabled() for w in tools.handles.widgets)
     assert len(tools.handles.widgets) == 4
+
+
+def test_the_tools_import_no_qt():
+    """hcvis.widgets works on any plotter: importing it must not pull in Qt."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, hcvis.widgets; "
+        "print(sorted(m for m in ('PyQt6', 'qtpy', 'pyvistaqt') if m in sys.modules))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "[]"
