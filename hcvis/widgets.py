@@ -58,7 +58,7 @@ _CLICK_PRIORITY = 10.0
 
 DRAFT_COLOR = "darkorange"
 CROSSING_COLOR = "red"
-HANDLE_COLOR = "white"
+HANDLE_COLOR = "#9ec3ec"  # light blue: seen on the white background and on the field
 SELECTED_HANDLE_COLOR = "gold"
 DRAGGED_HANDLE_COLOR = "hotpink"
 
@@ -502,10 +502,16 @@ class HandleSet:
 
     @property
     def radius(self) -> float:
+        """Handle radius: ``radius_fraction`` of the cage's diagonal, up to 1.5 times
+        that where the vertices are far enough apart for bigger handles not to touch."""
         if self.model.cage is None:
             return 0.0
+        vertices = self.model.cage.vertices
         lower, upper = self.model.cage.bounds
-        return self.radius_fraction * float(np.linalg.norm(upper - lower))
+        base = self.radius_fraction * float(np.linalg.norm(upper - lower))
+        gaps = np.linalg.norm(vertices[:, None, :] - vertices[None, :, :], axis=2)
+        np.fill_diagonal(gaps, np.inf)
+        return max(base, min(1.5 * base, 0.45 * float(gaps.min())))
 
     def centers(self) -> NDArray[np.float64]:
         """(N, 3) float: where the handles are now."""
