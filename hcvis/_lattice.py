@@ -232,8 +232,11 @@ def solve_harmonic(
     else:
         X = solve_spd(A, B, method=solver, progress=progress, progress_range=(0.15, 1.0))
     n_points = int(np.prod(dims))
-    values = np.full((n_points, cage.n_vertices), np.nan)
+    # every row is written once: NaN outside, the solution inside, the cage's values on it
+    values = np.empty((n_points, cage.n_vertices))
+    values[~(ras.inside | ras.on_cage)] = np.nan
     values[unknown] = X
+    del X
     on = np.flatnonzero(ras.on_cage)
     if on.size:
         on_values = np.zeros((on.size, cage.n_vertices))

@@ -71,7 +71,7 @@ def solve_spd(
     method : {"auto", "cholmod", "superlu"}, keyword-only
     block : int, keyword-only
         Right-hand sides solved per call (progress is reported between blocks); by
-        default all at once for small systems, 8 at a time for large ones.
+        default all at once up to 2e7 entries (2D level 10), else 8 at a time.
     progress : callable, keyword-only
         ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`.
 
@@ -92,7 +92,7 @@ def solve_spd(
     solve = _factor(A, method)
     k = B.shape[1]
     if block is None:
-        block = k if B.shape[0] * k <= 4_000_000 else 8
+        block = k if B.shape[0] * k <= 20_000_000 else 8
     X = np.empty_like(B, dtype=np.float64)
     for start in range(0, k, block):
         stop = min(k, start + block)
