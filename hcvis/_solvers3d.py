@@ -12,7 +12,7 @@ project's 2-core machine, 162-vertex icosphere cage:
   multigrid V-cycle (pyamg's aggregates, our own set-up and V-cycle applied to blocks of
   right-hand sides at once, red-black Gauss-Seidel on the fine level), in float32
   storage, wrapped in float64 iterative refinement (relative residual below ``RTOL``
-  in every column: partition of unity then holds to about 1e-9 at level 7), the blocks
+  in every column: partition of unity then holds to about 1e-10 at level 7), the blocks
   spread over the cores in threads.
 
 Before a solve the memory it needs is estimated and :class:`hcvis.ResourceError` is
@@ -44,7 +44,7 @@ ProgressCallback = Callable[[float, str], None]
 #: Above this many unknowns the iterative solver is used (measured crossover).
 DIRECT_MAX_UNKNOWNS = 400_000
 #: Relative residual ||b - A x|| / ||b|| reached in every column by the iterative solver.
-RTOL = 1e-11
+RTOL = 1e-12
 #: Right-hand sides per block of the iterative solver (float32 (n, k) blocks).
 BLOCK = 16
 
