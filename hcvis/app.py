@@ -42,7 +42,7 @@ from qtpy.QtCore import Signal  # noqa: E402
 
 from .errors import Cancelled, HcvisInputError  # noqa: E402
 from .model import Model  # noqa: E402
-from .widgets import MODES, Tools, replace_cage, warnings_to_messages  # noqa: E402
+from .widgets import MODES, Tools, warnings_to_messages  # noqa: E402
 
 __all__ = ["ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
 
@@ -1027,13 +1027,13 @@ class MainWindow(QtWidgets.QMainWindow):
 
 def apply_scene_file(model: Model, scene_file: Any) -> None:
     """Make ``model`` hold what a :class:`hcvis.io.SceneFile` describes (no field yet)."""
-    replace_cage(model, scene_file.cage)
+    model.set_cage(scene_file.cage)
     model.level = scene_file.level
     model.family = scene_file.family
     model.set_mesh(scene_file.mesh, path=scene_file.mesh_path)
     if scene_file.moved_vertices is not None:
         model.set_moved(scene_file.moved_vertices)
-        model._undo.clear()  # opening is not an undoable step
+        model.clear_history()  # opening is not an undoable step
     model.set_view(
         selected_vertex=scene_file.selected_vertex,
         cmap=scene_file.cmap,

@@ -292,11 +292,21 @@ class Model:
         else:
             self._bind()
         self.dirty = True
+        # clamp before anyone hears of the new cage, so no listener sees a selected
+        # vertex the cage does not have
+        reselect = self.view.selected_vertex >= cage.n_vertices
+        if reselect:
+            self.view.selected_vertex = 0
         self._emit("cage")
         self._emit("field")
-        if self.view.selected_vertex >= cage.n_vertices:
-            self.view.selected_vertex = 0
+        if reselect:
             self._emit("view", changed=("selected_vertex",))
+
+    def clear_history(self) -> None:
+        """Forget every undo and redo step (for example after opening a scene)."""
+        self._undo.clear()
+        self._redo.clear()
+        self._drag_start = _NO_DRAG
 
     def set_mesh(self, mesh: "pv.DataSet | None", *, path: str | None = None) -> None:
         """Replace the mesh (``None`` removes it) and bind it to the field if current.

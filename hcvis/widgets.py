@@ -400,7 +400,7 @@ class DrawingTool:
             self.on_message(f"cage: {k} vertices - field stale, press 5 to compute")
             # the scene re-frames a new cage: not while drawing
             with _kept_camera(self.plotter), warnings_to_messages(self.on_message):
-                replace_cage(self.model, Cage(pts))
+                self.model.set_cage(Cage(pts))
         elif k >= 3:
             self.on_message(f"cage not valid: {problem}")
         else:
@@ -729,17 +729,6 @@ class warnings_to_messages:
         if exc[0] is None:
             for caught in self._caught:
                 self.on_message(str(caught.message))
-
-
-def replace_cage(model: "Model", cage: Cage) -> None:
-    """``model.set_cage(cage)``, selecting vertex 0 first if the selection would not exist.
-
-    (``Model.set_cage`` emits ``"cage"`` before it clamps the selected vertex, so a
-    listener would otherwise see a selection past the new cage's end.)
-    """
-    if model.cage is not None and model.view.selected_vertex >= cage.n_vertices:
-        model.select_vertex(0)
-    model.set_cage(cage)
 
 
 class _kept_camera:

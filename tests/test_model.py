@@ -303,3 +303,22 @@ def test_view_setting_names_match_the_scene_file_round_trip():
     own = {f.name for f in dataclasses.fields(SceneFile)}
     for name in (f.name for f in dataclasses.fields(ViewSettings)):
         assert name in own or name in _EXTRA_VIEW_FIELDS, name
+
+
+def test_a_smaller_cage_never_shows_listeners_a_vertex_it_does_not_have():
+    model = Model(hcvis.Cage([[0, 0], [2, 0], [2, 1], [1, 2], [0, 1]]))
+    model.select_vertex(4)
+    seen = []
+    model.on("cage", lambda event: seen.append(model.view.selected_vertex))
+    model.set_cage(hcvis.Cage([[0, 0], [1, 0], [0, 1]]))
+    assert seen == [0] and model.view.selected_vertex == 0
+
+
+def test_clear_history_forgets_undo_and_redo():
+    model = Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]))
+    model.move_vertex(1, [2.0, 0.0])
+    model.move_vertex(1, [3.0, 0.0])
+    model.undo()
+    assert model.can_undo and model.can_redo
+    model.clear_history()
+    assert not model.can_undo and not model.can_redo
