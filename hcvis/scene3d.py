@@ -471,7 +471,9 @@ class Scene3D:
                 pieces.append(cut)
         if pieces:
             merged = pieces[0].merge(pieces[1:]) if len(pieces) > 1 else pieces[0]
-            merged = merged.extract_surface(pass_pointid=False, pass_cellid=False, algorithm="dataset_surface")
+            merged = merged.extract_surface(
+                pass_pointid=False, pass_cellid=False, algorithm="dataset_surface"
+            ).triangulate()
             merged.clear_data()
         else:
             merged = _empty()
@@ -540,8 +542,17 @@ class Scene3D:
         mapper = self.actors["slices"].mapper
         mapper.lookup_table = lut
         mapper.scalar_range = lut.scalar_range
-        mapper.SetScalarModeToUsePointFieldData()
-        mapper.SelectColorArray("value")
+        if self.model.view.mode == "dominant":
+            # categories are not interpolated: each triangle gets the vertex that
+            # dominates at its centre, so region borders show no in-between colours
+            tri = ds.regular_faces
+            centre_weights = self._slice_weights[tri].mean(axis=1)
+            ds.cell_data["dominant"] = np.argmax(centre_weights, axis=1).astype(np.float64)
+            mapper.SetScalarModeToUseCellFieldData()
+            mapper.SelectColorArray("dominant")
+        else:
+            mapper.SetScalarModeToUsePointFieldData()
+            mapper.SelectColorArray("value")
         bar_lut = lut
         if self.model.view.mode == "dominant" and self.model.cage.n_vertices <= 20:
             # one named swatch a vertex (more would not fit: then the plain bar)

@@ -146,6 +146,10 @@ def test_modes_and_bad_origin(model, plotter):
     values = np.asarray(painter.datasets["slices"].point_data["value"])
     assert values.min() >= 0 and values.max() <= model.cage.n_vertices - 1
     assert np.allclose(values, np.round(values))
+    # drawn per triangle (no blended categories along region borders)
+    cells = np.asarray(painter.datasets["slices"].cell_data["dominant"])
+    assert cells.size == painter.datasets["slices"].n_cells and np.allclose(cells, np.round(cells))
+    assert painter.actors["slices"].mapper.GetScalarModeAsString() == "UseCellFieldData"
     assert painter.datasets["isolines"].n_points == 0
     model.set_view(mode="pou-error")
     assert np.asarray(painter.datasets["slices"].point_data["value"]).max() < -8
