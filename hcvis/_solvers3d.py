@@ -33,6 +33,8 @@ from .errors import ResourceError
 __all__ = [
     "solve_spd_3d",
     "estimate_solve_bytes",
+    "estimate_field_bytes",
+    "check_field_memory",
     "available_bytes",
     "choose_method",
     "DIRECT_MAX_UNKNOWNS",
@@ -112,6 +114,34 @@ def estimate_solve_bytes(n_unknowns: int, n_rhs: int, nnz: int, method: str) -> 
     # per running block: about twelve float32 and four float64 (n, BLOCK) arrays
     per_block = (12 * 4 + 4 * 8) * n_unknowns * min(BLOCK, n_rhs)
     return int(hierarchy + _workers() * per_block + result)
+
+
+def estimate_field_bytes(n_points: int, n_unknowns: int, n_vertices: int) -> int:
+    """Peak memory of a whole 3D ``harmonic_field`` in bytes, before anything is made.
+
+    The grid's (n_points, N) float64 coordinates, dense right-hand sides (n_unknowns,
+    N), the 7-point matrix (about 7 entries a row) and :func:`estimate_solve_bytes`.
+    Measured peaks (level 5, 6, 7 with 162 vertices; level 6 with 642): 0.3, 1.1, 6.3 and
+    3.3 GB of process memory (Python and libraries are about 0.15 GB of it); this gives
+    0.2, 2.3, 8.9 and 5.1 GB.
+    """
+    nnz = 7 * n_unknowns
+    method = choose_method(n_unknowns)
+    return int(
+        8 * n_points * n_vertices
+        + 8 * n_unknowns * n_vertices
+        + 16 * nnz
+        + estimate_solve_bytes(n_unknowns, n_vertices, nnz, method)
+    )
+
+
+def check_field_memory(n_points: int, n_unknowns: int, n_vertices: int, *, what: str) -> None:
+    """Raise :class:`hcvis.ResourceError` if :func:`estimate_field_bytes` cannot fit.
+
+    For the engine to call before it assembles (``what`` names the request, e.g.
+    ``"level 8 with 162 cage vertices"``).
+    """
+    _check_memory(estimate_field_bytes(n_points, n_unknowns, n_vertices), what)
 
 
 def _check_memory(need: int, what: str) -> None:
