@@ -44,7 +44,7 @@ from .errors import Cancelled, HcvisInputError  # noqa: E402
 from .model import Model  # noqa: E402
 from .widgets import MODES, Tools, warnings_to_messages  # noqa: E402
 
-__all__ = ["ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
+__all__ = ["ComparisonWindow", "ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
 
 #: Shortcut table shown by Help > Keys: (keys, what they do).
 SHORTCUTS = (
@@ -326,6 +326,8 @@ class MainWindow(QtWidgets.QMainWindow):
         named["cancel"] = a("C&ancel computing", self.cancel_compute, shortcut="Esc",
                             tip="Cancel the computation")
         named["level"] = a("Grid &level...", self.ask_level)
+        named["compare"] = a("Compare &families side by side", self.open_comparison,
+                             tip="Harmonic beside mean value coordinates")
         named["show_mesh"] = a("&Mesh", lambda on: self._set_view(show_mesh=on), checkable=True)
         named["show_cage"] = a("&Cage", lambda on: self._set_view(show_cage=on), checkable=True)
         named["show_field"] = a("&Field", lambda on: self._set_view(show_field=on),
@@ -381,7 +383,8 @@ class MainWindow(QtWidgets.QMainWindow):
         cmaps = menu.addMenu("Colour &map")
         for cmap in CMAPS:
             cmaps.addAction(named[f"cmap_{cmap}"])
-        for name in ("isolines", None, "previous_vertex", "next_vertex", None, "reset_view"):
+        for name in ("isolines", None, "previous_vertex", "next_vertex", None, "reset_view",
+                     None, "compare"):
             menu.addSeparator() if name is None else menu.addAction(named[name])
         menu = bar.addMenu("&Compute")
         menu.addAction(named["compute"])
@@ -393,6 +396,8 @@ class MainWindow(QtWidgets.QMainWindow):
 
         for family in FAMILIES:
             families.addAction(named[f"family_{family}"])
+        families.addSeparator()
+        families.addAction(named["compare"])
         menu = bar.addMenu("&Help")
         menu.addAction(named["keys"])
         menu.addAction(named["about"])
@@ -738,6 +743,32 @@ class MainWindow(QtWidgets.QMainWindow):
             self._set_view(isolines=count)
 
     # -- files ----------------------------------------------------------------------
+    def open_comparison(self) -> "ComparisonWindow | None":
+        """Open (or raise) the side-by-side window: harmonic beside mean value coordinates.
+
+        It follows this window's model: drag a handle here and both sides move.
+        """
+        model = self.model
+        if model.cage is None:
+            self.show_message("draw or open a cage first (key 2, or File > Open cage)")
+            return None
+        if model.cage.dim != 2:
+            self.error_dialog("Cannot compare families",
+                              "the side-by-side view draws 2D cages only")
+            return None
+        window = getattr(self, "comparison_window", None)
+        if window is None or window.closed:
+            try:
+                window = ComparisonWindow(model, parent=self)
+            except HcvisInputError as exc:
+                self.error_dialog("Cannot compare families", str(exc))
+                return None
+            self.comparison_window = window
+        window.show()
+        window.raise_()
+        window.refresh()
+        return window
+
     def error_dialog(self, title: str, text: str) -> None:
         """Tell the user what went wrong (a modal message box)."""
         self.last_error = text
@@ -1018,11 +1049,81 @@ class MainWindow(QtWidgets.QMainWindow):
             self._thread.wait()
         for name in ("cage", "mesh", "field", "moved", "view"):
             self.model.off(name, self._on_model_event)
+        window = getattr(self, "comparison_window", None)
+        if window is not None and not window.closed:
+            window.close()
         self.tools.close()
         close_scene = getattr(self.scene, "close", None)
         if callable(close_scene):
             close_scene()
         self.plotter.close()
+
+
+class ComparisonWindow(QtWidgets.QMainWindow):
+    """Harmonic (left) beside mean value (right) coordinates of the main window's model.
+
+    Same cage, same selected vertex, the same moved cage and mesh: it follows the model
+    (:class:`hcvis.compare.Comparison` on a two-renderer ``QtInteractor``), so dragging
+    a handle in the main window moves both sides. The mean value side outlines where
+    its coordinate is negative. The fields of the two families are computed here on the
+    interface thread when they are missing (the mean value one is a closed form; the
+    harmonic one is the main window's when current).
+    """
+
+    def __init__(self, model: Model, parent: QtWidgets.QWidget | None = None) -> None:
+        super().__init__(parent)
+        from pyvistaqt import QtInteractor
+
+        from .compare import Comparison
+
+        self.setWindowTitle("hcvis - harmonic beside mean value coordinates")
+        self.resize(1200, 560)
+        self.model = model
+        self.closed = False
+        self.plotter = QtInteractor(self, shape=(1, 2), auto_update=False, off_screen=False)
+        self.plotter.setAcceptDrops(False)
+        self.setCentralWidget(self.plotter)
+        self.comparison = Comparison(self.plotter, model)
+        self._render_pending = False
+        for name in ("cage", "mesh", "field", "moved", "view"):
+            model.on(name, self._on_model_event)
+
+    def refresh(self) -> None:
+        """Compute what is missing (both families at the model's level) and redraw."""
+        if self.closed:
+            return
+        self.comparison.compute()
+        self.comparison.fit_cameras()  # the window has its real size only once shown
+        self.comparison.render()
+
+    def resizeEvent(self, event: QtGui.QResizeEvent) -> None:  # noqa: N802 (Qt's name)
+        super().resizeEvent(event)
+        if not self.closed:
+            self.comparison.fit_cameras()
+            self._on_model_event(None)
+
+    def _on_model_event(self, event: Any) -> None:
+        if event is not None and event.type == "field" and not self.model.field_stale:
+            # a new field in the main window: bring the other family to the same level
+            QtCore.QTimer.singleShot(0, self.refresh)
+            return
+        if not self._render_pending:  # one redraw per event-loop turn, however many events
+            self._render_pending = True
+            QtCore.QTimer.singleShot(0, self._render)
+
+    def _render(self) -> None:
+        self._render_pending = False
+        if not self.closed:
+            self.comparison.render()
+
+    def closeEvent(self, event: QtGui.QCloseEvent) -> None:  # noqa: N802 (Qt's name)
+        if not self.closed:
+            self.closed = True
+            for name in ("cage", "mesh", "field", "moved", "view"):
+                self.model.off(name, self._on_model_event)
+            self.comparison.detach()
+            self.plotter.close()
+        event.accept()
 
 
 def apply_scene_file(model: Model, scene_file: Any) -> None:

@@ -172,7 +172,7 @@ class Comparison:
         mean_value.on("field", self._on_overlay_change)
         mean_value.on("view", self._on_overlay_change)
         mean_value.on("moved", self._on_overlay_moved)
-        self._fit_cameras()
+        self.fit_cameras()
         self._update_overlays()
 
     # -- fields -----------------------------------------------------------------------
@@ -258,7 +258,7 @@ class Comparison:
         _set_active_index(self.plotter, previous)
         self.actors.clear()
 
-    def _fit_cameras(self) -> None:
+    def fit_cameras(self) -> None:
         """Both renderers: straight down on the cage, filling each half, views linked."""
         cage = self.source.cage
         lower, upper = cage.bounds
@@ -427,7 +427,7 @@ class Comparison:
             self.models[family].set_cage(cage)
         _set_active_index(self.plotter, previous)
         self._outside_cache = None
-        self._fit_cameras()
+        self.fit_cameras()
         self._update_overlays()
 
     def _on_source_mesh(self, event: ModelEvent) -> None:

@@ -12,6 +12,7 @@ import pytest
 import pyvista as pv
 
 import hcvis
+import hcvis.examples
 from hcvis.model import Model
 from hcvis.widgets import display_to_world, world_to_display
 
@@ -484,3 +485,45 @@ def test_dropped_files_open_through_the_model_not_as_raw_actors(make_window, qtb
     assert window.model.cage.n_vertices == 4 and window.model.mesh.n_points == 4
     assert window.model.deformer is not None
     assert named_actors() == actors_before
+
+
+def test_families_side_by_side_follow_the_main_windows_drag(make_window, qtbot):
+    horseshoe = hcvis.examples.load("horseshoe")
+    model = Model(horseshoe.cage, horseshoe.mesh, level=LEVEL)
+    model.compute()
+    model.dirty = False
+    window = make_window(model)
+    window.actions_by_name["compare"].trigger()
+    side_by_side = window.comparison_window
+    qtbot.waitExposed(side_by_side)
+    comparison = side_by_side.comparison
+    fields = comparison.fields
+    assert fields["harmonic"] is model.field  # the main window's field is reused
+    assert fields["mean-value"].family == "mean-value" and fields["mean-value"].level == LEVEL
+    model.select_vertex(13)
+    assert comparison.negative_fraction() > 0.1  # concave: mean value goes negative
+    # drag a handle in the main window: both sides follow, each with its own family
+    window.activateWindow()
+    qtbot.waitUntil(window.isActiveWindow, timeout=5000)
+    _key(qtbot, window, Qt.Key.Key_3)
+    index = 13
+    end = _drag(qtbot, window, horseshoe.cage.vertices[index], [(4 * k, 3 * k) for k in range(1, 6)])
+    qtbot.wait(50)
+    np.testing.assert_allclose(model.moved_vertices[index], end, atol=1.01 * _pixel(window))
+    mesh_points = np.asarray(horseshoe.mesh.points)[:, :2]
+    drawn = {}
+    for family, side in comparison.models.items():
+        np.testing.assert_array_equal(side.moved_vertices, model.moved_vertices)
+        expected = hcvis.Deformer(side.field, mesh_points).deform(model.moved_vertices)
+        drawn[family] = np.asarray(comparison.scenes[family].painter.datasets["mesh"].points)[:, :2]
+        np.testing.assert_allclose(drawn[family], expected, atol=1e-9)
+    assert not np.allclose(drawn["harmonic"], drawn["mean-value"])  # the two meshes differ
+    window.confirm_close = False  # the drag left unsaved changes: do not ask
+    window.close()
+    assert side_by_side.closed
+
+
+def test_families_side_by_side_need_a_2d_cage(make_window, monkeypatch):
+    window = make_window(Model())
+    assert window.open_comparison() is None  # no cage yet: a hint, no window
+    assert getattr(window, "comparison_window", None) is None
