@@ -106,6 +106,7 @@ def _child_baseline(nsub: int, level: int) -> dict:
     grid = make_grid(cage, level)
     ras, _, _, dims = _rasterize(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
+    B = B.toarray()  # Blender keeps dense right-hand sides too
     lu = spla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
     X = np.empty_like(B)
     for j in range(B.shape[1]):

@@ -96,7 +96,7 @@ def assemble(cage: Cage, ras, dims: NDArray[np.int64]):
     unknown : (n_unknown,) int64
         Flat node indices of the unknowns (nodes strictly inside the cage).
     A : (n_unknown, n_unknown) sparse SPD (CSC)
-    B : (n_unknown, N) float64
+    B : (n_unknown, N) sparse (CSR) float64
     near_boundary : (n_unknown,) bool
         Unknowns with at least one arm that meets the cage.
     """
@@ -161,10 +161,12 @@ def assemble(cage: Cage, ras, dims: NDArray[np.int64]):
     cols = np.concatenate(cols_off + [np.arange(n_u)])
     vals = np.concatenate([-np.ones(rows.size - n_u), diag])
     A = sp.csc_matrix((vals, (rows, cols)), shape=(n_u, n_u))
-    B = sp.coo_matrix(
+    # sparse: only unknowns next to the cage have boundary terms (dense, B would be
+    # 1.4 GB at 3D level 7; the 3D solver takes it sparse, the 2D one densifies it)
+    B = sp.csr_matrix(
         (np.concatenate(rhs_vals), (np.concatenate(rhs_rows), np.concatenate(rhs_cols))),
         shape=(n_u, n_vertices),
-    ).toarray()
+    )
     return unknown, A, B, near
 
 
@@ -230,7 +232,9 @@ def solve_harmonic(
     if solve_3d is not None and solver == "auto":
         X = solve_3d(A, B, progress=progress)
     else:
-        X = solve_spd(A, B, method=solver, progress=progress, progress_range=(0.15, 1.0))
+        X = solve_spd(A, B.toarray(), method=solver, progress=progress,
+                      progress_range=(0.15, 1.0))
+    del A, B
     n_points = int(np.prod(dims))
     # every row is written once: NaN outside, the solution inside, the cage's values on it
     values = np.empty((n_points, cage.n_vertices))

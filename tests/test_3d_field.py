@@ -189,7 +189,7 @@ def lattice_system(cage: Cage, level: int):
     grid = make_grid(cage, level)
     ras, _, _, dims = _rasterize(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
-    return A, B
+    return A, B.toarray()  # assemble gives the right-hand sides sparse
 
 
 def test_multigrid_cg_matches_the_direct_solve():
