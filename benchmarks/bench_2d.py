@@ -139,8 +139,6 @@ def main() -> None:
         for solver in available_methods():
             for level in levels:
                 repeats = {6: 21, 7: 21, 8: 7}.get(level, 3)
-                if solver != available_methods()[0] and level > 9:
-                    continue
                 d = spawn("hcvis", level, solver, repeats, tmp)
                 med = float(np.median(d["times"]))
                 rows.append((f"hcvis ({solver})", level, solver, med, d["peak_mb"],
@@ -149,7 +147,7 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     for name, level, _, t, mb, med, mx, speed in rows:
-        print(f"{name:<24}{level:>6}{t:>10.4f}{mb:>9.0f}{med:>12.2e}{mx:>10.2e}{speed:>8.0f}x")
+        print(f"{name:<24}{level:>6}{t:>10.4f}{mb:>9.0f}{med:>12.2e}{mx:>10.2e}{speed:>8.3g}x")
     print("time: median of 21 runs (levels 6-7), 7 (level 8), 3 (levels 9-10) in one process, "
           "after a warm-up;\n+MB: growth of that process's peak resident memory (ru_maxrss) "
           "over its level after imports and warm-up (the seed row: whole process)")
