@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._lattice import Rasterization
 from .errors import CageError
 
 __all__ = [
@@ -388,44 +389,6 @@ def _self_intersection(
 # ======================================================================================
 # rasterization
 # ======================================================================================
-
-
-@dataclass
-class Rasterization:
-    """How a cage cuts a grid (the same fields in 2D and 3D; here ``d = 3``).
-
-    Attributes
-    ----------
-    on_cage : (n_points,) bool
-        Nodes lying on the cage (within ``ON_CAGE_TOLERANCE`` cells).
-    on_cage_ids, on_cage_weights : (n_on, 3) int64 / float64
-        For the on-cage nodes in increasing index order: the vertices of a cage triangle
-        holding the node and the node's barycentric weights there.
-    inside : (n_points,) bool
-        Nodes strictly inside the cage (not on it).
-    arm_node, arm_axis : (K,) int64
-        Crossings of grid arms with the cage: flat index of the arm's lower node and the
-        arm's axis (0 = x, 1 = y, 2 = z).
-    arm_t : (K,) float64
-        Where along the arm, as a fraction in (0, 1) (strictly) from the lower node.
-    arm_ids, arm_weights : (K, 3) int64 / float64
-        The crossed triangle's vertices and barycentric weights at the crossing.
-    cut_cells : (C,) int64
-        Flat indices ``ci + (nx-1) * (cj + (ny-1) * ck)`` of cells the cage passes
-        through (a superset of those it cuts without crossing one of their arms: cells
-        holding a cage vertex or crossed by a cage edge).
-    """
-
-    on_cage: NDArray[np.bool_]
-    on_cage_ids: NDArray[np.int64]
-    on_cage_weights: NDArray[np.float64]
-    inside: NDArray[np.bool_]
-    arm_node: NDArray[np.int64]
-    arm_axis: NDArray[np.int64]
-    arm_t: NDArray[np.float64]
-    arm_ids: NDArray[np.int64]
-    arm_weights: NDArray[np.float64]
-    cut_cells: NDArray[np.int64]
 
 
 def _grid_units(

@@ -165,6 +165,41 @@ class Cage:
             raise CageError(f"moved cage vertex {bad[0]} has a non-finite coordinate")
         return m
 
+    def as_points(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Check points against this cage's dimension and return them as (M, dim) float64.
+
+        Parameters
+        ----------
+        points : (M, 2) or (M, 3) float, or one point (2,) / (3,)
+            For a 2D cage a third column is allowed if it is zero (a ``z = 0`` mesh).
+
+        Raises
+        ------
+        hcvis.HcvisInputError
+            For a wrong shape, a non-zero z with a 2D cage, or a non-finite coordinate.
+        """
+        from .errors import HcvisInputError
+
+        try:
+            p = np.asarray(points, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise HcvisInputError(f"points are not an array of numbers: {exc}") from None
+        if p.ndim == 1 and p.shape[0] in (2, 3):
+            p = p[None, :]
+        if p.ndim != 2 or p.shape[1] not in (2, 3):
+            raise HcvisInputError(f"points must have shape (M, 2) or (M, 3), got {p.shape}")
+        if self.dim == 2 and p.shape[1] == 3:
+            scale = float(np.ptp(self._vertices, axis=0).max())
+            if np.any(np.abs(p[:, 2]) > 1e-9 * scale):
+                raise HcvisInputError("the cage is 2D (z = 0) but some points have z != 0")
+            p = p[:, :2]
+        elif self.dim == 3 and p.shape[1] == 2:
+            raise HcvisInputError("the cage is 3D: points must have shape (M, 3)")
+        if not np.isfinite(p).all():
+            bad = int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])
+            raise HcvisInputError(f"point {bad} has a non-finite coordinate")
+        return np.ascontiguousarray(p)
+
     # -- dunder ---------------------------------------------------------------------
     def __repr__(self) -> str:
         if self._faces is None:

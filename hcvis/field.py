@@ -212,24 +212,8 @@ class CoordinateField:
         return ~np.isnan(self.weights(points)[:, 0])
 
     def _points(self, points: ArrayLike) -> NDArray[np.float64]:
-        """Check ``points`` and return them as (M, dim) float64."""
-        try:
-            p = np.asarray(points, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise HcvisInputError(f"points are not an array of numbers: {exc}") from None
-        if p.ndim == 1 and p.shape[0] in (2, 3):
-            p = p[None, :]
-        if p.ndim != 2 or p.shape[1] not in (2, 3):
-            raise HcvisInputError(f"points must have shape (M, 2) or (M, 3), got {p.shape}")
-        if p.shape[1] == 3 and self.dim == 2:
-            if np.any(np.abs(p[:, 2]) > 1e-9 * max(1.0, self.spacing)):
-                raise HcvisInputError(
-                    "the cage is 2D (z = 0) but some points have z != 0"
-                )
-            p = p[:, :2]
-        elif p.shape[1] == 2 and self.dim == 3:
-            raise HcvisInputError("the cage is 3D: points must have shape (M, 3)")
-        return np.ascontiguousarray(p)
+        """Check ``points`` and return them as (M, dim) float64 (see Cage.as_points)."""
+        return self.cage.as_points(points)
 
     # -- checks ---------------------------------------------------------------------
     def diagnostics(self, points: ArrayLike | None = None) -> Diagnostics:

@@ -114,7 +114,7 @@ def mean_value_coordinates(cage: Cage | ArrayLike, points: ArrayLike) -> NDArray
     """
     if not isinstance(cage, Cage):
         cage = Cage(cage)
-    p = _as_points(cage, points)
+    p = cage.as_points(points)
     values, _ = _evaluate(cage, p)
     return values
 
@@ -236,28 +236,6 @@ def mean_value_field(
 # ----------------------------------------------------------------------------------
 # internals
 # ----------------------------------------------------------------------------------
-def _as_points(cage: Cage, points: ArrayLike) -> NDArray[np.float64]:
-    """Check ``points`` against the cage's dimension; return (M, dim) float64."""
-    try:
-        p = np.asarray(points, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise HcvisInputError(f"points are not an array of numbers: {exc}") from None
-    if p.ndim == 1 and p.shape[0] in (2, 3):
-        p = p[None, :]
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise HcvisInputError(f"points must have shape (M, 2) or (M, 3), got {p.shape}")
-    if cage.dim == 2 and p.shape[1] == 3:
-        if np.any(np.abs(p[:, 2]) > 1e-9 * _scale(cage)):
-            raise HcvisInputError("the cage is 2D (z = 0) but some points have z != 0")
-        p = p[:, :2]
-    elif cage.dim == 3 and p.shape[1] == 2:
-        raise HcvisInputError("the cage is 3D: points must have shape (M, 3)")
-    if not np.isfinite(p).all():
-        bad = int(np.flatnonzero(~np.isfinite(p).all(axis=1))[0])
-        raise HcvisInputError(f"point {bad} has a non-finite coordinate")
-    return np.ascontiguousarray(p)
-
-
 def _scale(cage: Cage) -> float:
     return float(np.ptp(cage.vertices, axis=0).max())
 
