@@ -280,3 +280,9 @@ def test_a_level_too_large_for_memory_is_refused_before_it_starts(monkeypatch):
     with pytest.raises(hcvis.ResourceError, match=r"level 9 needs about .* use level \d or lower"):
         hcvis.harmonic_field(cage, level=9)
     hcvis.harmonic_field(cage, level=5)  # a small one still works
+
+
+def test_non_finite_points_are_refused_with_their_index():
+    field = hcvis.harmonic_field([[0, 0], [1, 0], [0, 1]], level=3)
+    with pytest.raises(hcvis.HcvisInputError, match="point 1 has a non-finite coordinate"):
+        field.weights([[0.2, 0.2], [np.nan, 0.1]])
