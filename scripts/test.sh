@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Install everything (system and Python packages) and run the whole test suite.
+# Install everything (system and Python packages), check the layering, run the tests.
 # pytest-xvfb starts a virtual X server for the window tests when there is no display.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install.sh test
-python3 -m pytest "$@"
 lint-imports
+python3 -m pytest "$@"
