@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from ._solvers import cholmod_available
 from .errors import ResourceError
 
 __all__ = [
@@ -68,14 +69,6 @@ def available_bytes() -> int | None:
     return None
 
 
-def _cholmod_available() -> bool:
-    try:
-        import sksparse.cholmod  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def _pyamg_available() -> bool:
     try:
         import pyamg  # noqa: F401
@@ -90,7 +83,7 @@ def choose_method(n_unknowns: int) -> str:
     Without pyamg (a dependency, but an installation may lack it) large systems go to
     the direct solver too, whose memory estimate then refuses what cannot fit.
     """
-    direct = "cholmod" if _cholmod_available() else "superlu"
+    direct = "cholmod" if cholmod_available() else "superlu"
     if n_unknowns <= DIRECT_MAX_UNKNOWNS or not _pyamg_available():
         return direct
     return "amg"
@@ -224,7 +217,7 @@ def _dense_columns(B, start: int, stop: int) -> NDArray[np.float64]:
 def _solve_direct(A, B, method: str, report) -> NDArray[np.float64]:
     report(0.0, f"factoring ({method})")
     if method == "cholmod":
-        if not _cholmod_available():
+        if not cholmod_available():
             raise ValueError(
                 "solver 'cholmod' needs scikit-sparse (pip install 'hcvis[fast]')"
             )
