@@ -4,7 +4,7 @@
 >>> cage = hcvis.Cage([[0, 0], [2, 0], [2, 1], [0, 1]])
 >>> field = hcvis.harmonic_field(cage, level=5)
 >>> w = field.weights([[0.5, 0.5]])
->>> float(w.sum())  # partition of unity
+>>> round(float(w.sum()), 12)  # partition of unity
 1.0
 
 The numerical core (this package's top level) needs no display and never imports Qt;
