@@ -228,14 +228,10 @@ class Comparison:
 
     def screenshot(self, path: str | os.PathLike[str]) -> None:
         """Render and save a PNG of both sides at ``path`` (atomically)."""
-        from ._atomic import atomic_path
+        from .scene import save_png
 
-        path = os.fspath(path)
-        if not path.lower().endswith(".png"):
-            raise HcvisInputError(f"{path}: pictures are saved as .png")
         self.render()
-        with atomic_path(path) as tmp:
-            self.plotter.screenshot(tmp)
+        save_png(self.plotter, path)
 
     def detach(self) -> None:
         """Stop following the source model and remove the comparison's actors."""

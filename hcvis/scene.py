@@ -96,6 +96,17 @@ _LAYER_Z = {
 _LAYER_STEP = 1e-3
 
 
+
+def save_png(plotter: "pv.BasePlotter", path: str | os.PathLike[str]) -> None:
+    """Save what ``plotter`` shows as a PNG at ``path``, atomically (render it first)."""
+    from ._atomic import atomic_path
+
+    path = os.fspath(path)
+    if not path.lower().endswith(".png"):
+        raise HcvisInputError(f"{path}: pictures are saved as .png")
+    with atomic_path(path) as tmp:
+        plotter.screenshot(tmp)
+
 class Scene:
     """Draw ``model`` on ``plotter`` and keep the picture in step with it.
 
@@ -183,14 +194,8 @@ class Scene:
 
     def screenshot(self, path: str | os.PathLike[str]) -> None:
         """Render and save a PNG picture of the plotter at ``path`` (atomically)."""
-        from ._atomic import atomic_path
-
-        path = os.fspath(path)
-        if not path.lower().endswith(".png"):
-            raise HcvisInputError(f"{path}: pictures are saved as .png")
         self.render()
-        with atomic_path(path) as tmp:
-            self.plotter.screenshot(tmp)
+        save_png(self.plotter, path)
 
     def detach(self) -> None:
         """Stop following the model and remove this scene's actors."""

@@ -114,6 +114,26 @@ def progress_printer(args: argparse.Namespace):
     return show
 
 
+def parse_size(text: str, *, smallest: tuple[int, int] = (16, 16)) -> tuple[int, int]:
+    """``--size`` for pictures and windows: ``"1200x900"`` -> (1200, 900).
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        If ``text`` is not WIDTHxHEIGHT or is outside ``smallest`` .. 8192x8192.
+    """
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise HcvisInputError(f"--size must look like 1200x900, got {text!r}") from None
+    low_w, low_h = smallest
+    if not (low_w <= width <= 8192 and low_h <= height <= 8192):
+        raise HcvisInputError(
+            f"--size must be between {low_w}x{low_h} and 8192x8192, got {text}"
+        )
+    return width, height
+
+
 def say(args: argparse.Namespace, message: str) -> None:
     """Print a line on stdout unless ``--quiet``."""
     if not getattr(args, "quiet", False):

@@ -14,7 +14,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, progress_printer, say
+from . import add_common_options, parse_size, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -55,16 +55,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_common_options(parser)
     parser.set_defaults(func=run)
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise HcvisInputError(f"--size must look like 1600x800, got {text!r}") from None
-    if not (64 <= width <= 8192 and 32 <= height <= 8192):
-        raise HcvisInputError(f"--size must be between 64x32 and 8192x8192, got {text}")
-    return width, height
 
 
 def _load(args: argparse.Namespace):
@@ -117,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     folder = os.path.dirname(os.path.abspath(output))
     if not os.path.isdir(folder):
         raise HcvisInputError(f"{output}: folder {folder} does not exist")
-    size = _size(args.size)
+    size = parse_size(args.size, smallest=(64, 32))
     cage, mesh, moved, vertex, level = _load(args)
     if cage.dim != 2:
         raise HcvisInputError(f"{args.cage}: compare draws 2D cages only (this one is 3D)")

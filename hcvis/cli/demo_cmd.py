@@ -15,7 +15,8 @@ import os
 
 from ..errors import HcvisInputError
 from . import add_common_options, progress_printer, say
-from .render_cmd import parse_size, use_offscreen_rendering_without_display
+from . import parse_size
+from .render_cmd import use_offscreen_rendering_without_display
 
 DEMO_EXAMPLE = "figure"
 #: The demo shows the coordinate of this cage vertex (the armpit of the raised arm).

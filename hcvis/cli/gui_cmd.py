@@ -11,7 +11,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, say
+from . import add_common_options, parse_size, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -48,16 +48,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_common_options(parser)
     parser.set_defaults(func=run)
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise HcvisInputError(f"--size must look like 1200x800, got {text!r}") from None
-    if not (200 <= width <= 8000 and 200 <= height <= 8000):
-        raise HcvisInputError(f"--size must be between 200x200 and 8000x8000, got {text}")
-    return width, height
 
 
 def build_model(
@@ -115,7 +105,7 @@ def build_model(
 
 
 def run(args: argparse.Namespace) -> int:
-    size = _size(args.size)
+    size = parse_size(args.size, smallest=(200, 200))
     if args.screenshot is not None:
         if not args.screenshot.lower().endswith(".png"):
             raise HcvisInputError(f"--screenshot: {args.screenshot}: the picture is saved as .png")

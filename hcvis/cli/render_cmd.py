@@ -15,7 +15,7 @@ import os
 from ..errors import HcvisInputError
 from ..field import FAMILIES
 from ..model import MODES
-from . import add_common_options, progress_printer, say
+from . import add_common_options, parse_size, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -67,17 +67,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="the picture to write")
     add_common_options(parser)
     parser.set_defaults(func=run)
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    """``"1200x900"`` -> (1200, 900); a clear error otherwise."""
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise HcvisInputError(f"--size must look like 1200x900, got {text!r}") from None
-    if not (16 <= width <= 8192 and 16 <= height <= 8192):
-        raise HcvisInputError(f"--size must be between 16x16 and 8192x8192, got {text}")
-    return width, height
 
 
 def parse_isolines(text: str) -> int | list[float]:
