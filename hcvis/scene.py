@@ -249,7 +249,99 @@ def _scene3d_class() -> Any:
 
 
 # -- the 2D painter ----------------------------------------------------------------------
-class Painter2D:
+class _Painter:
+    """What the 2D and 3D painters share: actors on one renderer, following a model.
+
+    Subclasses implement ``_on_cage``, ``_on_mesh``, ``_on_field``, ``_on_moved`` and
+    ``_on_view``, create their actors with :meth:`_add`, then call :meth:`_follow`.
+    """
+
+    def __init__(self, plotter: "pv.BasePlotter", model: Model) -> None:
+        self.plotter = plotter
+        # the renderer active now (a subplot of a multi-view plotter): every actor and
+        # the camera belong to it, whichever subplot is active later
+        self.renderer = plotter.renderer
+        self.model = model
+        self.actors: dict[str, Any] = {}
+        self.datasets: dict[str, Any] = {}
+        self._attached = True
+
+    def _add(self, name: str, dataset: Any, *, scalars: bool = False) -> Any:
+        """An unpickable actor named ``name`` showing ``dataset`` (kept in actors/datasets)."""
+        import pyvista as pv
+
+        from pyvista.plotting.mapper import DataSetMapper
+
+        mapper = DataSetMapper(dataset)  # passes PolyData straight to the polydata mapper
+        mapper.scalar_visibility = scalars
+        actor = pv.Actor(mapper=mapper)
+        actor.pickable = False
+        self.renderer.add_actor(actor, name=f"hcvis-{name}-{id(self)}", reset_camera=False,
+                                render=False)
+        self.actors[name] = actor
+        self.datasets[name] = dataset
+        return actor
+
+    def _add_handles(self, sizes: tuple[float, float]) -> None:
+        """The cage-vertex markers and the selected vertex's, as spheres of ``sizes``."""
+        import pyvista as pv
+
+        for name, size in zip(("handles", "selected"), sizes):
+            actor = self._add(name, pv.PolyData())
+            actor.prop.color = COLORS[name]
+            actor.prop.point_size = size
+            actor.prop.render_points_as_spheres = True
+            actor.prop.lighting = False
+
+    def _add_labels(self) -> None:
+        """Grid nodes coloured by label (outside / next to the cage / inside)."""
+        import pyvista as pv
+
+        labels = self._add("labels", pv.PolyData(), scalars=True)
+        labels.prop.point_size = 4.0
+        labels.prop.lighting = False
+        labels.mapper.lookup_table = _categorical_lut(
+            [LABEL_COLORS[k] for k in (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE)]
+        )
+        labels.mapper.scalar_range = (-0.5, 2.5)
+
+    def _add_scalar_bar(self) -> None:
+        self._scalar_bar = _make_scalar_bar()
+        self.actors["scalar_bar"] = self._scalar_bar
+        self.renderer.add_actor(self._scalar_bar, name=f"hcvis-scalar_bar-{id(self)}",
+                                reset_camera=False, render=False)
+
+    def _handlers(self) -> dict[str, Any]:
+        return {
+            "cage": self._on_cage,  # type: ignore[attr-defined]
+            "mesh": self._on_mesh,  # type: ignore[attr-defined]
+            "field": self._on_field,  # type: ignore[attr-defined]
+            "moved": self._on_moved,  # type: ignore[attr-defined]
+            "view": self._on_view,  # type: ignore[attr-defined]
+        }
+
+    def _follow(self) -> None:
+        """Listen to the model and draw its current state."""
+        for event, handler in self._handlers().items():
+            self.model.on(event, handler)
+        self._on_cage(None)  # type: ignore[attr-defined]
+        self._on_mesh(None)  # type: ignore[attr-defined]
+        self.reset_camera()  # type: ignore[attr-defined]
+
+    def detach(self) -> None:
+        """Stop following the model and remove every actor from the plotter."""
+        if not self._attached:
+            return
+        self._attached = False
+        for event, handler in self._handlers().items():
+            self.model.off(event, handler)
+        for name in list(self.actors):
+            self.renderer.remove_actor(f"hcvis-{name}-{id(self)}", reset_camera=False,
+                                       render=False)
+        self.actors.clear()
+
+
+class Painter2D(_Painter):
     """Draws a 2D model: datasets and actors made once, updated in place on events.
 
     Use it through :class:`Scene`. ``actors`` maps the layer names of the module
@@ -262,14 +354,7 @@ class Painter2D:
     def __init__(self, plotter: "pv.BasePlotter", model: Model) -> None:
         import pyvista as pv
 
-        self.plotter = plotter
-        # the renderer active now (a subplot of a multi-view plotter): every actor and
-        # the camera belong to it, whichever subplot is active later
-        self.renderer = plotter.renderer
-        self.model = model
-        self.actors: dict[str, Any] = {}
-        self.datasets: dict[str, Any] = {}
-        self._attached = True
+        super().__init__(plotter, model)
         self._field_cache: _FieldCache | None = None
         self._labels_built_for: Any = None
         self._mesh_has_polys = False
@@ -300,54 +385,19 @@ class Painter2D:
         iso.mapper.SetScalarModeToUsePointFieldData()
         iso.mapper.SelectColorArray("isoline_value")
 
-        labels = self._add("labels", pv.PolyData(), scalars=True)
-        labels.prop.point_size = 4.0
-        labels.prop.lighting = False
-        labels.mapper.lookup_table = _categorical_lut(
-            [LABEL_COLORS[k] for k in (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE)]
-        )
-        labels.mapper.scalar_range = (-0.5, 2.5)
+        self._add_labels()
 
         for name, width in (("rest_cage", 1.5), ("cage", 2.5)):
             actor = self._add(name, pv.PolyData())
             actor.prop.color = COLORS[name]
             actor.prop.line_width = width
             actor.prop.lighting = False
-        for name, size in (("handles", 11.0), ("selected", 19.0)):
-            actor = self._add(name, pv.PolyData())
-            actor.prop.color = COLORS[name]
-            actor.prop.point_size = size
-            actor.prop.render_points_as_spheres = True
-            actor.prop.lighting = False
-
+        self._add_handles((11.0, 19.0))
         self._add_vertex_numbers()
-
-        self._scalar_bar = _make_scalar_bar()
-        self.actors["scalar_bar"] = self._scalar_bar
-        self.renderer.add_actor(self._scalar_bar, name=f"hcvis-scalar_bar-{id(self)}",
-                                reset_camera=False, render=False)
-
-        for event, handler in self._handlers().items():
-            model.on(event, handler)
-        self._on_cage(None)
-        self._on_mesh(None)
-        self.reset_camera()
+        self._add_scalar_bar()
+        self._follow()
 
     # -- set-up helpers ---------------------------------------------------------------
-    def _add(self, name: str, dataset: Any, *, scalars: bool = False) -> Any:
-        import pyvista as pv
-
-        from pyvista.plotting.mapper import DataSetMapper
-
-        mapper = DataSetMapper(dataset)  # passes PolyData straight to the polydata mapper
-        mapper.scalar_visibility = scalars
-        actor = pv.Actor(mapper=mapper)
-        actor.pickable = False
-        self.renderer.add_actor(actor, name=f"hcvis-{name}-{id(self)}", reset_camera=False,
-                                render=False)
-        self.actors[name] = actor
-        self.datasets[name] = dataset
-        return actor
 
     def _add_vertex_numbers(self) -> None:
         """The cage vertices' indices as 2D text beside each handle (made once)."""
@@ -392,27 +442,6 @@ class Painter2D:
         else:
             target.points[:] = positions
             target.GetPoints().Modified()
-
-    def _handlers(self) -> dict[str, Any]:
-        return {
-            "cage": self._on_cage,
-            "mesh": self._on_mesh,
-            "field": self._on_field,
-            "moved": self._on_moved,
-            "view": self._on_view,
-        }
-
-    def detach(self) -> None:
-        """Stop following the model and remove every actor from the plotter."""
-        if not self._attached:
-            return
-        self._attached = False
-        for event, handler in self._handlers().items():
-            self.model.off(event, handler)
-        for name in list(self.actors):
-            self.renderer.remove_actor(f"hcvis-{name}-{id(self)}", reset_camera=False,
-                                       render=False)
-        self.actors.clear()
 
     def _z(self, layer: str) -> float:
         return _LAYER_Z[layer] * _LAYER_STEP * self._size

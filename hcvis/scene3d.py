@@ -34,15 +34,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import HcvisInputError
-from .field import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
 from .scene import (
     COLORS,
-    LABEL_COLORS,
     POU_ERROR_FLOOR,
     _annotated_lut,
     _categorical_lut,
     _lut,
-    _make_scalar_bar,
+    _Painter,
     _vertex_colours,
 )
 
@@ -70,7 +68,7 @@ COLORS_3D = {
 }
 
 
-class Scene3D:
+class Scene3D(_Painter):
     """Draw a model with a 3D cage on ``plotter`` and keep the picture in step.
 
     Parameters
@@ -116,12 +114,7 @@ class Scene3D:
 
         if model.cage is None or model.cage.dim != 3:
             raise HcvisInputError("Scene3D draws 3D cages; this model's cage is not 3D")
-        self.plotter = plotter
-        self.renderer = plotter.renderer
-        self.model = model
-        self.actors: dict[str, Any] = {}
-        self.datasets: dict[str, Any] = {}
-        self._attached = True
+        super().__init__(plotter, model)
         self._slice_origin = None if slice_origin is None else self._check_point(slice_origin)
         self.isosurface_value: float | None = None
         self._slice_field: Any = None  # the field the slice weights were read from
@@ -141,13 +134,7 @@ class Scene3D:
         surf = self._add("isosurface", pv.PolyData())
         surf.prop.color = COLORS_3D["isosurface"]
         surf.prop.opacity = 0.55
-        labels = self._add("labels", pv.PolyData(), scalars=True)
-        labels.prop.point_size = 4.0
-        labels.prop.lighting = False
-        labels.mapper.lookup_table = _categorical_lut(
-            [LABEL_COLORS[k] for k in (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE)]
-        )
-        labels.mapper.scalar_range = (-0.5, 2.5)
+        self._add_labels()
         mesh = self._add("mesh", pv.PolyData())
         mesh.prop.color = COLORS_3D["mesh"]
         mesh.prop.edge_color = COLORS["mesh_edges"]
@@ -164,61 +151,13 @@ class Scene3D:
             actor.prop.color = colour
             actor.prop.line_width = width
             actor.prop.lighting = False
-        for name, size in (("handles", 9.0), ("selected", 16.0)):
-            actor = self._add(name, pv.PolyData())
-            actor.prop.color = COLORS[name]
-            actor.prop.point_size = size
-            actor.prop.render_points_as_spheres = True
-            actor.prop.lighting = False
-        self._scalar_bar = _make_scalar_bar()
-        self.actors["scalar_bar"] = self._scalar_bar
-        self.renderer.add_actor(
-            self._scalar_bar, name=f"hcvis-scalar_bar-{id(self)}", reset_camera=False,
-            render=False,
-        )
-        for event, handler in self._handlers().items():
-            model.on(event, handler)
-        self._on_cage(None)
-        self._on_mesh(None)
-        self.reset_camera()
-
-    # -- set-up helpers ---------------------------------------------------------------
-    def _add(self, name: str, dataset: Any, *, scalars: bool = False) -> Any:
-        import pyvista as pv
-        from pyvista.plotting.mapper import DataSetMapper
-
-        mapper = DataSetMapper(dataset)
-        mapper.scalar_visibility = scalars
-        actor = pv.Actor(mapper=mapper)
-        actor.pickable = False
-        self.renderer.add_actor(
-            actor, name=f"hcvis-{name}-{id(self)}", reset_camera=False, render=False
-        )
-        self.actors[name] = actor
-        self.datasets[name] = dataset
-        return actor
-
-    def _handlers(self) -> dict[str, Any]:
-        return {
-            "cage": self._on_cage,
-            "mesh": self._on_mesh,
-            "field": self._on_field,
-            "moved": self._on_moved,
-            "view": self._on_view,
-        }
+        self._add_handles((9.0, 16.0))
+        self._add_scalar_bar()
+        self._follow()
 
     def detach(self) -> None:
-        """Stop following the model and remove every actor from the plotter."""
-        if not self._attached:
-            return
-        self._attached = False
-        for event, handler in self._handlers().items():
-            self.model.off(event, handler)
-        for name in list(self.actors):
-            self.renderer.remove_actor(
-                f"hcvis-{name}-{id(self)}", reset_camera=False, render=False
-            )
-        self.actors.clear()
+        """Stop following the model, remove every actor and the slice widgets."""
+        super().detach()
         registry = getattr(getattr(self.plotter, "widgets", None), "plane_widgets", [])
         for widget in self._slice_widgets:
             widget.Off()
