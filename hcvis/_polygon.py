@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._lattice import Rasterization
+from ._raster import Rasterization
 from .cage import Cage
 
-__all__ = ["Rasterization", "rasterize", "first_crossing", "contains", "ON_CAGE_TOLERANCE"]
+__all__ = ["rasterize", "first_crossing", "contains", "ON_CAGE_TOLERANCE"]
 
 #: Nodes closer to the cage than this fraction of a cell are *on* it (they take the
 #: cage's value directly instead of an arm crossing at theta < 1e-9).

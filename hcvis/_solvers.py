@@ -18,9 +18,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-__all__ = ["available_methods", "solve_spd", "cholmod_available"]
+from ._typing import ProgressCallback
 
-ProgressCallback = Callable[[float, str], None]
+__all__ = ["available_methods", "solve_spd", "cholmod_available"]
 
 
 def cholmod_available() -> bool:

@@ -29,6 +29,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from ._solvers import cholmod_available
+from ._typing import ProgressCallback
 from .errors import ResourceError
 
 __all__ = [
@@ -41,8 +42,6 @@ __all__ = [
     "DIRECT_MAX_UNKNOWNS",
     "RTOL",
 ]
-
-ProgressCallback = Callable[[float, str], None]
 
 #: Above this many unknowns the iterative solver is used (measured crossover).
 DIRECT_MAX_UNKNOWNS = 400_000

@@ -43,12 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._lattice import Rasterization
+from ._raster import Rasterization
 from .errors import CageError
 
 __all__ = [
     "ON_CAGE_TOLERANCE",
-    "Rasterization",
     "validate_surface",
     "rasterize",
     "first_crossing",

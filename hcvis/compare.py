@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._typing import ProgressCallback
 from .cage import Cage
 from .errors import HcvisInputError
 from .model import Model, ModelEvent
@@ -176,7 +177,7 @@ class Comparison:
         self._update_overlays()
 
     # -- fields -----------------------------------------------------------------------
-    def compute(self, progress: Callable[[float, str], None] | None = None) -> None:
+    def compute(self, progress: ProgressCallback | None = None) -> None:
         """Compute every side's field that is missing or stale, at the source's level.
 
         ``progress(fraction, stage)`` covers both computations; it may raise
@@ -470,7 +471,7 @@ def render_comparison_png(
     mesh: "pv.DataSet | None" = None,
     moved_vertices: ArrayLike | None = None,
     size: tuple[int, int] = (1600, 800),
-    progress: Callable[[float, str], None] | None = None,
+    progress: ProgressCallback | None = None,
     fields: "dict[str, CoordinateField] | None" = None,
 ) -> Comparison:
     """Draw the side-by-side view off-screen and save it as a PNG.

@@ -26,11 +26,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .cage import Cage
 from .errors import FileFormatError, HcvisInputError
 
@@ -49,17 +50,12 @@ __all__ = [
     "harmonic_field",
     "coordinate_field",
     "make_grid",
+    "check_level",
 ]
 
-LABEL_OUTSIDE = 0
-LABEL_BOUNDARY = 1
-LABEL_INSIDE = 2
 MARGIN_CELLS = 2
 #: Coordinate families known to :func:`coordinate_field` (``--family`` on the command line).
 FAMILIES = ("harmonic", "mean-value")
-
-ProgressCallback = Callable[[float, str], None]
-
 
 def make_grid(cage: Cage, level: int, *, margin: int = MARGIN_CELLS) -> "pv.ImageData":
     """An empty grid for ``cage`` at ``level``: ``2**level`` cells along the longest side.
@@ -79,7 +75,7 @@ def make_grid(cage: Cage, level: int, *, margin: int = MARGIN_CELLS) -> "pv.Imag
     """
     import pyvista as pv
 
-    level = _check_level(level, cage.dim)
+    level = check_level(level, cage.dim)
     if margin < 2:
         raise ValueError(f"margin must be at least 2 cells, got {margin}")
     lower, upper = cage.bounds
@@ -101,7 +97,9 @@ def make_grid(cage: Cage, level: int, *, margin: int = MARGIN_CELLS) -> "pv.Imag
     return pv.ImageData(dimensions=dims3, origin=origin3, spacing=spacing3)
 
 
-def _check_level(level: int, dim: int) -> int:
+def check_level(level: int, dim: int) -> int:
+    """``level`` as an int, or :class:`hcvis.HcvisInputError` if it is not a whole number
+    in 1..14 (2D, ``dim == 2``) or 1..9 (3D)."""
     if isinstance(level, bool) or not isinstance(level, (int, np.integer)):
         raise HcvisInputError(f"level must be a whole number, got {level!r}")
     top = 14 if dim == 2 else 9
@@ -374,7 +372,7 @@ def harmonic_field(
 
     if not isinstance(cage, Cage):
         cage = Cage(cage)
-    level = _check_level(level, cage.dim)
+    level = check_level(level, cage.dim)
     grid = make_grid(cage, level)
     _check_memory(cage, grid, level)
     lattice = solve_harmonic(cage, grid, solver=solver, progress=progress)

@@ -44,15 +44,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .cage import Cage
 from .errors import HcvisInputError, ResourceError
-from .field import (
-    LABEL_BOUNDARY,
-    LABEL_INSIDE,
-    LABEL_OUTSIDE,
-    CoordinateField,
-    ProgressCallback,
-    _check_level,
-    make_grid,
-)
+from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
+from .field import CoordinateField, check_level, make_grid
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -202,7 +195,7 @@ def mean_value_field(
     """
     if not isinstance(cage, Cage):
         cage = Cage(cage)
-    level = _check_level(level, cage.dim)
+    level = check_level(level, cage.dim)
     grid = make_grid(cage, level)
     n_points = int(grid.n_points)
     need = n_points * cage.n_vertices * 8

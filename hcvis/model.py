@@ -40,9 +40,10 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._typing import ProgressCallback
 from .cage import Cage
 from .errors import CageError, HcvisInputError
-from .field import FAMILIES, CoordinateField, _check_level
+from .field import FAMILIES, CoordinateField, check_level
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -349,7 +350,7 @@ class Model:
             self._bind()
             self._emit("field")
 
-    def compute(self, progress: Callable[[float, str], None] | None = None) -> CoordinateField:
+    def compute(self, progress: ProgressCallback | None = None) -> CoordinateField:
         """Compute the field of the current cage at :attr:`level` and use it.
 
         Runs on the calling thread and emits ``"field"`` there. To compute off the
@@ -662,7 +663,7 @@ def _equal(a: Any, b: Any) -> bool:
 
 
 def _check_level_any(level: int, dim: int | None) -> int:
-    return _check_level(level, dim if dim is not None else 2)
+    return check_level(level, dim if dim is not None else 2)
 
 
 def _check_family(family: str) -> str:

@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import HcvisInputError
-from .field import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
+from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
 from .model import Model, ModelEvent
 
 if TYPE_CHECKING:  # pragma: no cover

@@ -111,9 +111,9 @@ def run(args: argparse.Namespace) -> int:
     cage, mesh, moved, vertex, level = _load(args)
     if cage.dim != 2:
         raise HcvisInputError(f"{args.cage}: compare draws 2D cages only (this one is 3D)")
-    from ..field import _check_level
+    from ..field import check_level
 
-    level = _check_level(level, cage.dim)
+    level = check_level(level, cage.dim)
     if not os.environ.get("DISPLAY"):
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     from ..compare import render_comparison_png

@@ -88,10 +88,10 @@ def run(args: argparse.Namespace) -> int:
         model = demo_model(level=args.level, posed=False)
         return int(app.run(model) or 0)
 
-    from ..field import _check_level
+    from ..field import check_level
     from ..scene import render_png
 
-    level = _check_level(args.level, 2)
+    level = check_level(args.level, 2)
     model = demo_model(level=level)
     model.compute(progress=progress_printer(args))
     picture = os.path.join(folder, PICTURE_NAME)

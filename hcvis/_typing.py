@@ -1,0 +1,41 @@
+"""One home for hcvis's type aliases and shared constants (as trimesh's ``typed.py``).
+
+A leaf module: it imports nothing from hcvis, so every layer can use it.
+
+* :data:`ProgressCallback` — ``progress(fraction, message)``, ``fraction`` in [0, 1];
+  raising :class:`hcvis.Cancelled` from it stops the work between blocks.
+* ``LABEL_OUTSIDE`` / ``LABEL_BOUNDARY`` / ``LABEL_INSIDE`` — the values of a field
+  grid's ``point_data["label"]`` (see :mod:`hcvis.field`).
+* ``FloatArray``, ``IntArray``, ``BoolArray`` — numpy arrays of float64, int64, bool.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "ProgressCallback",
+    "LABEL_OUTSIDE",
+    "LABEL_BOUNDARY",
+    "LABEL_INSIDE",
+    "FloatArray",
+    "IntArray",
+    "BoolArray",
+]
+
+#: ``progress(fraction, message)``: how far a long computation is, ``fraction`` in [0, 1].
+ProgressCallback = Callable[[float, str], None]
+
+#: The node is outside the cage.
+LABEL_OUTSIDE = 0
+#: The node is on the cage, or inside it with a grid arm that crosses the cage.
+LABEL_BOUNDARY = 1
+#: Every other inside node.
+LABEL_INSIDE = 2
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+BoolArray = NDArray[np.bool_]
