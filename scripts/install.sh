@@ -4,10 +4,38 @@
 #   scripts/install.sh test       ... and what the tests need
 # System packages come from apt (when run as root, or with sudo); only missing ones are
 # installed, so a second run costs nothing.
+#
+# Which Python (scripts/python-env.sh): the active virtualenv, or python3 on PATH when
+# pip may install into it. When python3 is externally managed (PEP 668, as Debian 12 and
+# recent Ubuntu ship it) and no virtualenv is active, hcvis goes into the virtualenv
+# .venv of this checkout ($HCVIS_VENV to choose another; python3-venv is installed if
+# missing), and the command `hcvis` is linked into /usr/local/bin (root or sudo) or
+# ~/.local/bin, so that it runs without activating anything ($HCVIS_BIN_DIR to choose).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/python-env.sh
 extras="gui,fast"
 [ "${1:-}" = "test" ] && extras="gui,fast,test"
+
+sudo=""
+[ "$(id -u)" -ne 0 ] && sudo="sudo"
+
+# apt-get install the named packages that dpkg does not know yet
+apt_install_missing() {
+  command -v dpkg >/dev/null 2>&1 || return 0
+  local missing=() p
+  for p in "$@"; do
+    dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+  done
+  [ "${#missing[@]}" -gt 0 ] || return 0
+  echo "install.sh: installing system packages: ${missing[*]}" >&2
+  if [ -z "${_apt_updated:-}" ]; then
+    $sudo apt-get update -qq
+    _apt_updated=1
+  fi
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends \
+    "${missing[@]}" >/dev/null
+}
 
 packages=(
   # off-screen rendering (EGL on Mesa llvmpipe)
@@ -18,20 +46,59 @@ packages=(
   # CHOLMOD (sparse Cholesky) for scikit-sparse, with an optimised BLAS
   libsuitesparse-dev libopenblas0-pthread
 )
-missing=()
-if command -v dpkg >/dev/null 2>&1; then
-  for p in "${packages[@]}"; do
-    dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
-  done
+[ -n "$(hcvis_base_python)" ] || packages+=(python3)
+apt_install_missing "${packages[@]}"
+
+base="$(hcvis_base_python)"
+if [ -z "$base" ]; then
+  echo "install.sh: no python3 found (set PYTHON=/path/to/python3)" >&2
+  exit 1
 fi
-if [ "${#missing[@]}" -gt 0 ]; then
-  sudo=""
-  [ "$(id -u)" -ne 0 ] && sudo="sudo"
-  echo "install.sh: installing system packages: ${missing[*]}" >&2
-  $sudo apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+python="$(hcvis_python)"
+venv=""
+if [ "$python" != "$base" ]; then
+  venv="$(hcvis_venv_dir)"
+  echo "install.sh: $base is externally managed (PEP 668); installing hcvis into the" \
+       "virtual environment $venv" >&2
+  if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
+    # Debian's python3 has venv but not ensurepip until python3-venv is installed;
+    # python3-dev lets the fast solver (scikit-sparse) build against this Python
+    version="$("$base" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')"
+    if ! "$base" -c 'import ensurepip, venv' >/dev/null 2>&1; then
+      apt_install_missing "python${version}-venv"
+    fi
+    case "$base" in /usr/bin/*) apt_install_missing "python${version}-dev" ;; esac
+    rm -rf "$venv"
+    "$base" -m venv "$venv"
+  fi
+  python="$venv/bin/python"
 fi
 
-python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras}]" \
+"$python" -m pip install --quiet --disable-pip-version-check -e ".[${extras}]" \
   || { echo "install.sh: the fast solver did not build; installing without it" >&2;
-       python3 -m pip install --quiet --disable-pip-version-check -e ".[${extras/fast,/}]"; }
+       "$python" -m pip install --quiet --disable-pip-version-check -e ".[${extras/fast,/}]"; }
+
+if [ -n "$venv" ]; then
+  # the command on PATH without activating the virtual environment
+  bindir="${HCVIS_BIN_DIR:-}"
+  if [ -z "$bindir" ]; then
+    if [ -z "$sudo" ] || command -v sudo >/dev/null 2>&1; then
+      bindir=/usr/local/bin
+    else
+      bindir="$HOME/.local/bin"
+      sudo=""
+    fi
+  else
+    sudo=""
+  fi
+  $sudo mkdir -p "$bindir"
+  $sudo ln -sfn "$venv/bin/hcvis" "$bindir/hcvis"
+  found="$(command -v hcvis 2>/dev/null || true)"
+  if [ "$found" != "$bindir/hcvis" ]; then
+    case ":$PATH:" in
+      *":$bindir:"*) echo "install.sh: note: 'hcvis' on PATH is $found, before $bindir/hcvis" >&2 ;;
+      *) echo "install.sh: note: add $bindir to PATH to run 'hcvis'" >&2 ;;
+    esac
+  fi
+  echo "install.sh: 'hcvis' is $bindir/hcvis (-> $venv/bin/hcvis)" >&2
+fi
