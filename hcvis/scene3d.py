@@ -34,14 +34,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import HcvisInputError
-from .scene import (
+from .painter import (
     COLORS,
     POU_ERROR_FLOOR,
-    _annotated_lut,
-    _categorical_lut,
-    _lut,
-    _Painter,
-    _vertex_colours,
+    Painter,
+    annotated_lut,
+    categorical_lut,
+    colormap_lut,
+    vertex_colours,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -68,7 +68,7 @@ COLORS_3D = {
 }
 
 
-class Scene3D(_Painter):
+class Scene3D(Painter):
     """Draw a model with a 3D cage on ``plotter`` and keep the picture in step.
 
     Parameters
@@ -460,16 +460,16 @@ class Scene3D(_Painter):
         w = self._slice_weights
         n = self.model.cage.n_vertices
         if view.mode == "dominant":
-            lut = _categorical_lut(_vertex_colours(n))
+            lut = categorical_lut(vertex_colours(n))
             lut.scalar_range = (-0.5, n - 0.5)
             return (np.argmax(w, axis=1).astype(np.float64) if len(w) else np.zeros(0)), lut, "largest h"
         if view.mode == "pou-error":
             err = np.abs(w.sum(axis=1) - 1.0) if len(w) else np.zeros(0)
             with np.errstate(divide="ignore"):
                 values = np.maximum(np.log10(err), POU_ERROR_FLOOR)
-            return values, _lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error\nof sum h = 1"
+            return values, colormap_lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error\nof sum h = 1"
         i = view.selected_vertex
-        return w[:, i].copy(), _lut(view.cmap, (0.0, 1.0)), f"vertex {i}"
+        return w[:, i].copy(), colormap_lut(view.cmap, (0.0, 1.0)), f"vertex {i}"
 
     def _update_scalars(self) -> None:
         ds = self.datasets["slices"]
@@ -495,7 +495,7 @@ class Scene3D(_Painter):
         bar_lut = lut
         if self.model.view.mode == "dominant" and self.model.cage.n_vertices <= 20:
             # one named swatch a vertex (more would not fit: then the plain bar)
-            bar_lut = _annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
+            bar_lut = annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
         self._scalar_bar.SetLookupTable(bar_lut)
         self._scalar_bar.SetTitle(title)
         self._mode_lut = lut

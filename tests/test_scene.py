@@ -11,7 +11,6 @@ look at the new pictures).
 from __future__ import annotations
 
 import gc
-import sys
 
 import numpy as np
 import pytest
@@ -159,11 +158,11 @@ def test_isolines_are_drawn_where_the_field_crosses_their_values(plotter, l_fiel
 
 
 def test_isolines_reach_the_cage(l_field):
-    from hcvis.scene import _FieldCache, _signed_depth
+    from hcvis.field_cache import FieldCache, signed_depth
 
-    cache = _FieldCache(l_field)
+    cache = FieldCache(l_field)
     lines = cache.isolines(0, np.array([0.3, 0.6]), z=0.0)
-    depth = _signed_depth(np.asarray(lines.points)[:, :2], l_field.cage.vertices)
+    depth = signed_depth(np.asarray(lines.points)[:, :2], l_field.cage.vertices)
     assert depth.min() >= -1e-9  # clipped to the cage ...
     # ... and not cut short: each line ends on the cage (within a tiny fraction of a cell)
     assert np.sort(np.abs(depth))[:4].max() < 1e-3 * l_field.spacing
@@ -200,7 +199,7 @@ def test_a_different_vertex_gives_a_different_picture(plotter, l_field):
 
 
 def test_dominant_vertex_view_colours_by_largest_coordinate(plotter, l_field):
-    from hcvis.scene import _vertex_colours
+    from hcvis.painter import vertex_colours
 
     model = _model(l_field, mode="dominant")
     scene = Scene(plotter, model)
@@ -210,7 +209,7 @@ def test_dominant_vertex_view_colours_by_largest_coordinate(plotter, l_field):
     top2 = np.sort(weights, axis=1)[:, -2:]
     clear = (top2[:, 1] - top2[:, 0]) > 0.05  # away from region borders
     rows, cols = _pixels(plotter, points[clear])
-    palette = np.array([pv.Color(c).int_rgb for c in _vertex_colours(l_field.n_vertices)])
+    palette = np.array([pv.Color(c).int_rgb for c in vertex_colours(l_field.n_vertices)])
     expected = palette[weights[clear].argmax(axis=1)]
     assert np.abs(image[rows, cols] - expected).max() <= 3
     assert not scene.actors["isolines"].visibility
@@ -386,7 +385,7 @@ def test_camera_keeps_still_for_a_cage_in_view_and_moves_for_one_out_of_it(plott
 
 
 def test_vertex_numbers_sit_beside_the_vertices_and_follow_them(plotter, l_field):
-    from hcvis.scene import _signed_depth
+    from hcvis.field_cache import signed_depth
 
     model = _model(l_field, isolines=0)
     scene = Scene(plotter, model)
@@ -396,7 +395,7 @@ def test_vertex_numbers_sit_beside_the_vertices_and_follow_them(plotter, l_field
     numbers = scene.painter.datasets["numbers"]
     assert list(numbers.point_data["vertex_number"]) == [str(k) for k in range(6)]
     positions = np.asarray(numbers.points)[:, :2]
-    assert (_signed_depth(positions, l_field.cage.vertices) < 0).all()  # outside the cage
+    assert (signed_depth(positions, l_field.cage.vertices) < 0).all()  # outside the cage
     distance = np.linalg.norm(positions - l_field.cage.vertices, axis=1)
     assert (distance < 0.15).all()  # next to their vertex
     with_numbers = _picture(plotter)
@@ -417,14 +416,6 @@ def test_scene_without_cage_then_with_one(plotter, l_field):
     assert scene.painter is not None and scene.painter.dim == 2
     scene.detach()
     assert len(plotter.renderer.actors) == 0
-
-
-def test_3d_cage_needs_scene3d(plotter, monkeypatch):
-    monkeypatch.setitem(sys.modules, "hcvis.scene3d", None)  # as if the module were absent
-    tetra = hcvis.Cage([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
-                       [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
-    with pytest.raises(hcvis.HcvisInputError, match="3D cage needs hcvis.scene3d"):
-        Scene(plotter, Model(tetra))
 
 
 def test_render_png_writes_a_picture(tmp_path, l_field):

@@ -167,10 +167,6 @@ def run(args: argparse.Namespace) -> int:
         model.level = args.level
     if args.family is not None:
         model.family = args.family
-    if model.cage.dim == 3:
-        from ..scene import _scene3d_class
-
-        _scene3d_class()  # fails before the (long) 3D solve if 3D drawing is missing
     field = model.field
     if (field is None or model.field_stale or field.level != model.level
             or field.family != model.family):
