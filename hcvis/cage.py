@@ -12,13 +12,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._polygon_checks import format_point
+from ._polygon_checks import validate_polygon
+from ._surface_checks import validate_surface
 from .errors import CageError
 
 __all__ = ["Cage"]
-
-
-def _fmt_point(p: NDArray[np.float64]) -> str:
-    return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
 
 
 class Cage:
@@ -61,7 +60,7 @@ class Cage:
         bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
         if bad.size:
             raise CageError(
-                f"cage vertex {bad[0]} has a non-finite coordinate {_fmt_point(v[bad[0]])}"
+                f"cage vertex {bad[0]} has a non-finite coordinate {format_point(v[bad[0]])}"
                 + (f" ({bad.size} such vertices)" if bad.size > 1 else "")
             )
         self._flipped = False
@@ -70,15 +69,13 @@ class Cage:
                 raise CageError(
                     "a 3D cage needs faces: Cage(vertices, faces) with faces of shape (F, 3)"
                 )
-            _validate_polygon(v)
+            validate_polygon(v)
             self._faces = None
         else:
             if v.shape[1] != 3:
                 raise CageError(
                     f"faces are given, so vertices must have shape (N, 3), got {v.shape}"
                 )
-            from ._surface import validate_surface
-
             f, flipped = validate_surface(v, faces)
             self._faces = f
             self._faces.setflags(write=False)
@@ -218,102 +215,3 @@ class Cage:
         return np.array_equal(self._faces, other._faces)
 
     __hash__ = None  # type: ignore[assignment]
-
-
-def _validate_polygon(v: NDArray[np.float64]) -> None:
-    """Raise CageError unless ``v`` (N, 2) is a simple closed polygon of nonzero area."""
-    n = len(v)
-    if n < 3:
-        raise CageError(f"a 2D cage needs at least 3 vertices, got {n}")
-    nxt = np.roll(v, -1, axis=0)
-    seg = nxt - v
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    scale = float(np.ptp(v, axis=0).max())
-    if scale == 0.0:
-        raise CageError("all cage vertices are at the same point")
-    zero = np.flatnonzero(length <= 1e-12 * scale)
-    if zero.size:
-        i = int(zero[0])
-        raise CageError(
-            f"cage edge {i} (vertices {i} and {(i + 1) % n}) has zero length: "
-            f"vertex {(i + 1) % n} repeats vertex {i} at {_fmt_point(v[i])}"
-        )
-    area = 0.5 * float(np.dot(v[:, 0], nxt[:, 1]) - np.dot(nxt[:, 0], v[:, 1]))
-    centred = v - v.mean(axis=0)
-    if np.linalg.svd(centred, compute_uv=False)[-1] <= 1e-12 * scale * np.sqrt(n):
-        raise CageError("the cage has zero area: all its vertices lie on one line")
-    crossing = _first_crossing_pair(v)
-    if crossing is not None:
-        a, b, p = crossing
-        raise CageError(f"cage edges {a} and {b} cross at {_fmt_point(p)}")
-    if abs(area) <= 1e-12 * scale * scale:
-        raise CageError(f"the cage has zero area ({area:.3g}): its vertices are collinear")
-
-
-def _first_crossing_pair(
-    v: NDArray[np.float64],
-) -> tuple[int, int, NDArray[np.float64]] | None:
-    """Find two non-adjacent edges that intersect (or adjacent edges that overlap).
-
-    Returns ``(edge_a, edge_b, point)`` for the first such pair, or ``None``.
-    Vectorised over all pairs in blocks: O(N^2) work, fine for cages (N <= a few 1000).
-    """
-    n = len(v)
-    p0 = v
-    p1 = np.roll(v, -1, axis=0)
-    d = p1 - p0
-    scale = float(np.ptp(v, axis=0).max())
-    eps = 1e-12 * scale
-    block = max(1, 2_000_000 // max(n, 1))
-    for start in range(0, n, block):
-        ia = np.arange(start, min(n, start + block))
-        a0, ad = p0[ia, None, :], d[ia, None, :]
-        b0, bd = p0[None, :, :], d[None, :, :]
-        r = b0 - a0
-        denom = ad[..., 0] * bd[..., 1] - ad[..., 1] * bd[..., 0]
-        cross_r_bd = r[..., 0] * bd[..., 1] - r[..., 1] * bd[..., 0]
-        cross_r_ad = r[..., 0] * ad[..., 1] - r[..., 1] * ad[..., 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = cross_r_bd / denom
-            u = cross_r_ad / denom
-        ib = np.arange(n)[None, :]
-        iaa = ia[:, None]
-        adjacent_next = ib == (iaa + 1) % n
-        adjacent_prev = ib == (iaa - 1) % n
-        later = ib > iaa
-        lena = np.hypot(ad[..., 0], ad[..., 1])
-        lenb = np.hypot(bd[..., 0], bd[..., 1])
-        tol_t = eps / lena
-        tol_u = eps / lenb
-        parallel = np.abs(denom) <= 1e-14 * lena * lenb
-        hit = (
-            ~parallel
-            & (t >= -tol_t) & (t <= 1 + tol_t)
-            & (u >= -tol_u) & (u <= 1 + tol_u)
-        )
-        # Adjacent edges share one end point: that is not a crossing.
-        shared_end = (adjacent_next & (t >= 1 - tol_t) & (u <= tol_u)) | (
-            adjacent_prev & (t <= tol_t) & (u >= 1 - tol_u)
-        )
-        hit &= ~shared_end
-        # Collinear overlapping edges (parallel and on one line) also cross.
-        collinear = parallel & (np.abs(cross_r_ad) <= eps * lena)
-        if collinear.any():
-            # project b's end points onto a
-            with np.errstate(divide="ignore", invalid="ignore"):
-                s0 = (r[..., 0] * ad[..., 0] + r[..., 1] * ad[..., 1]) / (lena**2)
-                s1 = s0 + (bd[..., 0] * ad[..., 0] + bd[..., 1] * ad[..., 1]) / (lena**2)
-            lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
-            overlap = np.minimum(hi, 1.0) - np.maximum(lo, 0.0)
-            ov_tol = np.where(adjacent_next | adjacent_prev, tol_t, -tol_t)
-            collinear_hit = collinear & (overlap > ov_tol)
-            hit |= collinear_hit
-            t = np.where(collinear_hit, np.clip(np.maximum(lo, 0.0), 0, 1), t)
-        hit &= later
-        hit &= ib != iaa
-        if hit.any():
-            k = np.argwhere(hit)[0]
-            a, b = int(ia[k[0]]), int(k[1])
-            tt = float(np.clip(t[k[0], k[1]], 0.0, 1.0))
-            return a, b, p0[a] + tt * d[a]
-    return None

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._polygon_checks import crossing_edges
 from .cage import Cage
 from .errors import CageError
 
@@ -120,57 +121,6 @@ def world_to_display(renderer: Any, point: ArrayLike) -> NDArray[np.float64]:
 
 
 # -- polygon checks ----------------------------------------------------------------------
-def crossing_edges(points: ArrayLike) -> NDArray[np.int64]:
-    """Edges of the closed polygon ``points`` that cross or touch a non-adjacent edge.
-
-    Parameters
-    ----------
-    points : (K, 2) float
-        Polygon vertices; edge ``i`` joins vertex ``i`` and ``(i + 1) % K``.
-
-    Returns
-    -------
-    (E,) int: sorted indices of the offending edges (empty for a simple polygon).
-    Adjacent edges that fold back onto each other count as crossing too.
-    """
-    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    k = len(p)
-    if k < 3:
-        return np.zeros(0, dtype=np.int64)
-    a0 = p
-    d = np.roll(p, -1, axis=0) - p
-    scale = float(np.ptp(p, axis=0).max()) or 1.0
-    eps = 1e-12 * scale
-    r = a0[None, :, :] - a0[:, None, :]  # r[i, j] = a0[j] - a0[i]
-    denom = d[:, None, 0] * d[None, :, 1] - d[:, None, 1] * d[None, :, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (r[..., 0] * d[None, :, 1] - r[..., 1] * d[None, :, 0]) / denom
-        u = (r[..., 0] * d[:, None, 1] - r[..., 1] * d[:, None, 0]) / denom
-    i = np.arange(k)[:, None]
-    j = np.arange(k)[None, :]
-    adjacent = (j == (i + 1) % k) | (i == (j + 1) % k) | (i == j)
-    length = np.hypot(d[:, 0], d[:, 1])
-    tol = eps / np.maximum(length, eps)
-    parallel = np.abs(denom) <= 1e-14 * length[:, None] * length[None, :]
-    hit = (
-        ~parallel & ~adjacent
-        & (t >= -tol[:, None]) & (t <= 1 + tol[:, None])
-        & (u >= -tol[None, :]) & (u <= 1 + tol[None, :])
-    )
-    # Collinear overlaps (including an edge that doubles back over its neighbour).
-    cross_r_d = r[..., 0] * d[:, None, 1] - r[..., 1] * d[:, None, 0]
-    collinear = parallel & (np.abs(cross_r_d) <= eps * length[:, None]) & (i != j)
-    if collinear.any():
-        with np.errstate(divide="ignore", invalid="ignore"):
-            len2 = (length**2)[:, None]
-            s0 = (r[..., 0] * d[:, None, 0] + r[..., 1] * d[:, None, 1]) / len2
-            s1 = s0 + (d[None, :, 0] * d[:, None, 0] + d[None, :, 1] * d[:, None, 1]) / len2
-        overlap = np.minimum(np.maximum(s0, s1), 1.0) - np.maximum(np.minimum(s0, s1), 0.0)
-        hit |= collinear & (overlap > tol[:, None])
-    hit |= hit.T
-    return np.flatnonzero(hit.any(axis=1)).astype(np.int64)
-
-
 def polygon_problem(points: ArrayLike) -> str | None:
     """Why the polygon ``points`` (K, 2) is not a valid cage, or ``None`` if it is."""
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)

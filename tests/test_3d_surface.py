@@ -20,8 +20,8 @@ from hcvis._surface import (
     contains,
     first_crossing,
     rasterize,
-    validate_surface,
 )
+from hcvis._surface_checks import validate_surface
 from hcvis.field import make_grid
 
 TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
