@@ -850,8 +850,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.cancel_compute()
         self.tools.drawing.discard()
         self.tools.set_mode("handles")
-        with warnings_to_messages(self.show_message):
-            apply_scene_file(self.model, scene_file)
+        try:
+            with warnings_to_messages(self.show_message):
+                self.model.load_scene_file(scene_file)
+        except HcvisInputError as exc:  # a bad view setting: the model is unchanged
+            self.error_dialog("Cannot open the scene", _reason(exc, path))
+            return False
         self.scene_path = os.path.abspath(path)
         self.reset_view()
         self.show_message(f"opened scene {os.path.basename(path)}")
@@ -1124,25 +1128,6 @@ class ComparisonWindow(QtWidgets.QMainWindow):
             self.comparison.detach()
             self.plotter.close()
         event.accept()
-
-
-def apply_scene_file(model: Model, scene_file: Any) -> None:
-    """Make ``model`` hold what a :class:`hcvis.io.SceneFile` describes (no field yet)."""
-    model.set_cage(scene_file.cage)
-    model.level = scene_file.level
-    model.family = scene_file.family
-    model.set_mesh(scene_file.mesh, path=scene_file.mesh_path)
-    if scene_file.moved_vertices is not None:
-        model.set_moved(scene_file.moved_vertices)
-        model.clear_history()  # opening is not an undoable step
-    model.set_view(
-        selected_vertex=scene_file.selected_vertex,
-        cmap=scene_file.cmap,
-        isolines=scene_file.isolines,
-        show_edges=scene_file.show_edges,
-        show_labels=scene_file.show_labels,
-    )
-    model.mark_saved()
 
 
 def _set_checked(action: QtGui.QAction, checked: bool) -> None:

@@ -608,27 +608,46 @@ class Model:
 
         The field is not computed: call :meth:`compute` (or set a field).
         """
-        model = cls(scene.cage, level=scene.level, family=scene.family)
-        if scene.mesh is not None:
-            model.set_mesh(scene.mesh, path=scene.mesh_path)
-        else:
-            model.mesh_path = scene.mesh_path
-        if scene.moved_vertices is not None:
-            model.moved_vertices = scene.cage.moved(scene.moved_vertices)
-        model.set_view(
-            selected_vertex=scene.selected_vertex,
-            cmap=scene.cmap,
-            isolines=scene.isolines,
-            show_edges=scene.show_edges,
-            show_labels=scene.show_labels,
-        )
+        model = cls()
+        model.load_scene_file(scene)
+        return model
+
+    def load_scene_file(self, scene: "SceneFile") -> None:
+        """Make this model hold what ``scene`` describes: cage, moved cage, mesh, level,
+        family and every view setting (``extra["view"]`` included); no field yet.
+
+        The one path from a scene file to a model (``hcvis gui scene.json``, File > Open
+        and dropped files alike). The view settings are checked first, so a scene file
+        with a bad setting changes nothing. Opening is not an undoable step, and the
+        model is not dirty afterwards.
+
+        Raises
+        ------
+        hcvis.HcvisInputError
+            If a view setting of the file is invalid.
+        """
+        view = {
+            "selected_vertex": scene.selected_vertex,
+            "cmap": scene.cmap,
+            "isolines": scene.isolines,
+            "show_edges": scene.show_edges,
+            "show_labels": scene.show_labels,
+        }
         extra_view = getattr(scene, "extra", {}).get("view")
         if isinstance(extra_view, dict):
-            model.set_view(**{k: v for k, v in extra_view.items() if k in _EXTRA_VIEW_FIELDS})
-        model._undo.clear()
-        model._redo.clear()
-        model.dirty = False
-        return model
+            view.update({k: v for k, v in extra_view.items() if k in _EXTRA_VIEW_FIELDS})
+        for name, value in view.items():
+            if name != "selected_vertex":
+                self._check_view(name, value)
+        self.set_cage(scene.cage)
+        self.level = scene.level
+        self.family = scene.family
+        self.set_mesh(scene.mesh, path=scene.mesh_path)
+        if scene.moved_vertices is not None:
+            self.set_moved(scene.moved_vertices)
+        self.set_view(**view)
+        self.clear_history()
+        self.mark_saved()
 
     def __repr__(self) -> str:
         parts = [repr(self.cage)]

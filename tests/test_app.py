@@ -339,6 +339,61 @@ def test_a_saved_scene_opens_as_it_was(make_window, qtbot, tmp_path):
     assert other.scene_path == os.path.abspath(path)
 
 
+def test_file_open_restores_every_saved_setting(make_window, qtbot, tmp_path):
+    # issue #13 bug 1: File > Open ignored extra["view"] (mode, layers, deform_field,
+    # vertex numbers); the window now opens a scene file the way `hcvis gui` does
+    import dataclasses
+
+    from hcvis.model import ViewSettings
+
+    window = make_window(computed=True)
+    model = window.model
+    model.family = "mean-value"
+    model.level = LEVEL + 1
+    model.move_vertex(2, (2.7, 1.3))
+    not_default = {
+        "selected_vertex": 3, "cmap": "plasma", "isolines": [0.25, 0.5], "show_edges": False,
+        "show_labels": True, "show_mesh": False, "mode": "dominant", "show_cage": False,
+        "show_field": False, "deform_field": False, "show_vertex_numbers": True,
+    }
+    fields = {f.name for f in dataclasses.fields(ViewSettings)}
+    assert set(not_default) == fields  # a new view setting must be added here
+    default = ViewSettings()
+    assert all(getattr(default, name) != value for name, value in not_default.items())
+    model.set_view(**not_default)
+    path = str(tmp_path / "every_setting.json")
+    assert window.write_scene(path)
+
+    other = make_window(Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=4))
+    assert other.open_scene(path, compute=False)
+    assert other.model.view == model.view
+    assert other.model.family == "mean-value" and other.model.level == LEVEL + 1
+    np.testing.assert_array_equal(other.model.moved_vertices, model.moved_vertices)
+    assert not other.model.dirty and not other.model.can_undo
+    # the menus follow the opened settings
+    named = other.actions_by_name
+    assert named["view_dominant"].isChecked() and named["cmap_plasma"].isChecked()
+    assert not named["show_mesh"].isChecked() and not named["show_field"].isChecked()
+    assert named["labels"].isChecked() and not named["edges"].isChecked()
+
+
+def test_a_scene_file_with_a_bad_view_setting_changes_nothing(make_window, tmp_path):
+    window = make_window(computed=True)
+    path = str(tmp_path / "scene.json")
+    assert window.write_scene(path)
+    with open(path) as fh:
+        data = json.load(fh)
+    data["view"] = {"mode": "sideways"}
+    with open(path, "w") as fh:
+        json.dump(data, fh)
+    other = make_window(Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=4))
+    before = other.model.cage
+    other.error_dialog = lambda title, text: setattr(other, "last_error", text)
+    assert not other.open_scene(path, compute=False)
+    assert "sideways" in other.last_error
+    assert other.model.cage == before
+
+
 @pytest.mark.parametrize(
     "what, name, content",
     [
