@@ -535,40 +535,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self._set_view(selected_vertex=(self.model.view.selected_vertex + step) % n)
 
     def reset_view(self) -> None:
-        """Look at the whole cage and mesh (2D: from above, parallel projection)."""
-        plotter = self.plotter
-        dim = self.model.dim or 2
+        """Look at the whole cage and mesh (key R): the scene's framing, as off screen."""
         self._camera_dim = self.model.dim
-        if dim == 2:
-            plotter.enable_parallel_projection()
-            plotter.view_xy()
-        else:
-            plotter.disable_parallel_projection()
-            plotter.view_isometric()
-        bounds = self._content_bounds()
-        if bounds is not None:
-            plotter.reset_camera(bounds=bounds)
-        plotter.render()
-
-    def _content_bounds(self) -> tuple[float, ...] | None:
-        """(xmin, xmax, ymin, ymax, zmin, zmax) around the cage and the mesh, padded."""
-        dim = self.model.dim
-        points = []
-        if self.model.cage is not None:
-            points.append(np.asarray(self.model.cage.vertices))
-        if self.model.mesh is not None and self.model.mesh.n_points:
-            mesh_points = np.asarray(self.model.mesh.points)
-            points.append(mesh_points[:, : dim or 3])
-        if not points:
-            return None
-        width = max(p.shape[1] for p in points)
-        stacked = np.vstack([np.pad(p, ((0, 0), (0, width - p.shape[1]))) for p in points])
-        lower, upper = stacked.min(axis=0), stacked.max(axis=0)
-        pad = 0.08 * float(np.max(upper - lower) or 1.0)
-        lower, upper = lower - pad, upper + pad
-        if width == 2:
-            return (lower[0], upper[0], lower[1], upper[1], 0.0, 0.0)
-        return (lower[0], upper[0], lower[1], upper[1], lower[2], upper[2])
+        self.scene.reset_camera()
+        self.plotter.render()
 
     # -- editing --------------------------------------------------------------------
     def model_undo(self) -> None:
@@ -965,17 +935,11 @@ class MainWindow(QtWidgets.QMainWindow):
     def export_deformed_mesh(self, path: str) -> bool:
         from .io import write_mesh
 
-        model = self.model
-        if model.mesh is None:
+        if self.model.mesh is None:
             self.show_message("there is no mesh to export")
             return False
-        mesh = model.mesh.copy()
-        points = model.deformed_points()
-        xyz = np.zeros((mesh.n_points, 3))
-        xyz[:, : points.shape[1]] = points
-        mesh.points = xyz
         try:
-            write_mesh(mesh, path)
+            write_mesh(self.model.deformed_mesh(), path)
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot export the mesh", _reason(exc, path))
             return False

@@ -575,6 +575,19 @@ class Model:
             return self.rest_points()
         return np.asarray(self.deformer.deform(self.moved_vertices))
 
+    def deformed_mesh(self) -> "pv.DataSet | None":
+        """A copy of the mesh at its points for the current cage (what File > Export
+        writes), ``None`` without a mesh.
+
+        Made by :meth:`hcvis.Deformer.deformed_mesh` (the same as ``hcvis deform``) when
+        the mesh is bound to a current field; otherwise a copy of the mesh at rest.
+        """
+        if self.mesh is None:
+            return None
+        if self.deformer is None:
+            return self.mesh.copy(deep=True)
+        return self.deformer.deformed_mesh(self.current_vertices)
+
     # -- files ----------------------------------------------------------------------
     def mark_saved(self) -> None:
         """Record that the current state was saved (``dirty`` becomes False)."""

@@ -143,9 +143,21 @@ class Scene:
         return dict(getattr(self.painter, "actors", {}) or {})
 
     def reset_camera(self) -> None:
-        """Fit the view to the cage (rest and moved) and the mesh."""
-        if self.painter is not None and hasattr(self.painter, "reset_camera"):
+        """Frame the cage (rest and moved) and the mesh.
+
+        The one framing of the picture: the window's R key and an off-screen render
+        frame alike (2D: from above, parallel projection, room left for the scalar bar;
+        3D: an oblique view). Without a cage, a 2D view from above of the mesh, if any.
+        """
+        if self.painter is not None:
             self.painter.reset_camera()
+            return
+        renderer = self.plotter.renderer
+        renderer.enable_parallel_projection()
+        renderer.view_xy(render=False)
+        mesh = self.model.mesh
+        if mesh is not None and mesh.n_points:
+            renderer.reset_camera(bounds=mesh.bounds, render=False)
 
     def render(self) -> None:
         """Redraw the plotter now."""

@@ -313,6 +313,28 @@ def test_undo_and_redo_restore_positions(make_window, qtbot):
     np.testing.assert_allclose(handles.centers()[:, :2], CAGE)
 
 
+def test_the_r_key_frames_the_view_as_an_off_screen_picture_does(make_window):
+    from hcvis.scene import Scene
+
+    window = make_window(computed=True)
+    window.model.move_vertex(2, (2.7, 1.3))
+    window.plotter.camera.zoom(3.0)
+    window.actions_by_name["reset_view"].trigger()
+    width, height = window.plotter.renderer.GetSize()
+    pl = pv.Plotter(off_screen=True, window_size=(width, height))
+    scene = Scene(pl, window.model)
+    try:
+        assert pl.renderer.GetSize() == (width, height)
+        here, there = window.plotter.camera, pl.renderer.camera
+        np.testing.assert_allclose(here.focal_point, there.focal_point, atol=1e-12)
+        np.testing.assert_allclose(here.position, there.position, atol=1e-12)
+        assert here.parallel_projection and there.parallel_projection
+        assert here.parallel_scale == pytest.approx(there.parallel_scale, rel=1e-12)
+    finally:
+        scene.detach()
+        pl.close()
+
+
 # -- files -----------------------------------------------------------------------------
 def test_a_saved_scene_opens_as_it_was(make_window, qtbot, tmp_path):
     window = make_window(computed=True)

@@ -322,3 +322,20 @@ def test_clear_history_forgets_undo_and_redo():
     assert model.can_undo and model.can_redo
     model.clear_history()
     assert not model.can_undo and not model.can_redo
+
+
+def test_deformed_mesh_is_the_deformers_copy_with_the_cells_kept():
+    import pyvista as pv
+
+    mesh = pv.PolyData(np.array([[0.5, 0.5, 0.0], [1.5, 1.0, 0.0], [1.0, 1.5, 0.0]]),
+                       faces=[3, 0, 1, 2])
+    model = Model(hcvis.Cage(SQUARE), mesh, level=5)
+    np.testing.assert_array_equal(model.deformed_mesh().points, mesh.points)  # no field yet
+    model.compute()
+    model.move_vertex(2, (2.5, 2.5))
+    out = model.deformed_mesh()
+    np.testing.assert_array_equal(out.faces, mesh.faces)
+    np.testing.assert_array_equal(out.points[:, :2], model.deformed_points())
+    assert np.abs(out.points[:, :2] - mesh.points[:, :2]).max() > 0.1  # it moved
+    assert out is not mesh and model.mesh.points[1, 0] == 1.5  # the model's mesh is kept
+    assert Model().deformed_mesh() is None
