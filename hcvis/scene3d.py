@@ -8,26 +8,40 @@ dataset and actor is made once; events change points and scalars in place.
 What it shows
 -------------
 * ``"slices"``: three orthogonal planes (normal to x, y and z) through
-  :attr:`Scene3D.slice_origin` (by default the centre of the cage's bounding box),
-  each cut exactly to the inside of the rest cage and colour-mapped with the selected
-  vertex's coordinate (range [0, 1]). The coordinates of every slice point are read once
+  :attr:`Scene3D.slice_origin` (by default inside the selected vertex's region of
+  influence, following the selection), each cut exactly to the inside of the rest cage
+  and colour-mapped with the selected vertex's coordinate on [0, top], where top is the
+  coordinate's largest value inside the cage rounded up to 1, 2, 2.5 or 5 times a power
+  of ten (:meth:`Scene3D.colour_range`): a coordinate that never exceeds 0.3 inside a
+  110-vertex cage still spans the whole colour map. The coordinates of every slice point are read once
   per field and slice position (``field.weights``), so changing the selected vertex,
   the colour map or the mode only changes scalars; a moved cage carries the slices along
   (``view.deform_field``) by one matrix product.
   Modes as in 2D: ``"coordinate"``, ``"dominant"`` (largest coordinate) and
   ``"pou-error"`` (log10 |sum_i h_i - 1|).
-* ``"isolines"``: contour lines of the selected coordinate on the slices.
-* ``"isosurface"``: optionally (:attr:`Scene3D.isosurface_value`, ``None`` = off) the
-  surface where the selected coordinate equals that value, cut to the cage.
-* ``"cage"`` (translucent surface), ``"cage_edges"``, ``"rest_cage"`` (edges of the rest
-  cage once it has moved), ``"handles"`` (the cage vertices) and ``"selected"``.
-* ``"mesh"``: the mesh's surface, deformed when the cage has moved.
+* ``"isolines"``: contour lines of the selected coordinate on the slices (a count of
+  isolines is spread evenly over the colour range).
+* ``"isosurface"``: the alternative to slices (:meth:`Scene3D.set_isosurfaces`: a count
+  or values): the surfaces where the selected coordinate has those values, cut to the
+  cage, coloured by their value and translucent, carried along by a moved cage. While
+  they are shown, the slices and their isolines are not.
+* ``"cage"`` (the cage's triangle edges as thin lines: no surface hides the mesh),
+  ``"rest_cage"`` (the rest cage's edges once it has moved), ``"handles"`` (the cage
+  vertices) and ``"selected"``.
+* ``"mesh"``: the mesh's surface, opaque and smooth-shaded (normals recomputed for the
+  deformed shape at each draw by VTK's ``vtkPolyDataNormals``; edges sharper than
+  :data:`MESH_FEATURE_ANGLE` stay sharp), deformed when the cage has moved.
+
+The camera (:meth:`Scene3D.reset_camera`) looks from the front with the model's up
+axis (:data:`UP_AXES`: +Y, the OBJ/glTF convention, unless the view says otherwise) and
+is placed so that the model fills :data:`FRAME_FILL` of the frame beside the colour bar.
 * ``"labels"`` (``view.show_labels``): the grid nodes of the three grid planes nearest
   the slices, coloured by label (outside / next to the cage / inside).
 """
 
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -49,22 +63,44 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .model import Model, ModelEvent
 
-__all__ = ["Scene3D"]
+__all__ = ["Scene3D", "UP_AXES", "front_view"]
 
-#: Opacity of the cage's surface (its edges are opaque).
-CAGE_OPACITY = 0.18
-#: How far (a fraction of the way to the cage's centre) slices that follow the selected
-#: vertex cross away from it.
-FOLLOW_INSET = 0.1
-#: Opacity of the mesh: the slices inside it stay visible.
-MESH_OPACITY = 0.45
+#: The camera's view-up vector and the direction from the model towards the camera, by
+#: the model's up axis. "y" is the OBJ/glTF convention (the viewer on +Z, +X to the
+#: right); "z" is the Z-up convention (Blender's front view: the viewer on -Y, +X to the
+#: right); "x" puts the viewer on +Z with +X up.
+UP_AXES = {
+    "x": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
+    "y": ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+    "z": ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
+}
+#: The up axis when nothing says otherwise (the OBJ/glTF convention).
+DEFAULT_UP = "y"
+#: The share of the frame (its height, or its width beside the colour bar) the model's
+#: picture spans after :meth:`Scene3D.reset_camera`.
+FRAME_FILL = 0.92
+#: The share of the frame's width, on the right, kept for the colour bar.
+COLOUR_BAR_SHARE = 0.14
+#: The region of influence of vertex i: the inside grid nodes where its coordinate is at
+#: least this share of its largest value inside the cage. The slices that follow the
+#: selection cross at the node of that region farthest from its border.
+INFLUENCE_SHARE = 0.1
+#: In the coordinate view, slice points where the selected coordinate is below this
+#: share of the colour range are not drawn (the lookup table's lowest entries are
+#: transparent): the slices show the region of influence and its fall-off, and hide
+#: no more of the mesh than that.
+SLICE_CUTOFF_SHARE = 0.04
+#: Edges between mesh faces meeting at more than this angle (degrees) stay sharp.
+MESH_FEATURE_ANGLE = 60.0
+#: Opacity of the isosurfaces (nested ones stay visible).
+ISOSURFACE_OPACITY = 0.45
 #: Colours of the 3D scene's own parts.
 COLORS_3D = {
-    "cage_surface": "#8fb3d9",
-    "cage_edges": "#1a1a1a",
-    "mesh": "#e8e0d0",
+    "cage": "#4d4d4d",
+    "mesh": "#d9cfbf",
+    "mesh_edges": "#a89d8a",
     "isolines": "#1a1a1a",
-    "isosurface": "#ff7f0e",
+    "slice_widgets": "#1a1a1a",
 }
 
 
@@ -77,14 +113,16 @@ class Scene3D(Painter):
     model : hcvis.model.Model
         Its cage must be 3D.
     slice_origin : (3,) float, optional, keyword-only
-        Where the three slice planes cross; default the centre of the cage's box.
+        Where the three slice planes cross; default: in the selected vertex's region of
+        influence, following the selection.
 
     Attributes
     ----------
     actors, datasets : dict
         By layer name (see the module docstring; plus ``"scalar_bar"`` in actors).
     slice_origin : (3,) float
-    isosurface_value : float or None
+    isosurface_values : (K,) float
+        The values of the isosurfaces shown (empty: slices are shown instead).
 
     Examples
     --------
@@ -98,6 +136,7 @@ class Scene3D(Painter):
     >>> scene = Scene(pl, model)         # picks Scene3D for a 3D cage
     >>> scene.painter.set_slice_origin([0.0, 0.0, 0.2])
     >>> model.select_vertex(3)           # only the scalars change
+    >>> scene.painter.set_isosurfaces(3)  # three isosurfaces instead of the slices
     >>> scene.render()
     """
 
@@ -111,47 +150,66 @@ class Scene3D(Painter):
         slice_origin: ArrayLike | None = None,
     ) -> None:
         import pyvista as pv
+        from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
 
         if model.cage is None or model.cage.dim != 3:
             raise HcvisInputError("Scene3D draws 3D cages; this model's cage is not 3D")
         super().__init__(plotter, model)
         self._slice_origin = None if slice_origin is None else self._check_point(slice_origin)
-        self.isosurface_value: float | None = None
+        self._isosurfaces: int | list[float] = 0
         self._slice_field: Any = None  # the field the slice weights were read from
         self._slice_weights: NDArray[np.float64] | None = None  # (M, N)
         self._slice_rest: NDArray[np.float64] | None = None  # (M, 3)
+        self._iso_weights: NDArray[np.float64] | None = None  # (K, N)
+        self._iso_rest: NDArray[np.float64] | None = None  # (K, 3)
+        self._influence_cache: dict[int, tuple[NDArray[np.float64] | None, float]] = {}
+        self._influence_field: Any = None
         self._mode_lut: Any = None
         self._slice_widgets: list[Any] = []
         self._mesh_point_ids: NDArray[np.int64] | None = None
 
         sl = self._add("slices", pv.PolyData(), scalars=True)
         sl.prop.lighting = False
+        # drawn with the opaque geometry (depth-sorted), its transparent parts discarded
+        sl.SetForceOpaque(True)
         sl.mapper.interpolate_before_map = True
         iso = self._add("isolines", pv.PolyData())
         iso.prop.color = COLORS_3D["isolines"]
         iso.prop.line_width = 1.5
         iso.prop.lighting = False
-        surf = self._add("isosurface", pv.PolyData())
-        surf.prop.color = COLORS_3D["isosurface"]
-        surf.prop.opacity = 0.55
+        surf = self._add("isosurface", pv.PolyData(), scalars=True)
+        surf.prop.opacity = ISOSURFACE_OPACITY
+        surf.mapper.interpolate_before_map = True
         self._add_labels()
         mesh = self._add("mesh", pv.PolyData())
+        # smooth shading: point normals of the current (deformed) shape, made by VTK at
+        # each draw (a few ms for a million points); sharp edges stay sharp
+        normals = vtkPolyDataNormals()
+        normals.SetInputData(self.datasets["mesh"])
+        normals.ComputePointNormalsOn()
+        normals.ComputeCellNormalsOff()
+        normals.SplittingOn()
+        normals.SetFeatureAngle(MESH_FEATURE_ANGLE)
+        normals.ConsistencyOff()
+        normals.AutoOrientNormalsOff()
+        mesh.mapper.SetInputConnection(normals.GetOutputPort())
+        self._mesh_normals = normals
         mesh.prop.color = COLORS_3D["mesh"]
-        mesh.prop.edge_color = COLORS["mesh_edges"]
-        mesh.prop.opacity = MESH_OPACITY
-        cage = self._add("cage", pv.PolyData())
-        cage.prop.color = COLORS_3D["cage_surface"]
-        cage.prop.opacity = CAGE_OPACITY
-        cage.prop.lighting = False
+        mesh.prop.edge_color = COLORS_3D["mesh_edges"]
+        mesh.prop.opacity = 1.0
+        mesh.prop.interpolation = "phong"
+        mesh.prop.specular = 0.15
+        mesh.prop.specular_power = 20.0
         for name, colour, width in (
-            ("cage_edges", COLORS_3D["cage_edges"], 1.6),
+            ("cage", COLORS_3D["cage"], 1.0),
             ("rest_cage", COLORS["rest_cage"], 1.0),
         ):
             actor = self._add(name, pv.PolyData())
             actor.prop.color = colour
             actor.prop.line_width = width
             actor.prop.lighting = False
-        self._add_handles((9.0, 16.0))
+        self.actors["cage"].prop.style = "wireframe"
+        self._add_handles((6.0, 12.0))
         self._add_scalar_bar()
         self._follow()
 
@@ -177,31 +235,42 @@ class Scene3D(Painter):
 
     # -- public controls ----------------------------------------------------------------
     @property
+    def up(self) -> str:
+        """``"x"``, ``"y"`` or ``"z"``: the model's up axis (the view's ``up`` setting)."""
+        return str(getattr(self.model.view, "up", DEFAULT_UP))
+
+    @property
     def slice_origin(self) -> NDArray[np.float64]:
         """(3,) float: where the slice planes cross.
 
-        Set by :meth:`set_slice_origin`; by default they follow the selected vertex: they
-        cross a tenth of the way from its rest position towards the centre of the cage's
-        box, so each plane shows where that vertex's influence peaks (a plane exactly
-        through a vertex would lie on the faces of a box-like cage, and show nothing) —
-        except the plane across the box's thinnest side, which halves the cage there
-        (for a flat cage such as the airplane's, the plane of the wings).
+        Set by :meth:`set_slice_origin`; by default they follow the selected vertex i:
+        they cross at the grid node of i's region of influence (the inside nodes where
+        h_i is at least :data:`INFLUENCE_SHARE` of its largest value inside the cage)
+        farthest from that region's border, so each plane cuts through the middle of
+        what vertex i moves. Without a current field: the centre of the cage's box.
         """
         if self._slice_origin is not None:
             return self._slice_origin.copy()
-        cage = self.model.cage
-        lower, upper = cage.bounds
-        centre = 0.5 * (lower + upper)
-        vertex = np.array(cage.vertices[self.model.view.selected_vertex], dtype=np.float64)
-        origin = vertex + FOLLOW_INSET * (centre - vertex)
-        thinnest = int(np.argmin(upper - lower))
-        origin[thinnest] = centre[thinnest]
-        return origin
+        origin, _ = self._influence(self.model.view.selected_vertex)
+        if origin is None:
+            lower, upper = self.model.cage.bounds
+            return 0.5 * (np.asarray(lower, dtype=np.float64) + np.asarray(upper, dtype=np.float64))
+        return origin.copy()
 
     @property
     def slices_follow_selection(self) -> bool:
-        """True while the slices pass through the selected vertex (no origin was set)."""
+        """True while the slices pass through the selected vertex's region (no origin set)."""
         return self._slice_origin is None
+
+    def colour_range(self) -> tuple[float, float]:
+        """(0, top): the colour range of the selected coordinate.
+
+        top is the coordinate's largest value at the grid nodes inside the cage, rounded
+        up to 1, 2, 2.5 or 5 times a power of ten (at most 1): the slices and
+        isosurfaces use the whole colour map even where no coordinate comes near 1.
+        """
+        _, top = self._influence(self.model.view.selected_vertex)
+        return 0.0, top
 
     def set_slice_origin(self, point: ArrayLike | None) -> None:
         """Move the three slice planes to cross at ``point`` (None: follow the selection)."""
@@ -241,7 +310,7 @@ class Scene3D(Painter):
                 interaction_event="end",
                 test_callback=False,
                 outline_opacity=0.0,
-                color=COLORS_3D["cage_edges"],
+                color=COLORS_3D["slice_widgets"],
             )
             self._slice_widgets.append(widget)
         return list(self._slice_widgets)
@@ -251,38 +320,39 @@ class Scene3D(Painter):
         for widget in self._slice_widgets:
             widget.SetOrigin(*origin)
 
-    def set_isosurface(self, value: float | None) -> None:
-        """Show the surface where the selected coordinate equals ``value`` (None: hide)."""
-        if value is not None:
-            value = float(value)
-            if not 0.0 < value < 1.0:
-                raise HcvisInputError(f"an isosurface value lies strictly between 0 and 1, got {value}")
-        self.isosurface_value = value
+    @property
+    def isosurface_values(self) -> NDArray[np.float64]:
+        """(K,) float: the isosurface values shown (a count spread over the colour range)."""
+        setting = getattr(self.model.view, "isosurfaces", self._isosurfaces)
+        if isinstance(setting, (int, np.integer)):
+            n = int(setting)
+            _, top = self.colour_range()
+            return top * np.arange(1, n + 1, dtype=np.float64) / (n + 1)
+        return np.asarray(setting, dtype=np.float64).reshape(-1)
+
+    def set_isosurfaces(self, setting: int | list[float] | None) -> None:
+        """Show isosurfaces of the selected coordinate instead of the slices.
+
+        ``setting`` is a count (spread evenly over :meth:`colour_range`), a list of
+        values strictly between 0 and 1, or 0 / ``None`` / ``[]`` for the slices again.
+        """
+        self._isosurfaces = check_isosurfaces(0 if setting is None else setting)
         self._update_isosurface()
         self._apply_visibility()
 
     def reset_camera(self) -> None:
-        """An oblique view of the cage, the moved cage and the mesh."""
+        """Look from the front with the model's up axis; the model fills the frame.
+
+        The cage (rest and moved) and the mesh (as drawn) span :data:`FRAME_FILL` of the
+        frame's height, or of its width left of the colour bar (:func:`front_view`).
+        """
         model = self.model
         boxes = [model.cage.vertices, model.current_vertices]
         points = model.deformed_points()
         if points is not None and len(points):
             boxes.append(points)
-        stacked = np.vstack([np.asarray(b)[:, :3] for b in boxes])
-        lower, upper = stacked.min(axis=0), stacked.max(axis=0)
-        renderer = self.renderer
-        renderer.camera.parallel_projection = False
-        centre = 0.5 * (lower + upper)
-        size = float(np.linalg.norm(upper - lower))
-        direction = np.array([1.0, -1.35, 0.9])
-        direction /= np.linalg.norm(direction)
-        camera = renderer.camera
-        camera.focal_point = tuple(centre)
-        camera.position = tuple(centre + 2.2 * size * direction)
-        camera.up = (0.0, 0.0, 1.0)
-        renderer.reset_camera(bounds=(lower[0], upper[0], lower[1], upper[1], lower[2], upper[2]),
-                              render=False)
-        renderer.ResetCameraClippingRange()
+        stacked = np.vstack([np.asarray(b, dtype=np.float64)[:, :3] for b in boxes])
+        front_view(self.renderer, stacked, up=self.up, right_share=COLOUR_BAR_SHARE)
 
     # -- events -------------------------------------------------------------------------
     def _on_cage(self, event: "ModelEvent | None") -> None:
@@ -296,7 +366,6 @@ class Scene3D(Painter):
         edges = pv.PolyData(np.array(cage.vertices, dtype=np.float64))
         edges.lines = np.c_[np.full(len(cage.edges), 2), cage.edges].ravel()
         self.datasets["rest_cage"].copy_from(edges)
-        self.datasets["cage_edges"].copy_from(edges.copy())
         self.datasets["handles"].copy_from(pv.PolyData(np.array(cage.vertices)))
         self._slice_field = None
         self._on_field(None)
@@ -337,16 +406,16 @@ class Scene3D(Painter):
         else:
             self._slice_field = None
             self._slice_weights = None
-            self.datasets["slices"].copy_from(_empty())
-            self.datasets["isolines"].copy_from(_empty())
-            self.datasets["isosurface"].copy_from(_empty())
-            self.datasets["labels"].copy_from(_empty())
+            self._influence_cache.clear()
+            self._influence_field = None
+            for name in ("slices", "isolines", "isosurface", "labels"):
+                self.datasets[name].copy_from(_empty())
         self._apply_visibility()
 
     def _on_moved(self, event: "ModelEvent | None") -> None:
         model = self.model
         current = np.asarray(model.current_vertices, dtype=np.float64)
-        for name in ("cage", "cage_edges", "handles"):
+        for name in ("cage", "handles"):
             ds = self.datasets[name]
             if ds.n_points == len(current):
                 ds.points[:] = current
@@ -361,19 +430,68 @@ class Scene3D(Painter):
                 target.points[:] = points
                 target.GetPoints().Modified()
         self._warp_slices()
+        self._warp_isosurface()
         self._apply_visibility()
 
     def _on_view(self, event: "ModelEvent") -> None:
         changed = event.changed
         if "selected_vertex" in changed and self.slices_follow_selection:
             self._build_slices()
-        elif {"selected_vertex", "cmap", "mode", "isolines"} & changed:
+        elif {"selected_vertex", "cmap", "mode", "isolines", "isosurfaces"} & changed:
             self._update_scalars()
         if "deform_field" in changed:
             self._warp_slices()
+            self._warp_isosurface()
         if "selected_vertex" in changed:
             self._update_selected()
+        if "up" in changed:
+            self.reset_camera()
         self._apply_visibility()
+
+    # -- the selected vertex's region of influence ---------------------------------------
+    def _influence(self, index: int) -> tuple[NDArray[np.float64] | None, float]:
+        """(origin, top) for vertex ``index``: see :attr:`slice_origin`, :meth:`colour_range`.
+
+        ``origin`` is None (and top 1) without a current field. Cached per field.
+        """
+        from scipy import ndimage
+
+        from .field import LABEL_INSIDE
+
+        field = self.model.field
+        if field is None or self.model.field_stale:
+            return None, 1.0
+        if self._influence_field is not field:
+            self._influence_cache.clear()
+            self._influence_field = field
+        if index in self._influence_cache:
+            return self._influence_cache[index]
+        grid = field.grid
+        dims = tuple(int(d) for d in grid.dimensions)
+        values = np.asarray(field.coordinate(index), dtype=np.float64).reshape(dims, order="F")
+        inside = np.asarray(grid.point_data["label"]).reshape(dims, order="F") == LABEL_INSIDE
+        inside &= np.isfinite(values)
+        if not inside.any():
+            result: tuple[NDArray[np.float64] | None, float] = (None, 1.0)
+        else:
+            largest = float(values[inside].max())
+            top = _nice_ceiling(largest)
+            region = inside & (values >= INFLUENCE_SHARE * largest)
+            # the region's box, one node wider, so its border counts as outside
+            nz = np.nonzero(region)
+            low = [max(int(a.min()) - 1, 0) for a in nz]
+            high = [min(int(a.max()) + 2, d) for a, d in zip(nz, dims)]
+            box = tuple(slice(lo, hi) for lo, hi in zip(low, high))
+            padded = np.pad(region[box], 1)
+            depth = ndimage.distance_transform_edt(padded)[1:-1, 1:-1, 1:-1]
+            # deepest node; among equally deep ones the larger coordinate
+            score = depth + 1e-6 * np.where(region[box], values[box], 0.0)
+            k = np.unravel_index(int(np.argmax(score)), score.shape)
+            ijk = np.array([k[a] + low[a] for a in range(3)], dtype=np.float64)
+            origin = np.asarray(grid.origin, dtype=np.float64) + float(grid.spacing[0]) * ijk
+            result = (origin, top)
+        self._influence_cache[index] = result
+        return result
 
     # -- slices --------------------------------------------------------------------------
     def _build_slices(self) -> None:
@@ -387,10 +505,7 @@ class Scene3D(Painter):
         origin = np.asarray(grid.origin, dtype=np.float64)
         spacing = float(grid.spacing[0])
         dims = np.asarray(grid.dimensions)
-        cage_surface = pv.PolyData(
-            np.array(field.cage.vertices),
-            np.c_[np.full(len(field.cage.faces), 3), field.cage.faces].ravel(),
-        )
+        cage_surface = _cage_surface(field.cage)
         at = self.slice_origin
         pieces = []
         for axis in range(3):
@@ -469,7 +584,8 @@ class Scene3D(Painter):
                 values = np.maximum(np.log10(err), POU_ERROR_FLOOR)
             return values, colormap_lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error\nof sum h = 1"
         i = view.selected_vertex
-        return w[:, i].copy(), colormap_lut(view.cmap, (0.0, 1.0)), f"vertex {i}"
+        lut = _cut_lut(view.cmap, self.colour_range(), SLICE_CUTOFF_SHARE)
+        return w[:, i].copy(), lut, f"vertex {i}"
 
     def _update_scalars(self) -> None:
         ds = self.datasets["slices"]
@@ -502,10 +618,20 @@ class Scene3D(Painter):
         self._update_isolines()
         self._update_isosurface()
 
-    def _update_isolines(self) -> None:
+    def _isoline_values(self) -> NDArray[np.float64]:
+        """(K,) float: the view's isolines; a count is spread over the colour range."""
         view = self.model.view
+        if view.mode != "coordinate":
+            return np.empty(0)
+        if isinstance(view.isolines, (int, np.integer)):
+            n = int(view.isolines)
+            _, top = self.colour_range()
+            return top * np.arange(1, n + 1, dtype=np.float64) / (n + 1)
+        return view.isoline_values()
+
+    def _update_isolines(self) -> None:
         ds = self.datasets["slices"]
-        values = view.isoline_values() if view.mode == "coordinate" else np.empty(0)
+        values = self._isoline_values()
         if ds.n_points == 0 or values.size == 0:
             self.datasets["isolines"].copy_from(_empty())
             return
@@ -514,42 +640,62 @@ class Scene3D(Painter):
         self.datasets["isolines"].copy_from(lines)
 
     def _update_isosurface(self) -> None:
-        value = self.isosurface_value
+        """The isosurfaces of the selected coordinate, cut to the cage, on the rest cage."""
+        values = self.isosurface_values
         field = self._slice_field
-        if value is None or field is None or self.model.view.mode != "coordinate":
+        self._iso_weights = None
+        self._iso_rest = None
+        if values.size == 0 or field is None or self.model.view.mode != "coordinate":
             self.datasets["isosurface"].copy_from(_empty())
             return
         import pyvista as pv
 
         grid = field.grid
-        column = np.asarray(grid.point_data["coordinates"][:, self.model.view.selected_vertex])
+        column = np.asarray(field.coordinate(self.model.view.selected_vertex), dtype=np.float64)
         filled = _fill_outside(column, np.asarray(grid.dimensions))
         work = pv.ImageData(dimensions=grid.dimensions, spacing=grid.spacing, origin=grid.origin)
         work.point_data["h"] = filled
-        surface = work.contour(isosurfaces=[value], scalars="h")
+        surface = work.contour(isosurfaces=list(values), scalars="h")
         if surface.n_points:
-            cage_surface = pv.PolyData(
-                np.array(field.cage.vertices),
-                np.c_[np.full(len(field.cage.faces), 3), field.cage.faces].ravel(),
-            )
-            surface = surface.compute_implicit_distance(cage_surface)
+            surface = surface.compute_implicit_distance(_cage_surface(field.cage))
             surface = surface.clip_scalar(scalars="implicit_distance", value=0.0, invert=True)
             surface = surface.extract_surface(pass_pointid=False, pass_cellid=False, algorithm="dataset_surface")
+            h = np.asarray(surface.point_data["h"], dtype=np.float64).copy()
             surface.clear_data()
+            surface.point_data["h"] = h
+            self._iso_rest = np.array(surface.points, dtype=np.float64)
+            self._iso_weights = _weights_up_to_the_cage(field, self._iso_rest)
         self.datasets["isosurface"].copy_from(surface)
+        mapper = self.actors["isosurface"].mapper
+        lut = colormap_lut(self.model.view.cmap, self.colour_range())
+        mapper.lookup_table = lut
+        mapper.scalar_range = lut.scalar_range
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectColorArray("h")
+        self._warp_isosurface()
 
     def _warp_slices(self) -> None:
         """Carry the slices (and their isolines) along with a moved cage."""
         ds = self.datasets["slices"]
         if self._slice_weights is None or ds.n_points != len(self._slice_rest):
             return
+        self._warp(ds, self._slice_weights, self._slice_rest)
+        self._update_isolines()
+
+    def _warp_isosurface(self) -> None:
+        """Carry the isosurfaces along with a moved cage."""
+        ds = self.datasets["isosurface"]
+        if self._iso_weights is None or ds.n_points != len(self._iso_rest):
+            return
+        self._warp(ds, self._iso_weights, self._iso_rest)
+
+    def _warp(self, ds: Any, weights: NDArray[np.float64], rest: NDArray[np.float64]) -> None:
         model = self.model
         if model.moved_vertices is not None and model.view.deform_field:
-            ds.points[:] = self._slice_weights @ np.asarray(model.current_vertices)
+            ds.points[:] = weights @ np.asarray(model.current_vertices)
         else:
-            ds.points[:] = self._slice_rest
+            ds.points[:] = rest
         ds.GetPoints().Modified()
-        self._update_isolines()
 
     # -- small parts ---------------------------------------------------------------------
     def _update_selected(self) -> None:
@@ -563,16 +709,129 @@ class Scene3D(Painter):
         view = self.model.view
         has_field = self._slice_weights is not None
         moved = self.model.moved_vertices is not None
-        self.actors["slices"].visibility = has_field and view.show_field
-        self.actors["isolines"].visibility = has_field and view.show_field and view.mode == "coordinate"
-        self.actors["isosurface"].visibility = has_field and self.isosurface_value is not None
+        isosurfaces = has_field and view.mode == "coordinate" and self.isosurface_values.size > 0
+        slices = has_field and view.show_field and not isosurfaces
+        self.actors["slices"].visibility = slices
+        self.actors["isolines"].visibility = slices and view.mode == "coordinate"
+        self.actors["isosurface"].visibility = isosurfaces and view.show_field
         self.actors["labels"].visibility = has_field and view.show_labels
         self.actors["scalar_bar"].SetVisibility(has_field and view.show_field)
         self.actors["mesh"].visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
         self.actors["mesh"].prop.show_edges = bool(view.show_edges)
-        for name in ("cage", "cage_edges", "handles", "selected"):
+        for name in ("cage", "handles", "selected"):
             self.actors[name].visibility = view.show_cage
         self.actors["rest_cage"].visibility = view.show_cage and moved
+
+
+def front_view(
+    renderer: Any,
+    points: ArrayLike,
+    *,
+    up: str = DEFAULT_UP,
+    fill: float = FRAME_FILL,
+    right_share: float = 0.0,
+) -> None:
+    """Point ``renderer``'s camera at ``points`` from the front, filling the frame.
+
+    Parameters
+    ----------
+    renderer : pyvista.Renderer
+    points : (M, 3) float
+        What must be in view (the cage, the mesh).
+    up : str, keyword-only
+        A key of :data:`UP_AXES`: the view-up vector and the side the camera is on.
+    fill : float, keyword-only
+        The share of the frame's height (or of its usable width) the points span.
+    right_share : float, keyword-only
+        The share of the frame's width, on the right, kept free (for the colour bar).
+
+    The camera (perspective, its view angle unchanged) looks at the centre of the
+    points' box, placed on the points' nearest side so that every point projects inside
+    the frame: for a point at (x, y) across the view and z towards the camera from that
+    centre, the distance d must satisfy |x| <= (d - z) t_x and |y| <= (d - z) t_y,
+    where t are the tangents of the half view angles times ``fill``. The picture is
+    shifted left (``vtkCamera.SetWindowCenter``) into the free part of the frame.
+    """
+    if up not in UP_AXES:
+        raise HcvisInputError(f"the up axis is one of {', '.join(UP_AXES)}, got {up!r}")
+    view_up, towards = (np.array(v, dtype=np.float64) for v in UP_AXES[up])
+    right = np.cross(view_up, towards)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    camera = renderer.camera
+    camera.parallel_projection = False
+    lower, upper = pts.min(axis=0), pts.max(axis=0)
+    centre = 0.5 * (lower + upper)
+    rel = pts - centre
+    x, y, z = rel @ right, rel @ view_up, rel @ towards
+    width, height = (max(int(s), 1) for s in renderer.GetSize())
+    tan_v = np.tan(np.radians(camera.view_angle) / 2.0) * fill
+    usable = 1.0 - right_share
+    tan_h = tan_v * usable * width / height
+    extent = max(float(np.linalg.norm(upper - lower)), 1e-12)
+    distance = float(np.max(np.maximum(z + np.abs(x) / tan_h, z + np.abs(y) / tan_v)))
+    distance = max(distance, float(z.max()) + 1e-3 * extent)
+    camera.focal_point = tuple(centre)
+    camera.position = tuple(centre + distance * towards)
+    camera.up = tuple(view_up)
+    # the focal point appears at the centre of the part of the frame left free
+    camera.SetWindowCenter(right_share, 0.0)
+    renderer.ResetCameraClippingRange()
+
+
+def check_isosurfaces(value: Any) -> int | list[float]:
+    """A valid isosurface setting: a count 0 to 100, or values strictly between 0 and 1."""
+    from .model import check_isolines
+
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value > 100:
+        raise HcvisInputError(f"the number of isosurfaces must be 0 to 100, got {value}")
+    try:
+        setting = check_isolines(value)
+    except HcvisInputError:
+        raise HcvisInputError(
+            f"isosurfaces are a count or a list of values, got {value!r}"
+        ) from None
+    if not isinstance(setting, int):
+        bad = [v for v in setting if not 0.0 < v < 1.0]
+        if bad:
+            raise HcvisInputError(
+                f"an isosurface value lies strictly between 0 and 1, got {bad[0]:g}"
+            )
+    return setting
+
+
+def _nice_ceiling(value: float) -> float:
+    """The smallest of 1, 2, 2.5, 5 times a power of ten at least ``value`` (at most 1)."""
+    if not np.isfinite(value) or value >= 1.0:
+        return 1.0
+    value = max(value, 1e-6)
+    power = 10.0 ** np.floor(np.log10(value))
+    for step in (1.0, 2.0, 2.5, 5.0, 10.0):
+        if step * power >= value * (1 - 1e-12):
+            return float(min(step * power, 1.0))
+    return 1.0  # pragma: no cover - the loop always returns
+
+
+@functools.lru_cache(maxsize=32)
+def _cut_lut(cmap: str, scalar_range: tuple[float, float], cutoff_share: float) -> Any:
+    """``colormap_lut(cmap, scalar_range)`` with its entries below ``cutoff_share`` transparent."""
+    import pyvista as pv
+
+    base = colormap_lut(cmap, scalar_range)
+    lut = pv.LookupTable()
+    values = np.array(base.values, dtype=np.uint8)
+    values[: int(np.ceil(cutoff_share * len(values))), 3] = 0
+    lut.values = values
+    lut.scalar_range = scalar_range
+    return lut
+
+
+def _cage_surface(cage: Any) -> "pv.PolyData":
+    import pyvista as pv
+
+    return pv.PolyData(
+        np.array(cage.vertices, dtype=np.float64),
+        np.c_[np.full(len(cage.faces), 3), cage.faces].ravel(),
+    )
 
 
 def _empty() -> "pv.PolyData":

@@ -18,7 +18,7 @@ from hcvis import Cage, HcvisInputError
 from hcvis._surface import contains
 from hcvis.model import Model
 from hcvis.scene import Scene
-from hcvis.scene3d import Scene3D
+from hcvis.scene3d import INFLUENCE_SHARE, Scene3D
 
 
 def l_prism() -> Cage:
@@ -53,8 +53,9 @@ def plotter():
 def test_scene_picks_the_3d_painter(model, plotter):
     scene = Scene(plotter, model)
     assert isinstance(scene.painter, Scene3D)
-    for name in ("slices", "isolines", "cage", "cage_edges", "handles", "selected", "mesh"):
+    for name in ("slices", "isolines", "cage", "handles", "selected", "mesh"):
         assert name in scene.actors
+    assert "cage_edges" not in scene.actors  # the cage is its edges: no surface over the mesh
     assert scene.painter.datasets["slices"].n_points > 0
     assert scene.painter.datasets["isolines"].n_points > 0
 
@@ -80,21 +81,39 @@ def test_slices_are_the_fields_values_inside_the_cage(model, plotter):
 def test_selection_changes_scalars_and_slices_follow_it(model, plotter):
     painter = Scene(plotter, model).painter
     assert painter.slices_follow_selection
-    model.select_vertex(7)
-    lower, upper = model.cage.bounds
-    vertex = model.cage.vertices[7]
-    expected = vertex + 0.1 * ((lower + upper) / 2 - vertex)
-    expected[2] = 0.5  # the plane across the thinnest side (z) halves the cage
-    np.testing.assert_allclose(painter.slice_origin, expected)
-    ds = painter.datasets["slices"]
-    values = np.asarray(ds.point_data["value"])
-    # the slices pass near vertex 7: its coordinate peaks on them next to it
-    pts = np.asarray(ds.points)
-    nearest = np.argmin(np.linalg.norm(pts - vertex, axis=1))
-    assert values[nearest] > 0.5 and values[nearest] >= np.percentile(values, 99)
-    w = model.field.weights(pts)
-    known = ~np.isnan(w[:, 0])
-    np.testing.assert_allclose(values[known], w[known, 7], atol=1e-12)
+    field = model.field
+    dims = tuple(field.grid.dimensions)
+    origins = []
+    for vertex in (7, 2):
+        model.select_vertex(vertex)
+        origin = painter.slice_origin
+        # the planes cross at a grid node inside vertex's region of influence ...
+        ijk = (origin - np.asarray(field.grid.origin)) / field.spacing
+        np.testing.assert_allclose(ijk, np.round(ijk), atol=1e-9)
+        column = field.coordinate(vertex).reshape(dims, order="F")
+        labels = np.asarray(field.grid.point_data["label"]).reshape(dims, order="F")
+        largest = column[labels == hcvis_labels.LABEL_INSIDE].max()
+        k = tuple(np.round(ijk).astype(int))
+        assert labels[k] == hcvis_labels.LABEL_INSIDE
+        assert column[k] >= INFLUENCE_SHARE * largest
+        # ... at its deepest node: every neighbour is in the region too
+        for axis in range(3):
+            for step in (-1, 1):
+                n = list(k)
+                n[axis] += step
+                assert column[tuple(n)] >= INFLUENCE_SHARE * largest
+        # the three planes pass through it and carry vertex's coordinate
+        ds = painter.datasets["slices"]
+        pts = np.asarray(ds.points)
+        for axis in range(3):
+            assert np.isclose(pts[:, axis], origin[axis]).sum() > 20
+        values = np.asarray(ds.point_data["value"])
+        w = field.weights(pts)
+        known = ~np.isnan(w[:, 0])
+        np.testing.assert_allclose(values[known], w[known, vertex], atol=1e-12)
+        assert values.max() >= INFLUENCE_SHARE * largest
+        origins.append(origin)
+    assert not np.allclose(origins[0], origins[1])  # they followed the selection
     # with a fixed origin, a new selection only changes scalars, in the same dataset
     painter.set_slice_origin([0.5, 0.5, 0.5])
     before = np.asarray(ds.points).copy()
@@ -125,19 +144,41 @@ def test_moving_the_cage_carries_slices_and_mesh_in_place(model, plotter):
     np.testing.assert_allclose(np.asarray(ds.points), rest)
 
 
-def test_isosurface_sits_at_its_value(model, plotter):
+def test_isosurfaces_sit_at_their_values_instead_of_the_slices(model, plotter):
     painter = Scene(plotter, model).painter
     model.select_vertex(0)
-    painter.set_isosurface(0.3)
+    painter.set_isosurfaces([0.2, 0.4])
     surface = painter.datasets["isosurface"]
     assert surface.n_points > 0 and painter.actors["isosurface"].visibility
+    assert not painter.actors["slices"].visibility and not painter.actors["isolines"].visibility
+    np.testing.assert_array_equal(painter.isosurface_values, [0.2, 0.4])
+    h = np.asarray(surface.point_data["h"])
+    np.testing.assert_allclose(np.unique(h), [0.2, 0.4])
     w = model.field.weights(np.asarray(surface.points))[:, 0]
-    w = w[~np.isnan(w)]
-    assert np.abs(w - 0.3).max() < 0.05
-    painter.set_isosurface(None)
-    assert surface.n_points == 0
+    known = ~np.isnan(w)
+    assert np.abs(w[known] - h[known]).max() < 0.05
+    assert contains(model.cage, np.asarray(surface.points), tol=1e-6).all()
+    # coloured by value through the view's colour map, on the colour range
+    mapper = painter.actors["isosurface"].mapper
+    assert mapper.scalar_visibility and mapper.GetArrayName() == "h"
+    assert tuple(mapper.scalar_range) == painter.colour_range()
+    # a count: evenly spread over the colour range
+    painter.set_isosurfaces(3)
+    top = painter.colour_range()[1]
+    np.testing.assert_allclose(painter.isosurface_values, [top / 4, top / 2, 3 * top / 4])
+    np.testing.assert_allclose(np.unique(np.asarray(surface.point_data["h"])), painter.isosurface_values)
+    # carried along by a moved cage
+    moved = model.cage.vertices.copy()
+    moved[[1, 2, 7, 8]] += [0.5, 0.0, 0.3]
+    rest = np.asarray(surface.points).copy()
+    model.set_moved(moved)
+    w = model.field.weights(rest)
+    inside = ~np.isnan(w[:, 0])
+    np.testing.assert_allclose(np.asarray(surface.points)[inside], w[inside] @ moved, atol=1e-9)
+    painter.set_isosurfaces(None)
+    assert surface.n_points == 0 and painter.actors["slices"].visibility
     with pytest.raises(HcvisInputError, match="between 0 and 1"):
-        painter.set_isosurface(1.5)
+        painter.set_isosurfaces([1.5])
 
 
 def test_modes_and_bad_origin(model, plotter):
