@@ -30,7 +30,15 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
+from ._typing import (
+    CELL_MULTILINEAR,
+    CELL_OTHER,
+    CELL_OUTSIDE,
+    LABEL_BOUNDARY,
+    LABEL_INSIDE,
+    LABEL_OUTSIDE,
+    ProgressCallback,
+)
 from .cage import Cage
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -273,6 +281,7 @@ class Lattice:
         self.geo = backend(cage)
         self._ras = ras
         self._cut: NDArray[np.bool_] | None = None
+        self._cell_kinds: NDArray[np.int8] | None = None
 
     @property
     def cut(self) -> NDArray[np.bool_]:
@@ -332,6 +341,25 @@ class Lattice:
                     flat = c[ok] @ _strides(cell_dims)
                     cut[flat] = True
         return cut
+
+    def cell_kinds(self) -> NDArray[np.int8]:
+        """(n_cells,) int8: CELL_MULTILINEAR, CELL_OUTSIDE or CELL_OTHER per cell (see
+        :meth:`hcvis.CoordinateField.cell_kinds`).
+
+        A cell that is not cut has all its corners strictly inside (the multilinear
+        blend of :meth:`interpolate`) or none of them known (outside), so its lower
+        corner tells which.
+        """
+        if self._cell_kinds is None:
+            cell_dims = self.dims - 1
+            cells = np.arange(int(np.prod(cell_dims)))
+            lower = np.stack(np.unravel_index(cells, tuple(cell_dims), order="F"), axis=1) @ self.strides
+            known = ~np.isnan(self.values[lower, 0])
+            kinds = np.where(known, CELL_MULTILINEAR, CELL_OUTSIDE).astype(np.int8)
+            kinds[self.cut] = CELL_OTHER
+            kinds.setflags(write=False)
+            self._cell_kinds = kinds
+        return self._cell_kinds
 
     # -- reading weights -------------------------------------------------------------
     def interpolate(self, points: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -247,34 +247,61 @@ def first_crossing(
     t_out = np.full(m, np.inf)
     edge_out = np.zeros(m, dtype=np.int64)
     s_out = np.zeros(m)
-    step = max(1, _CHUNK // max(n, 1))
     ed = b - a
+    dd = np.einsum("ij,ij->i", ed, ed)
+    # Only (segment, edge) pairs whose bounding boxes meet are tested (padded by more
+    # than tol, so an edge within tol of a start is among them): the engine's segments
+    # are at most a cell long, which leaves a handful of edges each.
+    slack = max(tol, 1e-12 * float(np.ptp(v, axis=0).max()))
+    e_lo = np.minimum(a, b) - slack
+    e_hi = np.maximum(a, b) + slack
+    step = max(1, _CHUNK // max(n, 1))
     for lo in range(0, m, step):
         p = starts[lo : lo + step]
         q = ends[lo : lo + step]
-        r = q - p
-        # start on the cage?
-        dist, s_close = _point_edge_distance(p, a, b)
-        nearest = np.argmin(dist, axis=1)
-        rows = np.arange(len(p))
-        on = dist[rows, nearest] <= tol
-        # segment/edge intersections: p + t r = a + s e
-        denom = r[:, None, 0] * ed[None, :, 1] - r[:, None, 1] * ed[None, :, 0]
-        w = a[None, :, :] - p[:, None, :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (w[..., 0] * ed[None, :, 1] - w[..., 1] * ed[None, :, 0]) / denom
-            s = (w[..., 0] * r[:, None, 1] - w[..., 1] * r[:, None, 0]) / denom
-        ok = (denom != 0) & (t >= 0) & (t <= 1) & (s >= -1e-14) & (s <= 1 + 1e-14)
-        t = np.where(ok, t, np.inf)
-        best = np.argmin(t, axis=1)
-        tb = t[rows, best]
-        sb = np.clip(s[rows, best], 0.0, 1.0)
-        tb = np.where(on, 0.0, tb)
-        best = np.where(on, nearest, best)
-        sb = np.where(on, s_close[rows, nearest], sb)
-        t_out[lo : lo + step] = tb
-        edge_out[lo : lo + step] = best
-        s_out[lo : lo + step] = sb
+        s_lo, s_hi = np.minimum(p, q), np.maximum(p, q)
+        near = np.ones((len(p), n), dtype=bool)
+        for k in range(2):
+            near &= (s_lo[:, None, k] <= e_hi[None, :, k]) & (s_hi[:, None, k] >= e_lo[None, :, k])
+        si, ei = np.nonzero(near)
+        t_best = np.full(len(p), np.inf)
+        e_best = np.zeros(len(p), dtype=np.int64)
+        s_best = np.zeros(len(p))
+        if si.size:
+            ps, ea, ee = p[si], a[ei], ed[ei]
+            # start on the cage? (the closest point of each near edge)
+            rel = ps - ea
+            s_close = np.clip(np.einsum("ij,ij->i", rel, ee) / dd[ei], 0.0, 1.0)
+            gap = rel - s_close[:, None] * ee
+            dist = np.sqrt(np.einsum("ij,ij->i", gap, gap))
+            # segment/edge intersections: p + t r = a + s e
+            r = q[si] - ps
+            w = -rel
+            denom = r[:, 0] * ee[:, 1] - r[:, 1] * ee[:, 0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (w[:, 0] * ee[:, 1] - w[:, 1] * ee[:, 0]) / denom
+                s = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / denom
+            ok = (denom != 0) & (t >= 0) & (t <= 1) & (s >= -1e-14) & (s <= 1 + 1e-14)
+            if ok.any():
+                hit_si, hit_t = si[ok], t[ok]
+                order = np.lexsort((hit_t, hit_si))  # per segment, the first crossing
+                first = order[np.r_[True, hit_si[order][1:] != hit_si[order][:-1]]]
+                rows = hit_si[first]
+                t_best[rows] = hit_t[first]
+                e_best[rows] = ei[ok][first]
+                s_best[rows] = np.clip(s[ok][first], 0.0, 1.0)
+            on_pair = dist <= tol
+            if on_pair.any():
+                on_si, on_dist = si[on_pair], dist[on_pair]
+                order = np.lexsort((on_dist, on_si))  # per segment, the nearest edge
+                first = order[np.r_[True, on_si[order][1:] != on_si[order][:-1]]]
+                rows = on_si[first]
+                t_best[rows] = 0.0
+                e_best[rows] = ei[on_pair][first]
+                s_best[rows] = s_close[on_pair][first]
+        t_out[lo : lo + step] = t_best
+        edge_out[lo : lo + step] = e_best
+        s_out[lo : lo + step] = s_best
     ids = np.stack([edge_out, (edge_out + 1) % n], axis=1)
     weights = np.stack([1.0 - s_out, s_out], axis=1)
     return t_out, ids, weights

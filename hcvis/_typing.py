@@ -6,6 +6,8 @@ A leaf module: it imports nothing from hcvis, so every layer can use it.
   raising :class:`hcvis.Cancelled` from it stops the work between blocks.
 * ``LABEL_OUTSIDE`` / ``LABEL_BOUNDARY`` / ``LABEL_INSIDE`` — the values of a field
   grid's ``point_data["label"]`` (see :mod:`hcvis.field`).
+* ``CELL_OUTSIDE`` / ``CELL_MULTILINEAR`` / ``CELL_OTHER`` — kinds of grid cells
+  (:meth:`hcvis.CoordinateField.cell_kinds`).
 * ``FloatArray``, ``IntArray``, ``BoolArray`` — numpy arrays of float64, int64, bool.
 """
 
@@ -21,6 +23,9 @@ __all__ = [
     "LABEL_OUTSIDE",
     "LABEL_BOUNDARY",
     "LABEL_INSIDE",
+    "CELL_OUTSIDE",
+    "CELL_MULTILINEAR",
+    "CELL_OTHER",
     "FloatArray",
     "IntArray",
     "BoolArray",
@@ -35,6 +40,14 @@ LABEL_OUTSIDE = 0
 LABEL_BOUNDARY = 1
 #: Every other inside node.
 LABEL_INSIDE = 2
+
+#: Kinds of grid cells (:meth:`hcvis.CoordinateField.cell_kinds`): every point of the
+#: cell is outside the cage ...
+CELL_OUTSIDE = 0
+#: ... the cell's weights are exactly the multilinear blend of its corner nodes ...
+CELL_MULTILINEAR = 1
+#: ... anything else (a cell the cage cuts).
+CELL_OTHER = 2
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -29,9 +29,13 @@ So the deformer stores
 
 and deforms with ``p + interpolation @ (node_weights @ (C' - C))``. The dense product has
 R rows (grid nodes, not mesh points), the sparse one a handful of entries a row. It is
-the same arithmetic as the dense product, not an approximation: every point's
-representation is checked against the field's own weights to 1e-12 when binding, and a
-point that fails keeps its own row. The grid-node rows are then corrected by the
+the same arithmetic as the dense product, not an approximation. Points in cells that
+the field reports as multilinear (:meth:`hcvis.CoordinateField.cell_kinds`: every cell
+the cage does not cut) get the cell's corner blend directly, which is how the field
+itself evaluates them, and points in cells wholly outside are outside, so most points
+are bound without evaluating a dense row of weights. Every other point's representation
+is checked against the field's own weights to 1e-12, and a point that fails keeps its
+own row. The grid-node rows are then corrected by the
 least-norm change that makes partition of unity and linear reproduction hold to rounding
 at their nodes, so translating, rotating or scaling the cage moves the mesh by the same
 transform to about 1e-14 times the cage size, whatever the field's own solver tolerance.
@@ -55,6 +59,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from ._typing import CELL_MULTILINEAR, CELL_OTHER, CELL_OUTSIDE
 from .errors import HcvisInputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -197,9 +202,12 @@ class Deformer:
         spacing = float(grid.spacing[0])
         dims = np.asarray(grid.dimensions, dtype=np.int64)[:dim]
         strides = np.cumprod(np.concatenate([[1], dims[:-1]])).astype(np.int64)
-        node_values = np.asarray(grid.point_data["coordinates"], dtype=np.float64)
         corners = np.array(np.meshgrid(*[[0, 1]] * dim, indexing="ij")).reshape(dim, -1).T
         geometry = _CellGeometry(self.cage, origin, spacing, strides, corners)
+        # Cells whose points need no evaluation: the field's weights there are the
+        # multilinear blend of the corners (or NaN, outside) by construction.
+        cell_kinds = field.cell_kinds()
+        cell_strides = np.cumprod(np.concatenate([[1], (dims - 1)[:-1]])).astype(np.int64)
 
         m = self.n_points
         # sparse part as COO triplets; columns: ("node", grid node id), ("vertex", i)
@@ -220,14 +228,6 @@ class Deformer:
             stop = min(m, start + _BIND_BLOCK)
             rows = order[start:stop]
             pts = self.points[rows]
-            weights = np.asarray(field.weights(pts), dtype=np.float64)
-            if weights.shape != (len(pts), n):
-                raise HcvisInputError(
-                    f"the field gave weights of shape {weights.shape} for {len(pts)} points; "
-                    f"expected ({len(pts)}, {n})"
-                )
-            is_out = np.isnan(weights).any(axis=1)
-            outside.append(rows[is_out])
             f = (pts - origin) / spacing
             in_grid = np.all((f >= 0) & (f <= dims - 1), axis=1)
             f = np.clip(f, 0, dims - 1)  # far-away points: no overflow below
@@ -239,8 +239,31 @@ class Deformer:
                 [np.prod(np.where(off == 1, frac, 1.0 - frac), axis=1) for off in corners],
                 axis=1,
             )
+            # 0. whole cells the field vouches for: multilinear rows, or outside
+            if cell_kinds is not None:
+                kind = np.where(in_grid, cell_kinds[cell @ cell_strides], CELL_OTHER)
+                known = kind == CELL_MULTILINEAR
+                rows_nodes.append(np.repeat(rows[known], len(corners)))
+                cols_nodes.append(nodes[known].ravel())
+                vals_nodes.append(factors[known].ravel())
+                outside.append(rows[kind == CELL_OUTSIDE])
+                todo = np.flatnonzero(kind == CELL_OTHER)
+                if todo.size == 0:
+                    continue
+                rows, pts, in_grid = rows[todo], pts[todo], in_grid[todo]
+                cell, nodes, factors = cell[todo], nodes[todo], factors[todo]
+            weights = np.asarray(field.weights(pts), dtype=np.float64)
+            if weights.shape != (len(pts), n):
+                raise HcvisInputError(
+                    f"the field gave weights of shape {weights.shape} for {len(pts)} points; "
+                    f"expected ({len(pts)}, {n})"
+                )
+            is_out = np.isnan(weights).any(axis=1)
+            outside.append(rows[is_out])
             # 1. plain cells: the weights are the multilinear blend of the corner nodes
-            predicted = np.einsum("mk,mkn->mn", factors, node_values[nodes])
+            corner_values = field.node_values(nodes.ravel()).reshape(*nodes.shape, n)
+            predicted = np.einsum("mk,mkn->mn", factors, corner_values)
+            del corner_values
             with np.errstate(invalid="ignore"):
                 error = np.abs(predicted - weights).max(axis=1)
             plain = in_grid & ~is_out & np.isfinite(error) & (error <= _MULTILINEAR_TOLERANCE)
@@ -253,7 +276,7 @@ class Deformer:
             found = np.zeros(len(rest), dtype=bool)
             if rest.size:
                 for sel, node_cols, node_coef, vertex_cols, vertex_coef in geometry.combine(
-                    cell[rest], weights[rest], node_values
+                    cell[rest], weights[rest], field.node_values
                 ):
                     found[sel] = True
                     r = rows[rest[sel]]
@@ -280,7 +303,7 @@ class Deformer:
             np.unravel_index(used, tuple(dims), order="F"), axis=1
         ).reshape(-1, dim) * spacing
         # Dense part: the grid nodes used, the cage vertices (identity rows), own rows.
-        dense = np.vstack([node_values[used], np.eye(n), own_weights])
+        dense = np.vstack([field.node_values(used), np.eye(n), own_weights])
         positions = np.vstack([node_positions, self.rest_vertices, self.points[own_index_all]])
         self._set_node_weights(_exact_affine(dense, positions, self.rest_vertices))
 
@@ -467,12 +490,14 @@ class _CellGeometry:
             sel = order[bounds[k] : bounds[k + 1]]
             c = cells[sel[0]]
             nodes = c @ self.strides + self.corners @ self.strides
-            nodes = nodes[np.isfinite(node_values[nodes, 0])]
+            corner_values = node_values(nodes)
+            known = np.isfinite(corner_values[:, 0])
+            nodes, corner_values = nodes[known], corner_values[known]
             box_lo = self.origin + c * self.spacing - pad
             box_hi = box_lo + self.spacing + 2 * pad
             meets = np.all((self.lower <= box_hi) & (self.upper >= box_lo), axis=1)
             vertices = np.unique(self.elements[meets])
-            basis = np.vstack([node_values[nodes], np.eye(self.n_vertices)[vertices]])  # (k, N)
+            basis = np.vstack([corner_values, np.eye(self.n_vertices)[vertices]])  # (k, N)
             if len(basis) == 0:
                 continue
             target = weights[sel]  # (m, N)

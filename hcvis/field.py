@@ -205,6 +205,30 @@ class CoordinateField:
         """
         raise NotImplementedError
 
+    def cell_kinds(self) -> NDArray[np.int8] | None:
+        """How :meth:`weights` behaves in each grid cell, or None if not known.
+
+        Returns
+        -------
+        (n_cells,) int8 or None
+            Over the grid's cells, x-fastest (cell ``(i, j, k)`` at
+            ``i + (nx - 1) * (j + (ny - 1) * k)``): :data:`hcvis._typing.CELL_MULTILINEAR` where the
+            weights of every point of the cell are exactly the multilinear blend of the
+            cell's corner nodes, ``CELL_OUTSIDE`` where every point of the cell is
+            outside the cage (NaN weights), ``CELL_OTHER`` elsewhere (cells the cage
+            cuts). ``None`` for a family whose weights are not read off the grid (mean
+            value coordinates are evaluated in closed form). The deformer uses it to bind
+            the points of whole cells without evaluating their weights.
+        """
+        return None
+
+    def node_values(self, node_ids: ArrayLike) -> NDArray[np.float64]:
+        """(K, N) float64: the coordinates stored at grid nodes ``node_ids`` (K,) int
+        (flat, x-fastest); NaN rows at nodes outside the cage."""
+        return np.asarray(self.grid.point_data["coordinates"], dtype=np.float64)[
+            np.asarray(node_ids, dtype=np.int64)
+        ]
+
     def inside(self, points: ArrayLike) -> NDArray[np.bool_]:
         """(M,) bool: which points are inside the cage or on it."""
         return ~np.isnan(self.weights(points)[:, 0])
@@ -341,6 +365,12 @@ class HarmonicField(CoordinateField):
 
     def weights(self, points: ArrayLike) -> NDArray[np.float64]:
         return self._lattice.interpolate(self._points(points))
+
+    def cell_kinds(self) -> NDArray[np.int8]:
+        return self._lattice.cell_kinds()
+
+    def node_values(self, node_ids: ArrayLike) -> NDArray[np.float64]:
+        return self._lattice.values[np.asarray(node_ids, dtype=np.int64)]
 
 
 def harmonic_field(
