@@ -7,22 +7,8 @@ one :class:`hcvis.model.Model` (the source of truth), draws it with
 interface thread by a :class:`ComputeWorker` in a ``QThread``; progress shows in the
 status bar and the computation can be cancelled.
 
-Keys (the seed's keys keep their meaning)
------------------------------------------
-====================  ==========================================================
-1                     place mesh vertices (left clicks; the polygon closes itself)
-2                     place cage vertices (a new cage; crossing edges turn red)
-3                     drag cage handles (a press selects the vertex, shows its field)
-4                     show or hide mesh and cage edges
-5                     compute the field of the current cage
-6                     show or hide the grid nodes, coloured by label
-Esc                   cancel the computation
-[ / ]                 previous / next cage vertex
-Backspace             remove the last vertex drawn
-R                     reset the view
-Ctrl+Z, Ctrl+Shift+Z  undo, redo (a drag is one step)
-Ctrl+O, Ctrl+S        open, save the scene
-====================  ==========================================================
+Keys, menus and toolbar come from one table, :data:`hcvis.actions.ACTIONS` (the seed's
+keys keep their meaning: 1-3 modes, 4 edges, 5 compute, 6 grid nodes; F1 lists them all).
 
 :func:`run` opens the window (``hcvis``, ``hcvis gui``, ``hcvis demo``).
 """
@@ -31,8 +17,7 @@ from __future__ import annotations
 
 import os
 import sys
-import threading
-from typing import Any, Callable
+from typing import Any
 
 os.environ.setdefault("QT_API", "pyqt6")
 
@@ -40,36 +25,18 @@ import numpy as np  # noqa: E402
 from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 from qtpy.QtCore import Signal  # noqa: E402
 
-from .errors import Cancelled, HcvisInputError  # noqa: E402
+from .errors import HcvisInputError  # noqa: E402
+from .comparison_window import ComparisonWindow  # noqa: E402
+from .compute_worker import ComputeWorker  # noqa: E402
 from .model import Model  # noqa: E402
+from .actions import ACTIONS, MENUS, Action, key_help  # noqa: E402
 from .widgets import MODES, Tools, warnings_to_messages  # noqa: E402
 
 __all__ = ["ComparisonWindow", "ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
 
-#: Shortcut table shown by Help > Keys: (keys, what they do).
-SHORTCUTS = (
-    ("1", "place mesh vertices: left clicks, the polygon closes itself"),
-    ("2", "place cage vertices: a new cage; crossing edges turn red"),
-    ("3", "drag cage handles: pressing one shows its vertex's coordinate"),
-    ("4", "show or hide mesh and cage edges"),
-    ("5", "compute the coordinates of the current cage"),
-    ("6", "show or hide the grid nodes, coloured by label"),
-    ("Esc", "cancel the computation"),
-    ("[  ]", "previous / next cage vertex"),
-    ("Backspace", "remove the last vertex drawn"),
-    ("R", "reset the view"),
-    ("Ctrl+Z", "undo (a whole drag is one step)"),
-    ("Ctrl+Shift+Z", "redo"),
-    ("Ctrl+O / Ctrl+S", "open / save a scene"),
-    ("Mouse", "left: draw, drag a handle or pan; middle: pan; wheel or right: zoom"),
-)
+#: Help > Keys: (keys, what they do), made from the actions table.
+SHORTCUTS = key_help()
 
-CMAPS = ("viridis", "plasma", "magma", "cividis", "coolwarm", "turbo", "gray")
-VIEW_MODES = (
-    ("coordinate", "Selected vertex's coordinate"),
-    ("dominant", "Dominant vertex"),
-    ("pou-error", "Partition-of-unity error"),
-)
 FILE_FILTERS = {
     "cage": "Cages (*.csv *.txt *.json *.vtp *.vtk *.obj *.ply *.stl);;All files (*)",
     "mesh": "Meshes (*.vtp *.vtk *.vtu *.obj *.ply *.stl *.csv *.txt *.json);;All files (*)",
@@ -111,68 +78,6 @@ def display_problem() -> str | None:
             if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
                 return f"no X server answers on DISPLAY={display}: {hint}"
     return None
-
-
-# -- computing off the interface thread ----------------------------------------------------
-class ComputeWorker(QtCore.QObject):
-    """Computes one field in a worker thread.
-
-    Signals
-    -------
-    progressed(fraction, stage)
-        From the field's progress callback.
-    finished(outcome, result)
-        ``outcome`` is ``"ok"`` (``result`` is the field), ``"cancelled"`` or
-        ``"failed"`` (``result`` is the reason).
-    """
-
-    progressed = Signal(float, str)
-    finished = Signal(str, object)
-
-    def __init__(self, cage: Any, *, family: str, level: int) -> None:
-        super().__init__()
-        self.cage = cage
-        self.family = family
-        self.level = int(level)
-        self._cancel = threading.Event()
-
-    def cancel(self) -> None:
-        """Ask the computation to stop at its next progress report."""
-        self._cancel.set()
-
-    @property
-    def cancel_requested(self) -> bool:
-        return self._cancel.is_set()
-
-    def _progress(self, fraction: float, stage: str) -> None:
-        if self._cancel.is_set():
-            raise Cancelled()
-        self.progressed.emit(float(fraction), str(stage))
-
-    @QtCore.Slot()
-    def run(self) -> None:
-        from .field import coordinate_field
-
-        try:
-            if self._cancel.is_set():
-                raise Cancelled()
-            field = coordinate_field(
-                self.cage, family=self.family, level=self.level, progress=self._progress
-            )
-            if self._cancel.is_set():
-                raise Cancelled()
-        except Cancelled:
-            self.finished.emit("cancelled", None)
-        except HcvisInputError as exc:
-            self.finished.emit("failed", str(exc))
-        except MemoryError:
-            self.finished.emit(
-                "failed", f"not enough memory for level {self.level}: try a lower level"
-            )
-        except Exception as exc:  # a bug: say it in the window, do not kill the app
-            self.finished.emit("failed", f"{type(exc).__name__}: {exc}")
-        else:
-            self.finished.emit("ok", field)
 
 
 # -- the window ----------------------------------------------------------------------------
@@ -257,169 +162,93 @@ class MainWindow(QtWidgets.QMainWindow):
                 event, lambda obj, ev, tags=tags: swallow(obj, ev, {ev: tags[ev]}), 100.0
             )
 
-    def _action(
-        self,
-        text: str,
-        slot: Callable[..., Any],
-        *,
-        shortcut: str | QtGui.QKeySequence.StandardKey | None = None,
-        checkable: bool = False,
-        tip: str | None = None,
-    ) -> QtGui.QAction:
-        action = QtGui.QAction(text, self)
-        if shortcut is not None:
-            action.setShortcut(QtGui.QKeySequence(shortcut))
+    def _make_action(self, spec: Action) -> QtGui.QAction:
+        """The QAction of one row of :data:`hcvis.actions.ACTIONS`."""
+        action = QtGui.QAction(spec.title, self)
+        if spec.shortcut is not None:
+            action.setShortcut(QtGui.QKeySequence(spec.shortcut))
             action.setShortcutContext(QtCore.Qt.ShortcutContext.WindowShortcut)
-        action.setCheckable(checkable)
-        if tip:
-            action.setStatusTip(tip)
-            action.setToolTip(f"{tip} ({action.shortcut().toString()})" if shortcut else tip)
-        if checkable:
-            # _sync_actions sets check marks to follow the model: not a user's choice
-            action.toggled.connect(lambda checked: None if self._syncing else slot(checked))
+        action.setCheckable(spec.checkable)
+        if spec.tip:
+            action.setStatusTip(spec.tip)
+            action.setToolTip(f"{spec.tip} ({action.shortcut().toString()})"
+                              if spec.shortcut else spec.tip)
+        if spec.toolbar is not None:
+            action.setIconText(spec.toolbar[1])
+        method = getattr(self, spec.callback) if spec.callback is not None else None
+        if spec.group is not None:
+            def slot(checked: bool, method=method, args=spec.args) -> None:
+                if checked:
+                    method(*args)
+        elif spec.toggles is not None:
+            if method is None:
+                def slot(checked: bool, name=spec.toggles) -> None:
+                    self._set_view(**{name: bool(checked)})
+            else:
+                slot = method
         else:
-            action.triggered.connect(lambda _checked=False: slot())
+            def slot(_checked: bool = False, method=method, args=spec.args) -> None:
+                method(*args)
+        if spec.checkable:
+            # _sync_actions sets check marks to follow the model: not a user's choice
+            action.toggled.connect(lambda checked, slot=slot: None if self._syncing else slot(checked))
+        else:
+            action.triggered.connect(slot)
         self.addAction(action)  # shortcuts work whatever has the focus
         return action
 
     def _build_actions(self) -> None:
-        a = self._action
         self.actions_by_name: dict[str, QtGui.QAction] = {}
-        named = self.actions_by_name
-        named["open_cage"] = a("Open &cage...", self.ask_open_cage, tip="Open a cage file")
-        named["open_mesh"] = a("Open &mesh...", self.ask_open_mesh, tip="Open a mesh file")
-        named["open_scene"] = a(
-            "&Open scene...", self.ask_open_scene, shortcut="Ctrl+O", tip="Open a scene"
-        )
-        named["save_scene"] = a("&Save scene", self.save_scene, shortcut="Ctrl+S",
-                                tip="Save the scene")
-        named["save_scene_as"] = a("Save scene &as...", self.ask_save_scene_as,
-                                   shortcut="Ctrl+Shift+S")
-        named["export_field"] = a("Export &field (.vti)...", self.ask_export_field)
-        named["export_mesh"] = a("Export &deformed mesh...", self.ask_export_mesh)
-        named["screenshot"] = a("Save scree&nshot...", self.ask_screenshot)
-        named["quit"] = a("&Quit", self.close, shortcut="Ctrl+Q")
-
-        named["undo"] = a("&Undo", self.model_undo, shortcut="Ctrl+Z", tip="Undo")
-        named["redo"] = a("&Redo", self.model_redo, shortcut="Ctrl+Shift+Z", tip="Redo")
-        named["reset_cage"] = a("Reset &cage", self.reset_cage, tip="Put every handle back")
-        named["remove_last"] = a("Remove last drawn &vertex", self.tools_remove_last,
-                                 shortcut="Backspace")
-        named["discard_drawing"] = a("&Discard drawing", self.discard_drawing)
-
-        self.mode_group = QtGui.QActionGroup(self)
-        for key, mode, text in (
-            ("1", "mesh", "Place &mesh vertices"),
-            ("2", "cage", "Place &cage vertices"),
-            ("3", "handles", "&Drag handles"),
-        ):
-            action = a(text, lambda checked, mode=mode: checked and self.set_mode(mode),
-                       shortcut=key, checkable=True, tip=text.replace("&", ""))
-            self.mode_group.addAction(action)
-            named[f"mode_{mode}"] = action
-
-        named["edges"] = a("Mesh and cage &edges", self._toggle_edges, shortcut="4",
-                           checkable=True, tip="Show edges")
-        named["compute"] = a("&Compute", self.compute, shortcut="5", tip="Compute the field")
-        named["labels"] = a("&Grid nodes by label", self._toggle_labels, shortcut="6",
-                            checkable=True, tip="Show the grid nodes by label")
-        named["cancel"] = a("C&ancel computing", self.cancel_compute, shortcut="Esc",
-                            tip="Cancel the computation")
-        named["level"] = a("Grid &level...", self.ask_level)
-        named["compare"] = a("Compare &families side by side", self.open_comparison,
-                             tip="Harmonic beside mean value coordinates")
-        named["show_mesh"] = a("&Mesh", lambda on: self._set_view(show_mesh=on), checkable=True)
-        named["show_cage"] = a("&Cage", lambda on: self._set_view(show_cage=on), checkable=True)
-        named["show_field"] = a("&Field", lambda on: self._set_view(show_field=on),
-                                checkable=True)
-        named["isolines"] = a("&Isolines...", self.ask_isolines)
-        named["next_vertex"] = a("&Next vertex", lambda: self.step_vertex(+1), shortcut="]")
-        named["previous_vertex"] = a("&Previous vertex", lambda: self.step_vertex(-1),
-                                     shortcut="[")
-        named["reset_view"] = a("&Reset view", self.reset_view, shortcut="R")
-        named["keys"] = a("&Keys", self.show_keys, shortcut="F1")
-        named["about"] = a("&About hcvis", self.show_about)
-
-        self.cmap_group = QtGui.QActionGroup(self)
-        for cmap in CMAPS:
-            action = a(cmap, lambda checked, cmap=cmap: checked and self._set_view(cmap=cmap),
-                       checkable=True)
-            self.cmap_group.addAction(action)
-            named[f"cmap_{cmap}"] = action
-        self.view_mode_group = QtGui.QActionGroup(self)
-        for mode, text in VIEW_MODES:
-            action = a(text, lambda checked, mode=mode: checked and self._set_view(mode=mode),
-                       checkable=True)
-            self.view_mode_group.addAction(action)
-            named[f"view_{mode}"] = action
-        self.family_group = QtGui.QActionGroup(self)
-        from .field import FAMILIES
-
-        for family in FAMILIES:
-            action = a(family, lambda checked, family=family: checked and self.set_family(family),
-                       checkable=True)
-            self.family_group.addAction(action)
-            named[f"family_{family}"] = action
+        self.action_groups: dict[str, QtGui.QActionGroup] = {}
+        for spec in ACTIONS:
+            action = self._make_action(spec)
+            if spec.group is not None:
+                if spec.group not in self.action_groups:
+                    self.action_groups[spec.group] = QtGui.QActionGroup(self)
+                self.action_groups[spec.group].addAction(action)
+            self.actions_by_name[spec.id] = action
 
     def _build_menus(self) -> None:
+        """The menu bar from :data:`hcvis.actions.MENUS` and the actions' places."""
         named = self.actions_by_name
+        entries: dict[str, list[tuple[int, int, str, str]]] = {path: [] for path, _, _ in MENUS}
+        for index, spec in enumerate(ACTIONS):
+            for place in spec.menus:
+                entries[place.menu].append((place.section, index, "action", spec.id))
+        for path, _, section in MENUS:
+            parent = path.rpartition("/")[0]
+            if parent:
+                first = min(i for p, entry in entries.items() if p == path or p.startswith(path + "/")
+                            for _, i, _, _ in entry)
+                entries[parent].append((section, first, "menu", path))
+        menus: dict[str, Any] = {}
         bar = self.menuBar()
-        menu = bar.addMenu("&File")
-        for name in ("open_cage", "open_mesh", "open_scene", None, "save_scene",
-                     "save_scene_as", None, "export_field", "export_mesh", "screenshot",
-                     None, "quit"):
-            menu.addSeparator() if name is None else menu.addAction(named[name])
-        menu = bar.addMenu("&Edit")
-        for name in ("undo", "redo", "reset_cage", None, "remove_last", "discard_drawing",
-                     None, "mode_mesh", "mode_cage", "mode_handles"):
-            menu.addSeparator() if name is None else menu.addAction(named[name])
-        menu = bar.addMenu("&View")
-        layers = menu.addMenu("&Layers")
-        for name in ("show_field", "show_mesh", "show_cage", "edges", "labels"):
-            layers.addAction(named[name])
-        colour_by = menu.addMenu("Colour &by")
-        for mode, _ in VIEW_MODES:
-            colour_by.addAction(named[f"view_{mode}"])
-        cmaps = menu.addMenu("Colour &map")
-        for cmap in CMAPS:
-            cmaps.addAction(named[f"cmap_{cmap}"])
-        for name in ("isolines", None, "previous_vertex", "next_vertex", None, "reset_view",
-                     None, "compare"):
-            menu.addSeparator() if name is None else menu.addAction(named[name])
-        menu = bar.addMenu("&Compute")
-        menu.addAction(named["compute"])
-        menu.addAction(named["cancel"])
-        menu.addSeparator()
-        menu.addAction(named["level"])
-        families = menu.addMenu("Coordinate &family")
-        from .field import FAMILIES
-
-        for family in FAMILIES:
-            families.addAction(named[f"family_{family}"])
-        families.addSeparator()
-        families.addAction(named["compare"])
-        menu = bar.addMenu("&Help")
-        menu.addAction(named["keys"])
-        menu.addAction(named["about"])
+        for path, title, _ in MENUS:
+            parent = path.rpartition("/")[0]
+            menus[path] = (menus[parent] if parent else bar).addMenu(title)
+        for path, _, _ in MENUS:
+            menu, last = menus[path], None
+            for section, _, kind, name in sorted(entries[path]):
+                if last is not None and section != last:
+                    menu.addSeparator()
+                last = section
+                if kind == "action":
+                    menu.addAction(named[name])
+                else:  # a submenu: move it to its place
+                    menu.addMenu(menus[name])
 
     def _build_toolbar(self) -> None:
-        named = self.actions_by_name
         bar = self.addToolBar("Tools")
         bar.setObjectName("tools")
         bar.setMovable(False)
-        for name in ("open_scene", "save_scene", None, "mode_mesh", "mode_cage",
-                     "mode_handles", None, "compute", None, "undo", "redo", "reset_cage",
-                     None, "edges", "labels"):
-            bar.addSeparator() if name is None else bar.addAction(named[name])
-        named["mode_mesh"].setIconText("1 Mesh")
-        named["mode_cage"].setIconText("2 Cage")
-        named["mode_handles"].setIconText("3 Handles")
-        named["edges"].setIconText("4 Edges")
-        named["compute"].setIconText("5 Compute")
-        named["labels"].setIconText("6 Grid")
-        named["open_scene"].setIconText("Open")
-        named["save_scene"].setIconText("Save")
-        named["reset_cage"].setIconText("Reset cage")
+        placed = sorted((spec.toolbar[0], index, spec.id)
+                        for index, spec in enumerate(ACTIONS) if spec.toolbar is not None)
+        last = None
+        for section, _, name in placed:
+            if last is not None and section != last:
+                bar.addSeparator()
+            last = section
+            bar.addAction(self.actions_by_name[name])
         bar.setToolButtonStyle(QtCore.Qt.ToolButtonStyle.ToolButtonTextOnly)
 
     def _build_status_bar(self) -> None:
@@ -477,15 +306,14 @@ class MainWindow(QtWidgets.QMainWindow):
         named["save_scene"].setEnabled(model.cage is not None)
         named["save_scene_as"].setEnabled(model.cage is not None)
         view = model.view
-        for name, value in (("edges", view.show_edges), ("labels", view.show_labels),
-                            ("show_mesh", view.show_mesh), ("show_cage", view.show_cage),
-                            ("show_field", view.show_field)):
-            _set_checked(named[name], value)
+        for spec in ACTIONS:
+            if spec.toggles is not None:
+                _set_checked(named[spec.id], getattr(view, spec.toggles))
         if f"cmap_{view.cmap}" in named:
             _set_checked(named[f"cmap_{view.cmap}"], True)
-        else:
-            for cmap in CMAPS:
-                _set_checked(named[f"cmap_{cmap}"], False)
+        else:  # a colour map the menu does not list
+            for action in self.action_groups["cmap"].actions():
+                _set_checked(action, False)
         _set_checked(named[f"view_{view.mode}"], True)
         _set_checked(named[f"family_{model.family}"], True)
         _set_checked(named[f"mode_{self.tools.mode}"], True)
@@ -517,15 +345,19 @@ class MainWindow(QtWidgets.QMainWindow):
         self._sync_actions()
         self.plotter.render()
 
-    def _toggle_edges(self, on: bool) -> None:
+    def toggle_edges(self, on: bool) -> None:
         self._set_view(show_edges=bool(on))
         self.show_message(f"edges {'shown' if on else 'hidden'} (4)")
 
-    def _toggle_labels(self, on: bool) -> None:
+    def toggle_labels(self, on: bool) -> None:
         self._set_view(show_labels=bool(on))
         self.show_message(
             "grid nodes by label: outside, boundary, inside (6)" if on else "grid nodes hidden (6)"
         )
+
+    def set_view_choice(self, name: str, value: Any) -> None:
+        """Set one view setting from a menu choice (colour map, colour by)."""
+        self._set_view(**{name: value})
 
     def step_vertex(self, step: int) -> None:
         """Show the next (+1) or previous (-1) vertex's coordinate."""
@@ -975,7 +807,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # -- help -----------------------------------------------------------------------
     def show_keys(self) -> None:
-        rows = "".join(f"<tr><td><b>{k}</b>&nbsp;&nbsp;</td><td>{v}</td></tr>" for k, v in SHORTCUTS)
+        rows = "".join(f"<tr><td><b>{k}</b>&nbsp;&nbsp;</td><td>{v}</td></tr>" for k, v in key_help())
         QtWidgets.QMessageBox.information(self, "hcvis keys", f"<table>{rows}</table>")
 
     def show_about(self) -> None:
@@ -1025,73 +857,6 @@ class MainWindow(QtWidgets.QMainWindow):
         if callable(close_scene):
             close_scene()
         self.plotter.close()
-
-
-class ComparisonWindow(QtWidgets.QMainWindow):
-    """Harmonic (left) beside mean value (right) coordinates of the main window's model.
-
-    Same cage, same selected vertex, the same moved cage and mesh: it follows the model
-    (:class:`hcvis.compare.Comparison` on a two-renderer ``QtInteractor``), so dragging
-    a handle in the main window moves both sides. The mean value side outlines where
-    its coordinate is negative. The fields of the two families are computed here on the
-    interface thread when they are missing (the mean value one is a closed form; the
-    harmonic one is the main window's when current).
-    """
-
-    def __init__(self, model: Model, parent: QtWidgets.QWidget | None = None) -> None:
-        super().__init__(parent)
-        from pyvistaqt import QtInteractor
-
-        from .compare import Comparison
-
-        self.setWindowTitle("hcvis - harmonic beside mean value coordinates")
-        self.resize(1200, 560)
-        self.model = model
-        self.closed = False
-        self.plotter = QtInteractor(self, shape=(1, 2), auto_update=False, off_screen=False)
-        self.plotter.setAcceptDrops(False)
-        self.setCentralWidget(self.plotter)
-        self.comparison = Comparison(self.plotter, model)
-        self._render_pending = False
-        for name in ("cage", "mesh", "field", "moved", "view"):
-            model.on(name, self._on_model_event)
-
-    def refresh(self) -> None:
-        """Compute what is missing (both families at the model's level) and redraw."""
-        if self.closed:
-            return
-        self.comparison.compute()
-        self.comparison.fit_cameras()  # the window has its real size only once shown
-        self.comparison.render()
-
-    def resizeEvent(self, event: QtGui.QResizeEvent) -> None:  # noqa: N802 (Qt's name)
-        super().resizeEvent(event)
-        if not self.closed:
-            self.comparison.fit_cameras()
-            self._on_model_event(None)
-
-    def _on_model_event(self, event: Any) -> None:
-        if event is not None and event.type == "field" and not self.model.field_stale:
-            # a new field in the main window: bring the other family to the same level
-            QtCore.QTimer.singleShot(0, self.refresh)
-            return
-        if not self._render_pending:  # one redraw per event-loop turn, however many events
-            self._render_pending = True
-            QtCore.QTimer.singleShot(0, self._render)
-
-    def _render(self) -> None:
-        self._render_pending = False
-        if not self.closed:
-            self.comparison.render()
-
-    def closeEvent(self, event: QtGui.QCloseEvent) -> None:  # noqa: N802 (Qt's name)
-        if not self.closed:
-            self.closed = True
-            for name in ("cage", "mesh", "field", "moved", "view"):
-                self.model.off(name, self._on_model_event)
-            self.comparison.detach()
-            self.plotter.close()
-        event.accept()
 
 
 def _set_checked(action: QtGui.QAction, checked: bool) -> None:

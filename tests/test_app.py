@@ -253,6 +253,45 @@ def test_keys_1_to_6_do_what_they_say(make_window, qtbot):
 
 
 # -- handles ---------------------------------------------------------------------------
+def test_one_actions_table_makes_the_menus_toolbar_keys_and_help(make_window, monkeypatch):
+    from hcvis.actions import ACTIONS, MENUS, key_help
+
+    window = make_window()
+    named = window.actions_by_name
+    assert list(named) == [spec.id for spec in ACTIONS]
+
+    def menu_actions(menu):
+        for action in menu.actions():
+            if action.menu() is not None:
+                yield from menu_actions(action.menu())
+            elif not action.isSeparator():
+                yield action
+
+    in_menus = [a for top in window.menuBar().actions() for a in menu_actions(top.menu())]
+    toolbar = window.findChild(QtWidgets.QToolBar).actions()
+    for spec in ACTIONS:
+        action = named[spec.id]
+        assert action.shortcut().toString() == (spec.shortcut or "")
+        assert action.isCheckable() is spec.checkable
+        assert in_menus.count(action) == len(spec.menus), spec.id
+        assert (action in toolbar) is (spec.toolbar is not None), spec.id
+        assert spec.menus or spec.shortcut, f"{spec.id} can be reached neither by menu nor key"
+    titles = [top.text() for top in window.menuBar().actions()]
+    assert titles == [title for path, title, _ in MENUS if "/" not in path]
+    shown = []
+    monkeypatch.setattr(QtWidgets.QMessageBox, "information",
+                        staticmethod(lambda parent, title, text: shown.append(text)))
+    named["keys"].trigger()
+    assert len(shown) == 1
+    for key, what in key_help():
+        assert f"<b>{key}</b>" in shown[0] and what in shown[0]
+    # a menu choice reaches the model
+    named["view_dominant"].trigger()
+    assert window.model.view.mode == "dominant"
+    named["show_cage"].trigger()
+    assert window.model.view.show_cage is False
+
+
 def test_a_dragged_handle_moves_the_mesh_exactly_where_the_deformer_says(make_window, qtbot):
     window = make_window(computed=True)
     model = window.model
