@@ -797,12 +797,17 @@ class MainWindow(QtWidgets.QMainWindow):
         OSError
             If the picture cannot be written.
         """
-        from ._atomic import atomic_path
+        from ._atomic import atomic_write_bytes
 
         image = self.grab_window()
-        with atomic_path(path) as tmp:
-            if not image.save(tmp, "PNG"):
-                raise OSError(f"{path}: could not write the picture")
+        # encoded in memory, then written and checked by _atomic (full disk: no half file)
+        data = QtCore.QByteArray()
+        buffer = QtCore.QBuffer(data)
+        buffer.open(QtCore.QIODevice.OpenModeFlag.WriteOnly)
+        if not image.save(buffer, "PNG"):
+            raise OSError(f"{path}: could not encode the picture")
+        buffer.close()
+        atomic_write_bytes(path, bytes(data))
         self.show_message(f"saved a screenshot to {path}")
 
     # -- help -----------------------------------------------------------------------

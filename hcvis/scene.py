@@ -60,13 +60,18 @@ PAINTERS: dict[int, type] = {2: Painter2D, 3: Scene3D}
 
 def save_png(plotter: "pv.BasePlotter", path: str | os.PathLike[str]) -> None:
     """Save what ``plotter`` shows as a PNG at ``path``, atomically (render it first)."""
-    from ._atomic import atomic_path
+    import io
+
+    from ._atomic import atomic_write_bytes
 
     path = os.fspath(path)
     if not path.lower().endswith(".png"):
         raise HcvisInputError(f"{path}: pictures are saved as .png")
-    with atomic_path(path) as tmp:
-        plotter.screenshot(tmp)
+    # encoded in memory, then written and checked by _atomic (a full disk cannot
+    # leave half a picture)
+    buffer = io.BytesIO()
+    plotter.screenshot(buffer)
+    atomic_write_bytes(path, buffer.getvalue())
 
 class Scene:
     """Draw ``model`` on ``plotter`` and keep the picture in step with it.

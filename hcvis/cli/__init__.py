@@ -13,9 +13,11 @@ into one line on stderr and exit status 2: a user never sees a traceback for bad
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import sys
+import threading
 from typing import Sequence
 
 from .. import __version__
@@ -79,13 +81,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return EXIT_USAGE
     try:
-        return int(args.func(args) or EXIT_OK)
+        with _signals_raise(enabled=args.command not in _WINDOW_COMMANDS):
+            return int(args.func(args) or EXIT_OK)
     except HcvisInputError as exc:
         print(f"hcvis {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except (OSError, MemoryError) as exc:
-        detail = f"{exc.strerror}: {exc.filename}" if isinstance(exc, OSError) and exc.filename else str(exc)
-        print(f"hcvis {args.command}: error: {detail or type(exc).__name__}", file=sys.stderr)
+        print(f"hcvis {args.command}: error: {os_error_text(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except Cancelled:
         print(f"hcvis {args.command}: cancelled", file=sys.stderr)
@@ -93,6 +95,135 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"hcvis {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Terminated as exc:
+        print(f"hcvis {args.command}: stopped by signal {exc.signal_name}; "
+              "nothing was left half-written", file=sys.stderr)
+        return 128 + exc.signal_number
+
+
+#: Commands that may run the Qt window: its event loop runs no Python between events,
+#: so a Python signal handler would delay SIGTERM there; they keep the default action.
+_WINDOW_COMMANDS = ("gui", "demo")
+
+
+class Terminated(BaseException):
+    """Raised in the main thread when SIGTERM or SIGHUP arrives during a command.
+
+    A ``BaseException`` (like ``KeyboardInterrupt`` for SIGINT), so that it unwinds
+    through every ``finally`` and ``except Exception``: a write in progress
+    (:mod:`hcvis._atomic`) removes its temporary file and leaves the target as it was.
+    """
+
+    def __init__(self, signal_number: int) -> None:
+        import signal
+
+        super().__init__(signal_number)
+        self.signal_number = int(signal_number)
+        self.signal_name = signal.Signals(signal_number).name
+
+
+@contextlib.contextmanager
+def _signals_raise(*, enabled: bool = True):
+    """While the block runs, SIGTERM and SIGHUP raise :class:`Terminated`.
+
+    A second signal while the first unwinds is ignored, so the clean-up finishes.
+    """
+    import signal
+
+    if not enabled or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    stopping = []
+
+    def handler(number, frame):
+        if stopping:
+            return
+        stopping.append(number)
+        raise Terminated(number)
+
+    names = [s for s in ("SIGTERM", "SIGHUP") if hasattr(signal, s)]
+    previous = {name: signal.signal(getattr(signal, name), handler) for name in names}
+    try:
+        yield
+    finally:
+        for name, old in previous.items():
+            signal.signal(getattr(signal, name), old)
+
+
+def os_error_text(exc: BaseException) -> str:
+    """``"out.vti: No space left on device"``: an OSError as one line, naming the file."""
+    if isinstance(exc, OSError):
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        if exc.filename:
+            return f"{exc.filename}: {reason}"
+        return reason
+    return str(exc) or type(exc).__name__
+
+
+def check_output(
+    path: str,
+    extensions: tuple[str, ...],
+    what: str,
+    *,
+    inputs: dict[str, str | None] | None = None,
+) -> None:
+    """Fail before any work if ``path`` cannot be written as ``what``.
+
+    Checks the extension (one of ``extensions``), that the folder exists, that ``path``
+    is not a folder, a read-only file or anything but a regular file
+    (:func:`hcvis._atomic.check_writable`), and that it is none of ``inputs``
+    (:func:`check_not_input`).
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+    """
+    from .._atomic import check_writable
+
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in extensions:
+        raise HcvisInputError(
+            f"{path}: {what} is written as {' or '.join(extensions)}, not {ext or 'no extension'}"
+        )
+    try:
+        check_writable(path)
+    except OSError as exc:
+        raise HcvisInputError(os_error_text(exc)) from None
+    check_not_input(path, inputs or {})
+
+
+def check_not_input(output: str | None, inputs: dict[str, str | None]) -> None:
+    """Refuse to write ``output`` over one of the command's input files.
+
+    Parameters
+    ----------
+    output : str or None
+        The file the command will write.
+    inputs : dict
+        What each input is called on the command line (``"CAGE"``, ``"--moved"``) to
+        its path (``None`` for an option not given).
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        If ``output`` is the same file as an input (same path after following links,
+        or the same file by device and inode, e.g. a hard link).
+    """
+    if output is None:
+        return
+    out_real = os.path.realpath(output)
+    for name, path in inputs.items():
+        if path is None or not os.path.exists(path):
+            continue
+        same = os.path.realpath(path) == out_real
+        if not same and os.path.exists(output):
+            with contextlib.suppress(OSError):
+                same = os.path.samefile(path, output)
+        if same:
+            raise HcvisInputError(
+                f"{output}: is the input {name} ({path}); refusing to write over an "
+                "input, choose another output name"
+            )
 
 
 def progress_printer(args: argparse.Namespace):

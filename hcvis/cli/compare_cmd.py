@@ -14,7 +14,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, parse_size, progress_printer, say
+from . import add_common_options, check_output, parse_size, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -102,11 +102,8 @@ def _load(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     output = args.output
-    if not output.lower().endswith(".png"):
-        raise HcvisInputError(f"{output}: the picture is written as .png")
-    folder = os.path.dirname(os.path.abspath(output))
-    if not os.path.isdir(folder):
-        raise HcvisInputError(f"{output}: folder {folder} does not exist")
+    check_output(output, (".png",), "the picture",
+                 inputs={"CAGE": args.cage, "--mesh": args.mesh, "--moved": args.moved})
     size = parse_size(args.size, smallest=(64, 32))
     cage, mesh, moved, vertex, level = _load(args)
     if cage.dim != 2:

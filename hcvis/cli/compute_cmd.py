@@ -8,7 +8,7 @@ import time
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
-from . import add_common_options, progress_printer, say
+from . import add_common_options, check_output, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -40,25 +40,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def check_output(path: str, extensions: tuple[str, ...], what: str) -> None:
-    """Fail before any work if ``path`` cannot be written as ``what``."""
-    ext = os.path.splitext(path)[1].lower()
-    if ext not in extensions:
-        raise HcvisInputError(
-            f"{path}: {what} is written as {' or '.join(extensions)}, not {ext or 'no extension'}"
-        )
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise HcvisInputError(f"{path}: the folder {folder} does not exist")
-    if os.path.isdir(path):
-        raise HcvisInputError(f"{path}: is a folder")
-
-
 def run(args: argparse.Namespace) -> int:
     from .. import coordinate_field
     from ..io import read_cage
 
-    check_output(args.output, (".vti",), "a field")
+    check_output(args.output, (".vti",), "a field", inputs={"CAGE": args.cage})
     cage = read_cage(args.cage)
     start = time.perf_counter()
     field = coordinate_field(

@@ -12,8 +12,7 @@ import numpy as np
 from ..errors import CageError, HcvisInputError
 from ..field import FAMILIES
 from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
-from . import add_common_options, progress_printer, say
-from .compute_cmd import check_output
+from . import add_common_options, check_output, progress_printer, say
 
 _MESH_OUTPUTS = TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS
 
@@ -71,7 +70,9 @@ def run(args: argparse.Namespace) -> int:
     from ..io import read_cage, read_mesh, read_points, write_mesh
 
     output = args.output or default_output(args.mesh)
-    check_output(output, _MESH_OUTPUTS, "a mesh")
+    check_output(output, _MESH_OUTPUTS, "a mesh", inputs={
+        "CAGE": args.cage, "MESH": args.mesh, "--moved": args.moved, "--field": args.field,
+    })
     cage = read_cage(args.cage)
     mesh = read_mesh(args.mesh)
     moved_points = read_points(args.moved)

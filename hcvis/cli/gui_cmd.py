@@ -11,7 +11,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, parse_size, say
+from . import add_common_options, check_output, parse_size, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -107,11 +107,11 @@ def build_model(
 def run(args: argparse.Namespace) -> int:
     size = parse_size(args.size, smallest=(200, 200))
     if args.screenshot is not None:
-        if not args.screenshot.lower().endswith(".png"):
-            raise HcvisInputError(f"--screenshot: {args.screenshot}: the picture is saved as .png")
-        folder = os.path.dirname(os.path.abspath(args.screenshot))
-        if not os.path.isdir(folder):
-            raise HcvisInputError(f"--screenshot: {args.screenshot}: no folder {folder}")
+        try:
+            check_output(args.screenshot, (".png",), "the picture",
+                         inputs={f"FILE {i + 1}": f for i, f in enumerate(args.files)})
+        except HcvisInputError as exc:
+            raise HcvisInputError(f"--screenshot: {exc}") from None
     model, scene_path = build_model(args.files, level=args.level, example=args.example)
     try:
         from .. import app

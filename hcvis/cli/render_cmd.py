@@ -15,7 +15,7 @@ import os
 from ..errors import HcvisInputError
 from ..field import FAMILIES
 from ..model import MODES
-from . import add_common_options, parse_size, progress_printer, say
+from . import add_common_options, check_output, parse_size, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -85,15 +85,9 @@ def parse_isolines(text: str) -> int | list[float]:
         ) from None
 
 
-def check_png_output(path: str) -> None:
+def check_png_output(path: str, inputs: dict[str, str | None] | None = None) -> None:
     """Fail before any work if ``path`` cannot take a PNG picture."""
-    if not path.lower().endswith(".png"):
-        raise HcvisInputError(f"{path}: the picture is written as .png")
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise HcvisInputError(f"{path}: the folder {folder} does not exist")
-    if os.path.isdir(path):
-        raise HcvisInputError(f"{path}: is a folder")
+    check_output(path, (".png",), "the picture", inputs=inputs)
 
 
 def use_offscreen_rendering_without_display() -> None:
@@ -134,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     from .. import io
     from ..scene import render_png
 
-    check_png_output(args.output)
+    check_png_output(args.output, {"CAGE_OR_SCENE": args.source, "--mesh": args.mesh, "--moved": args.moved})
     size = parse_size(args.size)
     isolines = parse_isolines(args.isolines) if args.isolines is not None else None
     model = load_model(args.source)
