@@ -307,3 +307,28 @@ def test_an_image_grid_mesh_becomes_a_structured_grid(figure_field, figure):
     out = d.deformed_mesh(moved)
     assert isinstance(out, pv.StructuredGrid) and out.dimensions == image.dimensions
     np.testing.assert_allclose(out.points[:, :2], np.asarray(image.points)[:, :2] * 1.5 + [0.2, 0.0], atol=1e-9)
+
+
+def test_whole_cells_are_bound_without_evaluating_their_weights(figure_field, figure_points, monkeypatch):
+    """Points in cells the cage does not cut take the corner blend directly; the field is
+    asked only for the others, and both routes give the field's own weights."""
+    asked = []
+    original = type(figure_field).weights
+
+    def counting(self, points):
+        asked.append(len(points))
+        return original(self, points)
+
+    monkeypatch.setattr(type(figure_field), "weights", counting)
+    fast = Deformer(figure_field, figure_points)
+    n_fast = sum(asked)
+    monkeypatch.setattr(type(figure_field), "cell_kinds", lambda self: None)
+    asked.clear()
+    slow = Deformer(figure_field, figure_points)
+    assert sum(asked) == len(figure_points)  # without cell kinds every point is evaluated
+    assert n_fast < 0.5 * len(figure_points)
+    monkeypatch.undo()
+    expected = figure_field.weights(figure_points)
+    np.testing.assert_allclose(fast.weights(), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.weights(), slow.weights(), rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(fast.outside, slow.outside)
