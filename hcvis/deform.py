@@ -65,6 +65,7 @@ from .errors import HcvisInputError
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
+    from .distortion import DistortionSummary
     from .field import CoordinateField
 
 __all__ = ["Deformer"]
@@ -148,6 +149,8 @@ class Deformer:
         self._z = points3[:, 2].copy() if points3.shape[1] == 3 else None
         self._last: tuple | None = None  # (moved, its points, updates since a full product)
         self._columns: dict[int, NDArray[np.float64]] = {}  # weight columns of dragged vertices
+        #: What the last :meth:`deformed_mesh` did to the mesh (hcvis.distortion).
+        self.last_distortion: "DistortionSummary | None" = None
         self._bind(progress)
         if self.outside.size:
             warnings.warn(
@@ -411,21 +414,37 @@ class Deformer:
         Points are ``(M, 3)``; for a 2D cage the mesh's ``z`` is kept. When an array was
         bound, the result is a :class:`pyvista.PolyData` point cloud. Image and
         rectilinear grids become structured grids (their points are implicit).
+
+        The copy also carries what the deformation did (:mod:`hcvis.distortion`):
+        ``point_data["displacement"]`` (M, 3), and for polygon faces
+        ``cell_data["area_ratio"]`` and ``cell_data["angle_distortion"]`` (degrees);
+        :attr:`last_distortion` sums them up.
         """
         import pyvista as pv
 
+        from .distortion import add_distortion_arrays
+
         new = self.deform(moved_vertices)
+        rest = self._rest_points3()
         if new.shape[1] == 2:
-            z = self._z if self._z is not None else np.zeros(self.n_points)
-            new = np.column_stack([new, z])
+            new = np.column_stack([new, rest[:, 2]])
         if self.mesh is None:
-            return pv.PolyData(new)
-        mesh = self.mesh
-        if isinstance(mesh, (pv.ImageData, pv.RectilinearGrid)):
-            mesh = mesh.cast_to_structured_grid()
-        out = mesh.copy(deep=True)
-        out.points = new
+            out = pv.PolyData(new)
+        else:
+            mesh = self.mesh
+            if isinstance(mesh, (pv.ImageData, pv.RectilinearGrid)):
+                mesh = mesh.cast_to_structured_grid()
+            out = mesh.copy(deep=True)
+            out.points = new
+        self.last_distortion = add_distortion_arrays(out, rest)
         return out
+
+    def _rest_points3(self) -> NDArray[np.float64]:
+        """(M, 3) float: the rest points with their z (0 for 2D arrays)."""
+        if self.points.shape[1] == 3:
+            return np.asarray(self.points)
+        z = self._z if self._z is not None else np.zeros(self.n_points)
+        return np.column_stack([self.points, z])
 
     def weights(self) -> NDArray[np.float64]:
         """(M, N) float: the bound weights of every point, dense (zero rows outside).

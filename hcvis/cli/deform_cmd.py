@@ -104,13 +104,13 @@ def run(args: argparse.Namespace) -> int:
         if not getattr(args, "quiet", False):
             print(f"hcvis deform: warning: {warning.message}", file=sys.stderr)
 
-    write_mesh(deformer.deformed_mesh(moved), output)
-    shift = np.linalg.norm(deformer.deform(moved) - deformer.points, axis=1)
+    posed = deformer.deformed_mesh(moved)
+    write_mesh(posed, output)
     say(
         args,
         f"{output}: {deformer.n_points} points deformed by {cage.n_vertices} moved cage "
-        f"vertices ({field.family}, level {field.level}); largest displacement "
-        f"{float(shift.max()):.4g}"
+        f"vertices ({field.family}, level {field.level}); "
+        f"{deformer.last_distortion.line()}"
         + (f"; {deformer.outside.size} points outside the cage stayed put"
            if deformer.outside.size else ""),
     )
