@@ -60,6 +60,8 @@ EVENTS = ("cage", "mesh", "field", "moved", "view")
 MODES = ("coordinate", "dominant", "pou-error")
 #: Default grid level of a new model (2**level cells along the cage's longest side).
 DEFAULT_LEVEL = 7
+#: The up axes a 3D model may have (``ViewSettings.up``).
+UP_AXES = ("x", "y", "z")
 
 
 @dataclass
@@ -88,6 +90,13 @@ class ViewSettings:
         along by it, as the mesh is; False draws it on the rest cage.
     show_vertex_numbers : bool
         Write each cage vertex's index beside it.
+    up : str
+        3D: the model's up axis, one of :data:`UP_AXES` (``"y"``, the OBJ/glTF
+        convention, by default): the camera looks from the front with it pointing up.
+    isosurfaces : int or list of float
+        3D: ``n`` isosurfaces of the selected coordinate spread evenly over its colour
+        range, or their values (strictly between 0 and 1), shown instead of the slices;
+        0 or ``[]`` for the slices.
     """
 
     selected_vertex: int = 0
@@ -101,6 +110,8 @@ class ViewSettings:
     show_field: bool = True
     deform_field: bool = True
     show_vertex_numbers: bool = False
+    up: str = "y"
+    isosurfaces: int | list[float] = 0
 
     def isoline_values(self) -> NDArray[np.float64]:
         """(K,) float: the isoline values this setting stands for."""
@@ -135,6 +146,7 @@ _VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
 # view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
 _EXTRA_VIEW_FIELDS = (
     "mode", "show_mesh", "show_cage", "show_field", "deform_field", "show_vertex_numbers",
+    "up", "isosurfaces",
 )
 _BOOL_VIEW_FIELDS = (
     "show_edges", "show_labels", "show_mesh", "show_cage", "show_field", "deform_field",
@@ -528,6 +540,12 @@ class Model:
             return check_cmap(value)
         if name == "isolines":
             return check_isolines(value)
+        if name == "isosurfaces":
+            return check_isosurfaces(value)
+        if name == "up":
+            if value not in UP_AXES:
+                raise HcvisInputError(f"the up axis is one of x, y, z, got {value!r}")
+            return value
         if name == "mode":
             if value not in MODES:
                 raise HcvisInputError(f"unknown view mode {value!r}: choose one of {', '.join(MODES)}")
@@ -722,6 +740,22 @@ def check_cmap(name: Any) -> str:
             f"turbo, gray (any matplotlib colour map name)"
         )
     return name
+
+
+def check_isosurfaces(value: Any) -> int | list[float]:
+    """Return a valid ``isosurfaces`` setting: a count 0 to 100, or values in (0, 1)."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
+        if not 0 <= int(value) <= 100:
+            raise HcvisInputError(f"the number of isosurfaces must be 0 to 100, got {value}")
+        return int(value)
+    try:
+        setting = check_isolines(value)
+    except HcvisInputError:
+        raise HcvisInputError(f"isosurfaces are a count or a list of values, got {value!r}") from None
+    bad = [v for v in setting if not 0.0 < v < 1.0]  # type: ignore[union-attr]
+    if bad:
+        raise HcvisInputError(f"an isosurface value lies strictly between 0 and 1, got {bad[0]:g}")
+    return setting
 
 
 def check_isolines(value: Any) -> int | list[float]:

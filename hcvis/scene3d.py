@@ -21,8 +21,8 @@ What it shows
   ``"pou-error"`` (log10 |sum_i h_i - 1|).
 * ``"isolines"``: contour lines of the selected coordinate on the slices (a count of
   isolines is spread evenly over the colour range).
-* ``"isosurface"``: the alternative to slices (:meth:`Scene3D.set_isosurfaces`: a count
-  or values): the surfaces where the selected coordinate has those values, cut to the
+* ``"isosurface"``: the alternative to slices (the view's ``isosurfaces``: a count or
+  values): the surfaces where the selected coordinate has those values, cut to the
   cage, coloured by their value and translucent, carried along by a moved cage. While
   they are shown, the slices and their isolines are not.
 * ``"cage"`` (the cage's triangle edges as thin lines: no surface hides the mesh),
@@ -33,7 +33,7 @@ What it shows
   :data:`MESH_FEATURE_ANGLE` stay sharp), deformed when the cage has moved.
 
 The camera (:meth:`Scene3D.reset_camera`) looks from the front with the model's up
-axis (:data:`UP_AXES`: +Y, the OBJ/glTF convention, unless the view says otherwise) and
+axis (the view's ``up``, :data:`FRONT_VIEWS`: +Y, the OBJ/glTF convention, by default) and
 is placed so that the model fills :data:`FRAME_FILL` of the frame beside the colour bar.
 * ``"labels"`` (``view.show_labels``): the grid nodes of the three grid planes nearest
   the slices, coloured by label (outside / next to the cage / inside).
@@ -63,13 +63,13 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .model import Model, ModelEvent
 
-__all__ = ["Scene3D", "UP_AXES", "front_view"]
+__all__ = ["Scene3D", "FRONT_VIEWS", "front_view"]
 
 #: The camera's view-up vector and the direction from the model towards the camera, by
 #: the model's up axis. "y" is the OBJ/glTF convention (the viewer on +Z, +X to the
 #: right); "z" is the Z-up convention (Blender's front view: the viewer on -Y, +X to the
 #: right); "x" puts the viewer on +Z with +X up.
-UP_AXES = {
+FRONT_VIEWS = {
     "x": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
     "y": ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
     "z": ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
@@ -122,7 +122,8 @@ class Scene3D(Painter):
         By layer name (see the module docstring; plus ``"scalar_bar"`` in actors).
     slice_origin : (3,) float
     isosurface_values : (K,) float
-        The values of the isosurfaces shown (empty: slices are shown instead).
+        The values of the isosurfaces shown (the view's ``isosurfaces``; empty: slices
+        are shown instead).
 
     Examples
     --------
@@ -136,7 +137,7 @@ class Scene3D(Painter):
     >>> scene = Scene(pl, model)         # picks Scene3D for a 3D cage
     >>> scene.painter.set_slice_origin([0.0, 0.0, 0.2])
     >>> model.select_vertex(3)           # only the scalars change
-    >>> scene.painter.set_isosurfaces(3)  # three isosurfaces instead of the slices
+    >>> model.set_view(isosurfaces=3)   # three isosurfaces instead of the slices
     >>> scene.render()
     """
 
@@ -156,7 +157,6 @@ class Scene3D(Painter):
             raise HcvisInputError("Scene3D draws 3D cages; this model's cage is not 3D")
         super().__init__(plotter, model)
         self._slice_origin = None if slice_origin is None else self._check_point(slice_origin)
-        self._isosurfaces: int | list[float] = 0
         self._slice_field: Any = None  # the field the slice weights were read from
         self._slice_weights: NDArray[np.float64] | None = None  # (M, N)
         self._slice_rest: NDArray[np.float64] | None = None  # (M, 3)
@@ -234,11 +234,6 @@ class Scene3D(Painter):
         return p
 
     # -- public controls ----------------------------------------------------------------
-    @property
-    def up(self) -> str:
-        """``"x"``, ``"y"`` or ``"z"``: the model's up axis (the view's ``up`` setting)."""
-        return str(getattr(self.model.view, "up", DEFAULT_UP))
-
     @property
     def slice_origin(self) -> NDArray[np.float64]:
         """(3,) float: where the slice planes cross.
@@ -323,22 +318,12 @@ class Scene3D(Painter):
     @property
     def isosurface_values(self) -> NDArray[np.float64]:
         """(K,) float: the isosurface values shown (a count spread over the colour range)."""
-        setting = getattr(self.model.view, "isosurfaces", self._isosurfaces)
+        setting = self.model.view.isosurfaces
         if isinstance(setting, (int, np.integer)):
             n = int(setting)
             _, top = self.colour_range()
             return top * np.arange(1, n + 1, dtype=np.float64) / (n + 1)
         return np.asarray(setting, dtype=np.float64).reshape(-1)
-
-    def set_isosurfaces(self, setting: int | list[float] | None) -> None:
-        """Show isosurfaces of the selected coordinate instead of the slices.
-
-        ``setting`` is a count (spread evenly over :meth:`colour_range`), a list of
-        values strictly between 0 and 1, or 0 / ``None`` / ``[]`` for the slices again.
-        """
-        self._isosurfaces = check_isosurfaces(0 if setting is None else setting)
-        self._update_isosurface()
-        self._apply_visibility()
 
     def reset_camera(self) -> None:
         """Look from the front with the model's up axis; the model fills the frame.
@@ -352,7 +337,7 @@ class Scene3D(Painter):
         if points is not None and len(points):
             boxes.append(points)
         stacked = np.vstack([np.asarray(b, dtype=np.float64)[:, :3] for b in boxes])
-        front_view(self.renderer, stacked, up=self.up, right_share=COLOUR_BAR_SHARE)
+        front_view(self.renderer, stacked, up=self.model.view.up, right_share=COLOUR_BAR_SHARE)
 
     # -- events -------------------------------------------------------------------------
     def _on_cage(self, event: "ModelEvent | None") -> None:
@@ -739,7 +724,7 @@ def front_view(
     points : (M, 3) float
         What must be in view (the cage, the mesh).
     up : str, keyword-only
-        A key of :data:`UP_AXES`: the view-up vector and the side the camera is on.
+        A key of :data:`FRONT_VIEWS`: the view-up vector and the side the camera is on.
     fill : float, keyword-only
         The share of the frame's height (or of its usable width) the points span.
     right_share : float, keyword-only
@@ -752,9 +737,9 @@ def front_view(
     where t are the tangents of the half view angles times ``fill``. The picture is
     shifted left (``vtkCamera.SetWindowCenter``) into the free part of the frame.
     """
-    if up not in UP_AXES:
-        raise HcvisInputError(f"the up axis is one of {', '.join(UP_AXES)}, got {up!r}")
-    view_up, towards = (np.array(v, dtype=np.float64) for v in UP_AXES[up])
+    if up not in FRONT_VIEWS:
+        raise HcvisInputError(f"the up axis is one of {', '.join(FRONT_VIEWS)}, got {up!r}")
+    view_up, towards = (np.array(v, dtype=np.float64) for v in FRONT_VIEWS[up])
     right = np.cross(view_up, towards)
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     camera = renderer.camera
@@ -776,27 +761,6 @@ def front_view(
     # the focal point appears at the centre of the part of the frame left free
     camera.SetWindowCenter(right_share, 0.0)
     renderer.ResetCameraClippingRange()
-
-
-def check_isosurfaces(value: Any) -> int | list[float]:
-    """A valid isosurface setting: a count 0 to 100, or values strictly between 0 and 1."""
-    from .model import check_isolines
-
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value > 100:
-        raise HcvisInputError(f"the number of isosurfaces must be 0 to 100, got {value}")
-    try:
-        setting = check_isolines(value)
-    except HcvisInputError:
-        raise HcvisInputError(
-            f"isosurfaces are a count or a list of values, got {value!r}"
-        ) from None
-    if not isinstance(setting, int):
-        bad = [v for v in setting if not 0.0 < v < 1.0]
-        if bad:
-            raise HcvisInputError(
-                f"an isosurface value lies strictly between 0 and 1, got {bad[0]:g}"
-            )
-    return setting
 
 
 def _nice_ceiling(value: float) -> float:

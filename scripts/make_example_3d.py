@@ -189,6 +189,7 @@ def main(argv=None) -> int:
         selected_vertex=tip_vertex(cage),
         isolines=8,
         show_edges=False,
+        extra={"view": {"up": "z"}},  # the airplane's file is Z-up: seen from the front
     )
     io.write_scene(scene_path, scene)
     print(

@@ -16,6 +16,7 @@ from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
 from vtkmodules.vtkRenderingCore import vtkCoordinate
 
 from character import character_cage, character_mesh, hand_vertex, raised_arm
+from hcvis import HcvisInputError
 from hcvis.field import LABEL_INSIDE
 from hcvis.model import Model
 from hcvis.scene import Scene
@@ -24,7 +25,7 @@ from hcvis.scene3d import (
     FRAME_FILL,
     INFLUENCE_SHARE,
     SLICE_CUTOFF_SHARE,
-    UP_AXES,
+    FRONT_VIEWS,
     front_view,
 )
 
@@ -43,7 +44,7 @@ def character() -> Model:
 @pytest.fixture
 def model(character):
     character.reset_moved()
-    character.select_vertex(hand_vertex(character.cage))
+    character.set_view(selected_vertex=hand_vertex(character.cage), up="y", isosurfaces=0)
     return character
 
 
@@ -69,12 +70,12 @@ def drawn_points(model: Model) -> np.ndarray:
     return np.vstack([model.cage.vertices, model.current_vertices, model.deformed_points()])
 
 
-@pytest.mark.parametrize("up", sorted(UP_AXES))
+@pytest.mark.parametrize("up", sorted(FRONT_VIEWS))
 def test_front_view_looks_along_the_up_axis_convention(up, plotter):
     points = np.random.default_rng(0).normal(size=(200, 3)) * [1.0, 2.0, 0.5]
     front_view(plotter.renderer, points, up=up)
     camera = plotter.renderer.camera
-    view_up, towards = UP_AXES[up]
+    view_up, towards = FRONT_VIEWS[up]
     np.testing.assert_allclose(camera.direction, -np.asarray(towards), atol=1e-12)
     np.testing.assert_allclose(camera.up, view_up, atol=1e-12)
     assert not camera.parallel_projection
@@ -83,10 +84,10 @@ def test_front_view_looks_along_the_up_axis_convention(up, plotter):
 def test_the_conventions_are_the_usual_front_views():
     # OBJ/glTF: +Y up, the viewer on +Z; Z-up (Blender's front view): the viewer on -Y;
     # the screen's right is +X in both
-    assert UP_AXES["y"] == ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-    assert UP_AXES["z"] == ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0))
+    assert FRONT_VIEWS["y"] == ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    assert FRONT_VIEWS["z"] == ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0))
     for up in ("y", "z"):
-        view_up, towards = UP_AXES[up]
+        view_up, towards = FRONT_VIEWS[up]
         np.testing.assert_array_equal(np.cross(view_up, towards), [1.0, 0.0, 0.0])
 
 
@@ -100,6 +101,23 @@ def test_the_character_is_seen_from_the_front_with_y_up(model, plotter):
     centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
     np.testing.assert_allclose(camera.focal_point, centre, atol=1e-12)
     assert camera.position[2] > points[:, 2].max()
+
+
+def test_the_up_setting_turns_the_camera_and_is_kept_in_scene_files(model, plotter, tmp_path):
+    from hcvis import io
+
+    Scene(plotter, model)
+    model.set_view(up="z")  # the camera follows at once
+    camera = plotter.renderer.camera
+    np.testing.assert_allclose(camera.direction, [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(camera.up, [0.0, 0.0, 1.0], atol=1e-12)
+    model.set_view(isosurfaces=[0.1, 0.2])
+    path = tmp_path / "scene.json"
+    io.write_scene(str(path), model.to_scene_file())
+    again = Model.from_scene_file(io.read_scene(str(path)))
+    assert again.view.up == "z" and again.view.isosurfaces == [0.1, 0.2]
+    with pytest.raises(HcvisInputError, match="x, y, z"):
+        model.set_view(up="w")
 
 
 @pytest.mark.parametrize("moved", [False, True])

@@ -147,7 +147,7 @@ def test_moving_the_cage_carries_slices_and_mesh_in_place(model, plotter):
 def test_isosurfaces_sit_at_their_values_instead_of_the_slices(model, plotter):
     painter = Scene(plotter, model).painter
     model.select_vertex(0)
-    painter.set_isosurfaces([0.2, 0.4])
+    model.set_view(isosurfaces=[0.2, 0.4])
     surface = painter.datasets["isosurface"]
     assert surface.n_points > 0 and painter.actors["isosurface"].visibility
     assert not painter.actors["slices"].visibility and not painter.actors["isolines"].visibility
@@ -163,7 +163,7 @@ def test_isosurfaces_sit_at_their_values_instead_of_the_slices(model, plotter):
     assert mapper.scalar_visibility and mapper.GetArrayName() == "h"
     assert tuple(mapper.scalar_range) == painter.colour_range()
     # a count: evenly spread over the colour range
-    painter.set_isosurfaces(3)
+    model.set_view(isosurfaces=3)
     top = painter.colour_range()[1]
     np.testing.assert_allclose(painter.isosurface_values, [top / 4, top / 2, 3 * top / 4])
     np.testing.assert_allclose(np.unique(np.asarray(surface.point_data["h"])), painter.isosurface_values)
@@ -175,10 +175,12 @@ def test_isosurfaces_sit_at_their_values_instead_of_the_slices(model, plotter):
     w = model.field.weights(rest)
     inside = ~np.isnan(w[:, 0])
     np.testing.assert_allclose(np.asarray(surface.points)[inside], w[inside] @ moved, atol=1e-9)
-    painter.set_isosurfaces(None)
+    model.set_view(isosurfaces=0)
     assert surface.n_points == 0 and painter.actors["slices"].visibility
     with pytest.raises(HcvisInputError, match="between 0 and 1"):
-        painter.set_isosurfaces([1.5])
+        model.set_view(isosurfaces=[1.5])
+    with pytest.raises(HcvisInputError, match="0 to 100"):
+        model.set_view(isosurfaces=101)
 
 
 def test_modes_and_bad_origin(model, plotter):

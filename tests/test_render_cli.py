@@ -158,10 +158,46 @@ def test_scene_file_settings_are_used_and_rest_overrides_the_pose(capsys, tmp_pa
     assert (np.abs(picture(rest) - picture(posed)).sum(axis=2) > 30).mean() > 0.01
 
 
+def mesh_box(pixels: np.ndarray) -> tuple[float, float]:
+    """(width, height) in pixels of the 3D mesh (its warm grey, lit or shaded)."""
+    left = pixels[:, : int(0.85 * pixels.shape[1])]
+    r, g, b = left[..., 0], left[..., 1], left[..., 2]
+    mesh = (r - b > 8) & (r - b < 45) & (r >= g) & (g >= b) & (r > 60) & (r < 250)
+    rows, cols = np.nonzero(mesh)
+    return float(np.ptp(cols)), float(np.ptp(rows))
+
+
+def test_render_3d_up_axis_and_isosurfaces(capsys, tmp_path):
+    airplane = data(os.path.join("3d", "airplane.json"))
+    common = ["render", airplane, "--level", "4", "--rest", "--size", "400x300"]
+    front, top, iso = (tmp_path / f"{n}.png" for n in ("front", "top", "iso"))
+    # the airplane's file is Z-up: from the front (Z up) it is wide and flat, with Y up
+    # the camera is above it and sees its planform
+    status, out, err = run(capsys, *common, "--up", "z", "-o", str(front))
+    assert status == 0, err
+    assert run(capsys, *common, "--up", "y", "-o", str(top))[0] == 0
+    width, height = mesh_box(picture(front))
+    assert height < 0.3 * width  # the wings across, the fuselage end on
+    width, height = mesh_box(picture(top))
+    assert height > 0.6 * width  # the wings across, the fuselage up the picture
+    status, out, err = run(capsys, *common, "--up", "z", "--isosurfaces", "0.1,0.3",
+                           "-o", str(iso))
+    assert status == 0, err
+    assert "isosurfaces at 0.1, 0.3" in out
+    assert (np.abs(picture(iso) - picture(front)).sum(axis=2) > 30).mean() > 0.003
+    status, out, err = run(capsys, *common, "--isosurfaces", "3", "-o", str(iso))
+    assert status == 0 and "3 isosurfaces" in out, err
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
         (["nothing-here"], "no such file, nor an example name"),
+        (["figure", "--isosurfaces", "3"], "--isosurfaces is for 3D cages"),
+        (["figure", "--up", "z"], "--up is for 3D cages"),
+        (["AIRPLANE", "--isosurfaces", "0.2,1.5"], "strictly between 0 and 1, got 1.5"),
+        (["AIRPLANE", "--isosurfaces", "some"], "--isosurfaces must be a count"),
+        (["AIRPLANE", "--up", "w"], "invalid choice: 'w'"),
         (["figure", "--cmap", "rainbowz"], "unknown colour map 'rainbowz'"),
         (["figure", "--vertex", "40"], "cage vertex 40 does not exist"),
         (["figure", "--isolines", "many"], "--isolines must be a count"),
@@ -177,7 +213,8 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, message):
     (tmp_path / "bad_cage.csv").write_text("0, 0\n1, x\n")
     (tmp_path / "few.csv").write_text("0, 0\n1, 0\n1, 1\n")
     argv = [a.replace("CAGE_BAD", str(tmp_path / "bad_cage.csv"))
-             .replace("MOVED_BAD", str(tmp_path / "few.csv")) for a in argv]
+             .replace("MOVED_BAD", str(tmp_path / "few.csv"))
+             .replace("AIRPLANE", data(os.path.join("3d", "airplane.json"))) for a in argv]
     out_path = tmp_path / "out.png"
     try:
         status, out, err = run(capsys, "render", *argv, "-o", str(out_path))

@@ -49,6 +49,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--isolines", metavar="N|V1,V2,...",
         help="N evenly spaced isolines (default 10), or the values, e.g. 0.1,0.5; 0 for none",
     )
+    parser.add_argument(
+        "--isosurfaces", metavar="N|V1,V2,...",
+        help="3D: N isosurfaces of the coordinate spread over its colour range, or their "
+        "values (between 0 and 1, e.g. 0.05,0.1,0.2), drawn instead of the slices",
+    )
+    parser.add_argument(
+        "--up", choices=("x", "y", "z"),
+        help="3D: the model's up axis; the camera looks from the front with it up "
+        "(default y, the OBJ/glTF convention, or the scene file's)",
+    )
     parser.add_argument("--level", type=int, metavar="S",
                         help="grid level: 2**S cells along the cage's longest side (default 7)")
     parser.add_argument("--family", choices=FAMILIES,
@@ -69,7 +79,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def parse_isolines(text: str) -> int | list[float]:
+def parse_isolines(text: str, *, option: str = "--isolines") -> int | list[float]:
     """``"10"`` -> 10, ``"0.2,0.5"`` -> [0.2, 0.5]."""
     text = text.strip()
     try:
@@ -80,7 +90,7 @@ def parse_isolines(text: str) -> int | list[float]:
         return [float(part) for part in text.split(",") if part.strip()]
     except ValueError:
         raise HcvisInputError(
-            f"--isolines must be a count (10) or values separated by commas (0.1,0.5), "
+            f"{option} must be a count (10) or values separated by commas (0.1,0.5), "
             f"got {text!r}"
         ) from None
 
@@ -131,6 +141,8 @@ def run(args: argparse.Namespace) -> int:
     check_png_output(args.output, {"CAGE_OR_SCENE": args.source, "--mesh": args.mesh, "--moved": args.moved})
     size = parse_size(args.size)
     isolines = parse_isolines(args.isolines) if args.isolines is not None else None
+    isosurfaces = (parse_isolines(args.isosurfaces, option="--isosurfaces")
+                   if args.isosurfaces is not None else None)
     model = load_model(args.source)
     if args.mesh is not None:
         model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
@@ -141,6 +153,10 @@ def run(args: argparse.Namespace) -> int:
         model.set_moved(moved)
     elif args.rest:
         model.reset_moved()
+    if model.cage.dim == 2:
+        for option, value in (("--isosurfaces", isosurfaces), ("--up", args.up)):
+            if value is not None:
+                raise HcvisInputError(f"{option} is for 3D cages; {args.source} is a 2D cage")
     view = {}
     if args.vertex is not None:
         view["selected_vertex"] = args.vertex
@@ -148,6 +164,10 @@ def run(args: argparse.Namespace) -> int:
         view["cmap"] = args.cmap
     if isolines is not None:
         view["isolines"] = isolines
+    if isosurfaces is not None:
+        view["isosurfaces"] = isosurfaces
+    if args.up is not None:
+        view["up"] = args.up
     if args.mode is not None:
         view["mode"] = args.mode
     if args.labels:
@@ -175,6 +195,10 @@ def run(args: argparse.Namespace) -> int:
         "pou-error": f"partition-of-unity error of {field.n_vertices} {field.family} "
                      f"coordinates (largest {field.diagnostics().partition_of_unity_error:.1e})",
     }[model.view.mode]
+    if model.cage.dim == 3 and model.view.mode == "coordinate" and model.view.isosurfaces:
+        setting = model.view.isosurfaces
+        shown += (f", {setting} isosurfaces" if isinstance(setting, int)
+                  else f", isosurfaces at {', '.join(f'{v:g}' for v in setting)}")
     say(args, f"wrote {args.output}: {shown}, level {field.level}"
               + (", moved cage" if model.is_moved else ""))
     return 0
