@@ -852,15 +852,12 @@ class MainWindow(QtWidgets.QMainWindow):
         if self._thread is not None:
             self._thread.quit()
             self._thread.wait()
-        for name in ("cage", "mesh", "field", "moved", "view"):
-            self.model.off(name, self._on_model_event)
+        self.model.disconnect(self)
         window = getattr(self, "comparison_window", None)
         if window is not None and not window.closed:
             window.close()
         self.tools.close()
-        close_scene = getattr(self.scene, "close", None)
-        if callable(close_scene):
-            close_scene()
+        self.scene.detach()  # the model stops calling the painter of a closed plotter
         self.plotter.close()
 
 

@@ -236,12 +236,8 @@ class Comparison:
 
     def detach(self) -> None:
         """Stop following the source model and remove the comparison's actors."""
-        for event, handler in self._handlers.items():
-            self.source.off(event, handler)
-        mean_value = self.models["mean-value"]
-        mean_value.off("field", self._on_overlay_change)
-        mean_value.off("view", self._on_overlay_change)
-        mean_value.off("moved", self._on_overlay_moved)
+        self.source.disconnect(self)
+        self.models["mean-value"].disconnect(self)
         previous = _active_index(self.plotter)
         for column, family in enumerate(SIDES):
             self.plotter.subplot(0, column)

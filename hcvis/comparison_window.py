@@ -75,8 +75,7 @@ class ComparisonWindow(QtWidgets.QMainWindow):
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:  # noqa: N802 (Qt's name)
         if not self.closed:
             self.closed = True
-            for name in ("cage", "mesh", "field", "moved", "view"):
-                self.model.off(name, self._on_model_event)
+            self.model.disconnect(self)
             self.comparison.detach()
             self.plotter.close()
         event.accept()

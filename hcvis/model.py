@@ -238,6 +238,17 @@ class Model:
         if callback in callbacks:
             callbacks.remove(callback)
 
+    def disconnect(self, listener: Any) -> None:
+        """Stop calling ``listener`` and every method of it, for every event.
+
+        One call unsubscribes a painter, a window or a tool from everything it
+        registered (as napari's ``disconnect_events``); no list of event names to keep
+        in step. No error if nothing of ``listener`` was registered.
+        """
+        for callbacks in self._callbacks.values():
+            callbacks[:] = [c for c in callbacks
+                            if c is not listener and getattr(c, "__self__", None) is not listener]
+
     def _event_list(self, event: str) -> list[Callable[[ModelEvent], Any]]:
         try:
             return self._callbacks[event]

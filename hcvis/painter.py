@@ -151,8 +151,7 @@ class Painter:
         if not self._attached:
             return
         self._attached = False
-        for event, handler in self._handlers().items():
-            self.model.off(event, handler)
+        self.model.disconnect(self)
         for name in list(self.actors):
             self.renderer.remove_actor(f"hcvis-{name}-{id(self)}", reset_camera=False,
                                        render=False)

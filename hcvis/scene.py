@@ -175,7 +175,7 @@ class Scene:
 
     def detach(self) -> None:
         """Stop following the model and remove this scene's actors."""
-        self.model.off("cage", self._on_cage)
+        self.model.disconnect(self)
         self._drop_painter()
 
 

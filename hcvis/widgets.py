@@ -445,9 +445,7 @@ class HandleSet:
 
     def close(self) -> None:
         """Remove the widgets and stop following the model."""
-        self.model.off("cage", self._on_cage)
-        self.model.off("moved", self._on_moved)
-        self.model.off("view", self._on_view)
+        self.model.disconnect(self)
         self._clear()
 
     @property
@@ -609,7 +607,7 @@ class Tools:
         self.set_mode("handles")
 
     def close(self) -> None:
-        self.model.off("cage", self._on_cage)
+        self.model.disconnect(self)
         self.drawing.stop()
         self.handles.close()
 

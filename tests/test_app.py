@@ -542,6 +542,21 @@ def _hcvis(*args, env=None):
     )
 
 
+def test_shutdown_detaches_the_scene_so_the_model_stops_calling_its_painter(make_window):
+    # issue #13 bug 2: shutdown looked for scene.close, which Scene does not have
+    window = make_window(computed=True)
+    model, scene, painter = window.model, window.scene, window.scene.painter
+    cage_points = np.array(painter.datasets["cage"].points)
+    window.shutdown()
+    assert scene.painter is None
+    bound = [c for callbacks in model._callbacks.values() for c in callbacks]
+    owners = {id(getattr(c, "__self__", None)) for c in bound}
+    for listener in (window, scene, painter, window.tools, window.tools.handles):
+        assert id(listener) not in owners
+    model.move_vertex(2, (2.7, 1.3))  # no dead painter is called
+    np.testing.assert_array_equal(painter.datasets["cage"].points, cage_points)
+
+
 def test_hcvis_gui_without_a_display_fails_with_one_line(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
     for args in (["gui"], []):  # `hcvis` alone opens the window too

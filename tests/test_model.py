@@ -339,3 +339,32 @@ def test_deformed_mesh_is_the_deformers_copy_with_the_cells_kept():
     assert np.abs(out.points[:, :2] - mesh.points[:, :2]).max() > 0.1  # it moved
     assert out is not mesh and model.mesh.points[1, 0] == 1.5  # the model's mesh is kept
     assert Model().deformed_mesh() is None
+
+
+def test_disconnect_unsubscribes_a_listener_from_every_event():
+    class Listener:
+        def __init__(self):
+            self.seen = []
+
+        def record(self, event):
+            self.seen.append(event.type)
+
+    model = Model(hcvis.Cage(SQUARE), level=4)
+    one, other = Listener(), Listener()
+    for name in ("cage", "moved", "view"):
+        model.on(name, one.record)
+        model.on(name, other.record)
+    plain = []
+    model.on("moved", plain.append)
+    model.move_vertex(0, (0.1, 0.1))
+    assert one.seen == other.seen == ["moved"] and len(plain) == 1
+    model.disconnect(one)
+    model.move_vertex(0, (0.2, 0.1))
+    model.set_view(cmap="plasma")
+    model.set_cage(hcvis.Cage(np.asarray(SQUARE) * 2.0))
+    assert one.seen == ["moved"]  # nothing more
+    assert other.seen == ["moved", "moved", "view", "cage"] and len(plain) == 2
+    model.disconnect(plain.append.__self__)  # a callable itself (a bound method of a list)
+    model.move_vertex(0, (0.3, 0.1))
+    assert len(plain) == 2
+    model.disconnect(one)  # nothing left of it: no error
