@@ -189,7 +189,7 @@ def summarize(
     displacement: ArrayLike, area_ratios: ArrayLike, angle_changes: ArrayLike
 ) -> DistortionSummary:
     """Summarise the three arrays (NaN entries are left out)."""
-    d = np.asarray(displacement, dtype=np.float64).reshape(len(np.asarray(displacement)), -1)
+    d = np.asarray(displacement, dtype=np.float64)
     length = np.sqrt(np.einsum("ij,ij->i", d, d)) if d.size else np.zeros(0)
     ratio = np.asarray(area_ratios, dtype=np.float64)
     angle = np.asarray(angle_changes, dtype=np.float64)
@@ -225,6 +225,8 @@ def add_distortion_arrays(
     rest = _as3(rest_points)
     points = np.asarray(posed.points, dtype=np.float64)
     displacement = points - rest
+    if posed.n_points == 0:  # (pyvista refuses empty arrays): nothing moved
+        return summarize(displacement, np.zeros(0), np.zeros(0))
     posed.point_data["displacement"] = displacement
     cell_ids, groups = face_groups(posed)
     ratio = np.zeros(0)
