@@ -1,12 +1,18 @@
 #!/usr/bin/env python
 """3D binding benchmark: time and peak memory of ``hcvis.harmonic_field`` on 3D cages.
 
-Cases (issue 6): a 162-vertex icosphere cage (``pyvista.Icosphere(nsub=2)``) at levels
-5, 6 and 7, and a 642-vertex one (``nsub=3``) at level 6. Each case runs in a fresh
-subprocess, so its peak memory (``ru_maxrss``, which counts C allocations, unlike
-tracemalloc) is its own. In the same run, as the baseline, the way Blender's Mesh
-Deform binds (Joshi et al. 2007 on a voxel grid: a sparse LU factorisation, then one
-right-hand side at a time) on the same matrix: scipy's SuperLU, one column per solve.
+Cases (issues 6 and 14): ``CAGE:LEVEL`` with CAGE one of ``ico2`` (a 162-vertex
+icosphere, ``pyvista.Icosphere(nsub=2)``), ``ico3`` (642 vertices) and ``char`` (a
+110-vertex character-like cage made in code, :func:`character_cage`: a figure with a
+head, arms spread, one reaching forward, legs apart in a stride). Each case runs in a
+fresh subprocess, so its peak memory (``ru_maxrss``, which counts C allocations, unlike
+tracemalloc) is its own. ``--save .vtkhdf`` also writes the field and reads it back in
+another fresh process (seconds, size, peak). ``--tree PATH`` runs the same cases with the
+hcvis of another checkout (e.g. a ``git worktree`` of an older commit: today's figures
+beside the new ones, in the same run). In the same run, as the Blender baseline, the way
+Blender's Mesh Deform binds (Joshi et al. 2007 on a voxel grid: a sparse LU
+factorisation, then one right-hand side at a time) on the same matrix: scipy's SuperLU,
+one column per solve.
 
 The machine is shared (2 cores): run it when it is quiet, and compare hcvis with the
 baseline of the same run, not across runs.
@@ -16,6 +22,9 @@ Usage::
     python benchmarks/bench_3d.py                 # all cases + baseline at level 5
     python benchmarks/bench_3d.py --cases 2:5 2:6 --baseline-levels 5 6
     python benchmarks/bench_3d.py --convergence   # the error table of docs/3d.md
+    python benchmarks/bench_3d.py --cases ico2:8 char:8 --baseline-levels --save .vtkhdf \
+        --memory 12
+    python benchmarks/bench_3d.py --cases ico2:6 ico2:7 --baseline-levels --tree /tmp/old
 """
 
 from __future__ import annotations
@@ -28,66 +37,176 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-TARGETS = {  # (nsub, level): (seconds, GB) from issue 6
-    (2, 6): (10.0, 2.0),
-    (2, 7): (90.0, 8.0),
-    (3, 6): (30.0, None),
+TARGETS = {  # (cage, level): (seconds, GB) from issues 6 and 14
+    ("ico2", 6): (10.0, 2.0),
+    ("ico2", 7): (40.0, 3.0),
+    ("ico3", 6): (30.0, None),
+    ("ico2", 8): (600.0, 12.0),
+    ("char", 8): (480.0, 12.0),
+}
+#: Before issue 14 (this machine, docs/3d.md, load average 0.7 to 6 while measuring):
+#: seconds (cpu seconds), GB
+TODAY = {
+    ("ico2", 6): "12.8 s (cpu 9 s), 0.97 GB",
+    ("ico2", 7): "225 s (cpu 134 s), 4.75 GB; 75 s, 6.3 GB quiet",
+    ("ico2", 8): "refused (needs 31 GB)",
+    ("char", 8): "refused",
 }
 BLENDER = {  # measured on this machine (issue 6): seconds, GB
-    (2, 5): (4.0, None),
-    (2, 6): (370.0, 4.1),
-    (3, 6): (">480", None),
-    (2, 7): (">480", 14.6),
+    ("ico2", 5): (4.0, None),
+    ("ico2", 6): (370.0, 4.1),
+    ("ico3", 6): (">480", None),
+    ("ico2", 7): (">480", 14.6),
 }
 
 
-def _child_hcvis(nsub: int, level: int) -> dict:
-    import resource
+def _capsule_distance(points, a, b, radius):
+    import numpy as np
 
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ab = b - a
+    t = np.clip(((points - a) @ ab) / (ab @ ab), 0, 1)
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1) - radius
+
+
+def character_cage(n_vertices: int = 110):
+    """A character-like closed cage of ``n_vertices`` vertices (about 2 units tall).
+
+    Capsules (torso, head, two arms spread, one reaching forward, two legs apart in a
+    stride) blended by their minimum distance, contoured on a 72^3 image and decimated
+    (VTK's quadric decimation) to the vertex count; checked by ``hcvis.Cage``.
+    """
     import numpy as np
     import pyvista as pv
 
     import hcvis
+
+    parts = [
+        ((0, 0, -0.05), (0, 0, 0.55), 0.24),          # torso
+        ((0, 0, 0.78), (0, 0, 0.86), 0.15),           # head
+        ((-0.2, 0, 0.5), (-0.85, 0.1, 0.3), 0.075),   # left arm, spread
+        ((0.2, 0, 0.5), (0.8, -0.35, 0.45), 0.075),   # right arm, reaching forward
+        ((-0.12, 0, -0.1), (-0.3, 0.3, -1.0), 0.09),  # left leg, striding
+        ((0.12, 0, -0.1), (0.25, -0.25, -1.0), 0.09), # right leg
+    ]
+    lower, upper = np.array([-1.1, -0.6, -1.2]), np.array([1.05, 0.55, 1.1])
+    image = pv.ImageData(dimensions=(72, 72, 72), origin=lower, spacing=(upper - lower) / 71)
+    points = np.asarray(image.points)
+    image.point_data["d"] = np.min([_capsule_distance(points, *p) for p in parts], axis=0)
+    surface = image.contour([0.0], scalars="d").triangulate().clean()
+    surface = surface.decimate(1 - (2 * n_vertices - 4) / surface.n_cells).clean()
+    return hcvis.Cage(surface.points, surface.regular_faces)
+
+
+def make_cage(name: str):
+    import pyvista as pv
+
+    import hcvis
+
+    if name == "char":
+        return character_cage()
+    if not name.startswith("ico"):
+        raise SystemExit(f"unknown cage {name!r}: ico2, ico3 or char")
+    sphere = pv.Icosphere(nsub=int(name[3:]))
+    return hcvis.Cage(sphere.points, sphere.regular_faces)
+
+
+def _inside_sample(cage, count: int = 2000):
+    import numpy as np
+
+    from hcvis._surface import contains
+
+    rng = np.random.default_rng(0)
+    lower, upper = cage.bounds
+    pts = rng.uniform(lower, upper, size=(count * 8, 3))
+    return pts[contains(cage, pts)][:count]
+
+
+def _child_hcvis(name: str, level: int, precision: str, memory: float, save: str,
+                 workdir: str) -> dict:
+    import inspect
+    import resource
+
+    import numpy as np
+
+    import hcvis
     from hcvis._solvers3d import choose_method
 
-    sphere = pv.Icosphere(nsub=nsub)
-    cage = hcvis.Cage(sphere.points, sphere.regular_faces)
+    cage = make_cage(name)
     stages: list[tuple[float, str]] = []
     start = time.perf_counter()
 
     def progress(fraction: float, stage: str) -> None:
-        stages.append((time.perf_counter() - start, stage))
+        stages.append((round(time.perf_counter() - start, 1), stage))
 
+    options = {}
+    new_api = "precision" in inspect.signature(hcvis.harmonic_field).parameters
+    path = os.path.join(workdir, f"bench_{name}_{level}{save}") if save else None
+    if new_api:
+        options = {"precision": precision or None, "output": path,
+                   "memory_limit": memory * 1e9 if memory else None}
     cpu0 = time.process_time()
-    field = hcvis.harmonic_field(cage, level=level, progress=progress)
+    field = hcvis.harmonic_field(cage, level=level, progress=progress, **options)
     seconds = time.perf_counter() - start
     cpu = time.process_time() - cpu0
-    label = np.asarray(field.grid.point_data["label"])
-    n_unknown = int(np.count_nonzero(label == hcvis.LABEL_INSIDE) + np.count_nonzero(label == hcvis.LABEL_BOUNDARY))
-    rng = np.random.default_rng(0)
-    d = rng.normal(size=(2000, 3))
-    pts = d / np.linalg.norm(d, axis=1, keepdims=True) * rng.uniform(0, 0.93, size=(2000, 1)) ** (1 / 3)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9
+    if new_api:
+        n_unknown = int(field.store.n_stored)
+        store = f"{field.store.dtype}, {field.store.nbytes / 1e9:.2f} GB"
+    else:
+        label = np.asarray(field.grid.point_data["label"])
+        n_unknown = int(np.count_nonzero(label != hcvis.LABEL_OUTSIDE))
+        store = "dense float64"
+    pts = _inside_sample(cage)
     diag = field.diagnostics(pts)
-    return {
+    result = {
         "method": "hcvis",
         "solver": choose_method(n_unknown),
-        "nsub": nsub,
+        "cage": name,
         "level": level,
         "n_vertices": cage.n_vertices,
-        "grid": list(field.grid.dimensions),
+        "grid": [int(d) for d in field.grid.dimensions] if not new_api
+        else [int(d) for d in field.store.dims],
         "unknowns": n_unknown,
+        "store": store,
         "seconds": seconds,
         "cpu_seconds": cpu,
-        "peak_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9,
+        "peak_gb": peak,
         "pou": diag.partition_of_unity_error,
         "lin": diag.linear_reproduction_error,
         "min": diag.min_coordinate,
         "max": diag.max_coordinate,
-        "stages": stages,
+        "stages": stages[:: max(1, len(stages) // 40)],
     }
+    if path:
+        t = time.perf_counter()
+        field.save(path)
+        result["save_seconds"] = time.perf_counter() - t
+        result["file_gb"] = os.path.getsize(path) / 1e9
+        result["save_peak_gb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9
+        result["file"] = path
+        np.save(path + ".points.npy", pts)
+        np.save(path + ".weights.npy", field.weights(pts))
+    return result
 
 
-def _child_baseline(nsub: int, level: int) -> dict:
+def _child_load(path: str) -> dict:
+    import resource
+
+    import numpy as np
+
+    import hcvis
+
+    start = time.perf_counter()
+    field = hcvis.CoordinateField.load(path)
+    seconds = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 / 1e9
+    pts = np.load(path + ".points.npy")
+    same = float(np.abs(field.weights(pts) - np.load(path + ".weights.npy")).max())
+    return {"load_seconds": seconds, "load_peak_gb": peak, "max_difference": same}
+
+
+def _child_baseline(name: str, level: int) -> dict:
     """Blender's way on the same matrix: sparse LU, then one right-hand side at a time."""
     import resource
 
@@ -100,8 +219,7 @@ def _child_baseline(nsub: int, level: int) -> dict:
     from hcvis._lattice import _rasterize, assemble
     from hcvis.field import make_grid
 
-    sphere = pv.Icosphere(nsub=nsub)
-    cage = hcvis.Cage(sphere.points, sphere.regular_faces)
+    cage = make_cage(name)
     start = time.perf_counter()
     grid = make_grid(cage, level)
     ras, _, _, dims = _rasterize(cage, grid)
@@ -114,7 +232,7 @@ def _child_baseline(nsub: int, level: int) -> dict:
     seconds = time.perf_counter() - start
     return {
         "method": "baseline (SuperLU, one column at a time)",
-        "nsub": nsub,
+        "cage": name,
         "level": level,
         "n_vertices": cage.n_vertices,
         "unknowns": int(A.shape[0]),
@@ -144,10 +262,12 @@ def _child_convergence(levels: list[int], reference: int) -> dict:
     return {"reference": reference, "n_vertices": cage.n_vertices, "rows": rows}
 
 
-def _run_child(kind: str, *args: object, timeout: float) -> dict:
+def _run_child(kind: str, *args: object, timeout: float, tree: str | None = None) -> dict:
     cmd = [sys.executable, os.path.abspath(__file__), "--child", kind, *map(str, args)]
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(tree or os.path.join(HERE, "..")))
     try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False,
+                             env=env)
     except subprocess.TimeoutExpired:
         return {"error": f"did not finish in {timeout:.0f} s"}
     if out.returncode != 0:
@@ -155,16 +275,16 @@ def _run_child(kind: str, *args: object, timeout: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _fmt_target(nsub: int, level: int) -> str:
-    target = TARGETS.get((nsub, level))
+def _fmt_target(name: str, level: int) -> str:
+    target = TARGETS.get((name, level))
     if target is None:
         return ""
     seconds, gb = target
     return f"<= {seconds:.0f} s" + (f", {gb:.0f} GB" if gb else "")
 
 
-def _fmt_blender(nsub: int, level: int) -> str:
-    b = BLENDER.get((nsub, level))
+def _fmt_blender(name: str, level: int) -> str:
+    b = BLENDER.get((name, level))
     if b is None:
         return ""
     seconds, gb = b
@@ -175,21 +295,33 @@ def _fmt_blender(nsub: int, level: int) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
-    parser.add_argument("--cases", nargs="*", default=["2:5", "2:6", "3:6", "2:7"],
-                        help="NSUB:LEVEL icosphere cases (default: 2:5 2:6 3:6 2:7)")
+    parser.add_argument("--cases", nargs="*", default=["ico2:5", "ico2:6", "ico3:6", "ico2:7"],
+                        help="CAGE:LEVEL cases, CAGE ico2, ico3 or char "
+                        "(default: ico2:5 ico2:6 ico3:6 ico2:7)")
     parser.add_argument("--baseline-levels", nargs="*", type=int, default=[5],
-                        help="levels at which the 162-vertex baseline runs (default 5)")
+                        help="levels at which the 162-vertex Blender-like baseline runs (default 5)")
+    parser.add_argument("--tree", default=None,
+                        help="also run the cases with the hcvis of this checkout (today's code)")
+    parser.add_argument("--precision", default="", choices=("", "float32", "float64"))
+    parser.add_argument("--memory", type=float, default=0.0, metavar="GB",
+                        help="memory_limit for harmonic_field (0: what is available)")
+    parser.add_argument("--save", default="", choices=("", ".vtkhdf", ".vti"),
+                        help="also save the field in this format and load it back")
+    parser.add_argument("--workdir", default=None, help="where saved fields go (default: temp)")
     parser.add_argument("--repeat", type=int, default=1, help="runs per case (median)")
-    parser.add_argument("--timeout", type=float, default=900.0)
+    parser.add_argument("--timeout", type=float, default=1800.0)
     parser.add_argument("--convergence", action="store_true")
     args = parser.parse_args(argv)
 
     if args.child:
         kind, *rest = args.child
         if kind == "hcvis":
-            result = _child_hcvis(int(rest[0]), int(rest[1]))
+            result = _child_hcvis(rest[0], int(rest[1]), rest[2].strip("-"), float(rest[3]),
+                                  rest[4].strip("-"), rest[5])
+        elif kind == "load":
+            result = _child_load(rest[0])
         elif kind == "baseline":
-            result = _child_baseline(int(rest[0]), int(rest[1]))
+            result = _child_baseline(rest[0], int(rest[1]))
         else:
             result = _child_convergence([int(x) for x in rest[1:]], int(rest[0]))
         print(json.dumps(result))
@@ -213,35 +345,62 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     import statistics
+    import tempfile
 
+    workdir = args.workdir or tempfile.gettempdir()
     print(f"3D binding, {time.strftime('%Y-%m-%d %H:%M')}, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print("| cage | level | grid | nodes inside | method | time (median) | peak memory | "
-          "PoU error | target | Blender (issue 6) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| cage | level | grid | nodes stored | code | store | time (median) | peak memory | "
+          "PoU error | file | target | today | Blender (issue 6) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for level in args.baseline_levels:
-        rows.append(("baseline", 2, level))
+        rows.append(("baseline", "ico2", level, None))
     for case in args.cases:
-        nsub, level = (int(x) for x in case.split(":"))
-        rows.append(("hcvis", nsub, level))
-    for kind, nsub, level in rows:
-        results = [_run_child(kind, nsub, level, timeout=args.timeout) for _ in range(args.repeat)]
+        name, level = case.split(":")
+        if args.tree:
+            rows.append(("hcvis", name, int(level), args.tree))
+        rows.append(("hcvis", name, int(level), None))
+    for kind, name, level, tree in rows:
+        child_args = (name, level) if kind == "baseline" else (
+            name, level, f"-{args.precision}", args.memory, f"-{args.save}", workdir)
+        results = [_run_child(kind, *child_args, timeout=args.timeout, tree=tree)
+                   for _ in range(args.repeat)]
         good = [r for r in results if "error" not in r]
-        n_vertices = 10 * 4**nsub + 2
+        code = "baseline" if kind == "baseline" else ("today" if tree else "this")
         if not good:
-            print(f"| {n_vertices} | {level} | | | {kind} | {results[0]['error']} | | | | |")
+            print(f"| {name} | {level} | | | {code} | | {results[0]['error']} | | | | | | |",
+                  flush=True)
             continue
         r = good[0]
         seconds = statistics.median(x["seconds"] for x in good)
         peak = max(x["peak_gb"] for x in good)
-        method = r["method"] if kind == "baseline" else f"hcvis ({r['solver']})"
+        method = r["method"] if kind == "baseline" else f"hcvis {code} ({r['solver']})"
         grid = "x".join(str(g) for g in r.get("grid", [])) or ""
         extra = f", cpu {r['cpu_seconds']:.0f} s" if "cpu_seconds" in r else ""
-        print(f"| {n_vertices} | {level} | {grid} | {r['unknowns']:,} | {method} | "
-              f"{seconds:.1f} s{extra} | {peak:.2f} GB | {r['pou']:.1e} | "
-              f"{_fmt_target(nsub, level) if kind == 'hcvis' else ''} | {_fmt_blender(nsub, level)} |",
-              flush=True)
+        file = ""
+        if r.get("file"):
+            loaded = _run_child("load", r["file"], timeout=args.timeout, tree=tree)
+            file = (f"{r['file_gb']:.2f} GB, save {r['save_seconds']:.0f} s "
+                    f"(peak {r['save_peak_gb']:.1f} GB)")
+            if "error" in loaded:
+                file += f", load failed: {loaded['error']}"
+            else:
+                file += (f", load {loaded['load_seconds']:.1f} s (peak "
+                         f"{loaded['load_peak_gb']:.1f} GB, weights equal to "
+                         f"{loaded['max_difference']:.0e})")
+            for suffix in ("", ".points.npy", ".weights.npy"):
+                if os.path.exists(r["file"] + suffix):
+                    os.remove(r["file"] + suffix)
+        print(f"| {r.get('n_vertices', '')} {name} | {level} | {grid} | {r['unknowns']:,} | "
+              f"{method} | {r.get('store', '')} | {seconds:.1f} s{extra} | {peak:.2f} GB | "
+              f"{r['pou']:.1e} | {file} | "
+              f"{_fmt_target(name, level) if kind == 'hcvis' else ''} | "
+              f"{TODAY.get((name, level), '') if kind == 'hcvis' else ''} | "
+              f"{_fmt_blender(name, level)} |", flush=True)
+        if kind == "hcvis" and r.get("stages"):
+            print(f"<!-- stages: {r['stages']} -->", flush=True)
+    print(f"(load average {os.getloadavg()[0]:.1f} at the end)")
     return 0
 
 

@@ -207,14 +207,18 @@ def solve_harmonic(
     *,
     solver: str = "auto",
     progress: ProgressCallback | None = None,
+    dtype=np.float64,
+    block: int | None = None,
 ) -> "Lattice":
-    """Compute harmonic coordinates on ``grid`` and store them in its point data.
+    """Compute harmonic coordinates on ``grid`` into a lean store.
 
-    Writes ``grid.point_data["coordinates"]`` (n_points, N), NaN outside, and
-    ``grid.point_data["label"]`` (n_points,) uint8. Returns the :class:`Lattice` that
-    reads the result at arbitrary points.
+    Writes ``grid.point_data["label"]`` (n_points,) uint8. The coordinates go to a
+    :class:`hcvis._store.NodeStore` of ``dtype`` holding the nodes inside the cage and
+    on it (the solver writes each block of right-hand sides straight into it). Returns
+    the :class:`Lattice` that reads them at nodes and arbitrary points.
     """
     from ._solvers import solve_spd
+    from ._store import NodeStore
 
     if progress is not None:
         progress(0.0, "finding where the cage cuts the grid")
@@ -222,42 +226,44 @@ def solve_harmonic(
     if progress is not None:
         progress(0.1, "assembling")
     unknown, A, B, near = assemble(cage, ras, dims)
+    on = np.flatnonzero(ras.on_cage)
+    node_ids = np.union1d(unknown, on)  # disjoint: on the cage is not strictly inside
+    store = NodeStore.empty(dims, origin, spacing, cage.vertices, node_ids, dtype=dtype)
+    rows_unknown = np.searchsorted(node_ids, unknown)
+    solve_3d = None
     if cage.dim == 3:
         try:
             from ._solvers3d import solve_spd_3d
         except ImportError:
-            solve_3d = None
+            pass
         else:
             solve_3d = solve_spd_3d
-    else:
-        solve_3d = None
     if solve_3d is not None and solver == "auto":
-        X = solve_3d(A, B, progress=progress)
+        solve_3d(A, B, progress=progress, out=store.values, out_rows=rows_unknown, block=block)
     else:
         X = solve_spd(A, B.toarray(), method=solver, progress=progress,
                       progress_range=(0.15, 1.0))
+        store.values[rows_unknown] = X
+        del X
     del A, B
     n_points = int(np.prod(dims))
-    # every row is written once: NaN outside, the solution inside, the cage's values on it
-    values = np.empty((n_points, cage.n_vertices))
-    values[~(ras.inside | ras.on_cage)] = np.nan
-    values[unknown] = X
-    del X
-    on = np.flatnonzero(ras.on_cage)
     if on.size:
+        rows_on = np.searchsorted(node_ids, on)
         on_values = np.zeros((on.size, cage.n_vertices))
         np.add.at(
             on_values,
             (np.repeat(np.arange(on.size), ras.on_cage_ids.shape[1]), ras.on_cage_ids.ravel()),
             ras.on_cage_weights.ravel(),
         )
-        values[on] = on_values
+        store.values[rows_on] = on_values
+    if progress is not None:
+        progress(0.99, "correcting rows (partition of unity, linear reproduction)")
+    store.finish()
     label = np.full(n_points, LABEL_OUTSIDE, dtype=np.uint8)
     label[unknown] = np.where(near, LABEL_BOUNDARY, LABEL_INSIDE)
     label[on] = LABEL_BOUNDARY
-    grid.point_data["coordinates"] = values
     grid.point_data["label"] = label
-    lattice = Lattice(cage, values, origin, spacing, dims, ras)
+    lattice = Lattice(cage, store, origin, spacing, dims, ras)
     if progress is not None:
         progress(1.0, "done")
     return lattice
@@ -266,13 +272,14 @@ def solve_harmonic(
 class Lattice:
     """Reads coordinates off a solved grid at arbitrary points.
 
-    Made from a grid whose point data holds ``coordinates``; re-derives the cut cells
-    from the cage (cheap next to the solve), so loaded fields work the same.
+    Node values come from a :class:`hcvis._store.NodeStore` (corrected float64 rows);
+    re-derives the cut cells from the cage (cheap next to the solve), so loaded fields
+    work the same.
     """
 
-    def __init__(self, cage: Cage, values: NDArray[np.float64], origin, spacing, dims, ras):
+    def __init__(self, cage: Cage, store, origin, spacing, dims, ras):
         self.cage = cage
-        self.values = values
+        self.store = store
         self.origin = origin
         self.spacing = spacing
         self.dims = dims
@@ -292,9 +299,25 @@ class Lattice:
 
     @classmethod
     def from_grid(cls, cage: Cage, grid: "pv.ImageData") -> "Lattice":
+        """From a grid whose point data holds ``coordinates`` (a loaded ``.vti``)."""
+        from ._store import NodeStore
+
         ras, origin, spacing, dims = _rasterize(cage, grid)
-        values = np.asarray(grid.point_data["coordinates"], dtype=np.float64)
-        return cls(cage, values, origin, spacing, dims, ras)
+        values = np.asarray(grid.point_data["coordinates"])
+        dtype = np.float32 if values.dtype == np.float32 else np.float64
+        store = NodeStore.from_dense(dims, origin, spacing, cage.vertices, values, dtype=dtype)
+        return cls(cage, store, origin, spacing, dims, ras)
+
+    @classmethod
+    def from_store(cls, cage: Cage, store) -> "Lattice":
+        """From a store (a loaded ``.vtkhdf``); the cage cuts are found again."""
+        import pyvista as pv
+
+        grid = pv.ImageData(dimensions=tuple(int(d) for d in store.dims) + (1,) * (3 - store.dim),
+                            origin=tuple(store.origin) + (0.0,) * (3 - store.dim),
+                            spacing=(store.spacing,) * 3)
+        ras, origin, spacing, dims = _rasterize(cage, grid)
+        return cls(cage, store, origin, spacing, dims, ras)
 
     # -- cells ---------------------------------------------------------------------
     def _corner_offsets(self) -> NDArray[np.int64]:
@@ -311,7 +334,7 @@ class Lattice:
         # a cell is cut if any corner is not strictly inside while another one is not
         # outside, or if one of its arms meets the cage: every arm belongs to up to
         # 2**(d-1) cells; mark them all.
-        known = ~np.isnan(self.values[:, 0])  # inside or on the cage
+        known = self.store.known  # inside or on the cage
         strict = ras.inside
         cell_idx = np.arange(n_cells)
         cc = np.stack(np.unravel_index(cell_idx, tuple(cell_dims), order="F"), axis=1)
@@ -354,7 +377,7 @@ class Lattice:
             cell_dims = self.dims - 1
             cells = np.arange(int(np.prod(cell_dims)))
             lower = np.stack(np.unravel_index(cells, tuple(cell_dims), order="F"), axis=1) @ self.strides
-            known = ~np.isnan(self.values[lower, 0])
+            known = self.store.known[lower]
             kinds = np.where(known, CELL_MULTILINEAR, CELL_OUTSIDE).astype(np.int8)
             kinds[self.cut] = CELL_OTHER
             kinds.setflags(write=False)
@@ -387,7 +410,7 @@ class Lattice:
             acc = np.zeros((idx.size, n))
             for off in self._corner_offsets():
                 w = np.prod(np.where(off == 1, frac[idx], 1.0 - frac[idx]), axis=1)
-                acc += w[:, None] * self.values[lower + off @ self.strides]
+                acc += w[:, None] * self.store.rows(lower + off @ self.strides)
             out[idx] = acc  # NaN where the cell is wholly outside
         if cut.any():
             idx = np.flatnonzero(cut)
@@ -412,7 +435,7 @@ class Lattice:
         """Values at points of a cell face spanned by axes 0..n_axes-1 (see module doc)."""
         if n_axes == 0:
             node = np.rint((points - self.origin) / self.spacing).astype(np.int64) @ self.strides
-            return self.values[node]
+            return self.store.rows(node)
         axis = n_axes - 1
         h = self.spacing
         lo_face = points.copy()

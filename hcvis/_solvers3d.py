@@ -15,13 +15,16 @@ project's 2-core machine, 162-vertex icosphere cage:
   in every column: partition of unity then holds to about 1e-10 at level 7), the blocks
   spread over the cores in threads.
 
-Before a solve the memory it needs is estimated and :class:`hcvis.ResourceError` is
-raised, with the estimate, if the machine does not have it (``MemAvailable``).
+The right-hand sides are solved in blocks (sized by :func:`hcvis._memory.plan_field` from
+the memory available) straight into the field's lean store (float32 by default in 3D:
+then the float32 CG stops at a relative residual of ``RTOL32`` = 1e-6, checked in
+float64, instead of refining to 1e-12; :mod:`hcvis._store` corrects each row read).
+:func:`hcvis._memory.check_field` refuses, before the grid is labelled, a field whose
+store, solver, blocks and file write cannot fit.
 """
 
 from __future__ import annotations
 
-import os
 from typing import Callable
 
 import numpy as np
@@ -35,8 +38,6 @@ from .errors import ResourceError
 __all__ = [
     "solve_spd_3d",
     "estimate_solve_bytes",
-    "estimate_field_bytes",
-    "check_field_memory",
     "available_bytes",
     "choose_method",
     "DIRECT_MAX_UNKNOWNS",
@@ -45,8 +46,11 @@ __all__ = [
 
 #: Above this many unknowns the iterative solver is used (measured crossover).
 DIRECT_MAX_UNKNOWNS = 400_000
-#: Relative residual ||b - A x|| / ||b|| reached in every column by the iterative solver.
+#: Relative residual ||b - A x|| / ||b|| reached in every column by the iterative solver
+#: for a float64 store (float64 iterative refinement).
 RTOL = 1e-12
+#: The same for a float32 store: float32 CG, checked in float64 (see _float32_block).
+RTOL32 = 1e-6
 #: Right-hand sides per block of the iterative solver (float32 (n, k) blocks).
 BLOCK = 16
 
@@ -57,15 +61,10 @@ BLOCK = 16
 
 
 def available_bytes() -> int | None:
-    """``MemAvailable`` from /proc/meminfo in bytes (None where there is no such file)."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        return None
-    return None
+    """Bytes this process can still allocate (:func:`hcvis._memory.available_bytes`)."""
+    from . import _memory
+
+    return _memory.available_bytes()
 
 
 def _pyamg_available() -> bool:
@@ -108,34 +107,6 @@ def estimate_solve_bytes(n_unknowns: int, n_rhs: int, nnz: int, method: str) -> 
     return int(hierarchy + _workers() * per_block + result)
 
 
-def estimate_field_bytes(n_points: int, n_unknowns: int, n_vertices: int) -> int:
-    """Peak memory of a whole 3D ``harmonic_field`` in bytes, before anything is made.
-
-    The grid's (n_points, N) float64 coordinates, dense right-hand sides (n_unknowns,
-    N), the 7-point matrix (about 7 entries a row) and :func:`estimate_solve_bytes`.
-    Measured peaks (level 5, 6, 7 with 162 vertices; level 6 with 642): 0.3, 1.1, 6.3 and
-    3.3 GB of process memory (Python and libraries are about 0.15 GB of it); this gives
-    0.2, 2.3, 8.9 and 5.1 GB.
-    """
-    nnz = 7 * n_unknowns
-    method = choose_method(n_unknowns)
-    return int(
-        8 * n_points * n_vertices
-        + 8 * n_unknowns * n_vertices
-        + 16 * nnz
-        + estimate_solve_bytes(n_unknowns, n_vertices, nnz, method)
-    )
-
-
-def check_field_memory(n_points: int, n_unknowns: int, n_vertices: int, *, what: str) -> None:
-    """Raise :class:`hcvis.ResourceError` if :func:`estimate_field_bytes` cannot fit.
-
-    For the engine to call before it assembles (``what`` names the request, e.g.
-    ``"level 8 with 162 cage vertices"``).
-    """
-    _check_memory(estimate_field_bytes(n_points, n_unknowns, n_vertices), what)
-
-
 def _check_memory(need: int, what: str) -> None:
     have = available_bytes()
     if have is not None and need > 0.9 * have:
@@ -155,11 +126,20 @@ def solve_spd_3d(
     B: NDArray[np.float64] | sp.spmatrix,
     *,
     method: str = "auto",
-    rtol: float = RTOL,
+    rtol: float | None = None,
     progress: ProgressCallback | None = None,
     progress_range: tuple[float, float] = (0.15, 1.0),
-) -> NDArray[np.float64]:
-    """Solve ``A X = B`` for the 3D lattice matrix and all right-hand sides at once.
+    out: NDArray | None = None,
+    out_rows: NDArray[np.int64] | None = None,
+    block: int | None = None,
+    columns: tuple[int, int] | None = None,
+) -> NDArray:
+    """Solve ``A X = B`` for the 3D lattice matrix, in blocks of right-hand sides.
+
+    The matrix is factored (or its multigrid hierarchy set up) once; the right-hand
+    sides are solved ``block`` at a time and each block is written straight into
+    ``out`` (the field's store), so peak memory is the store, the solver and the blocks
+    in flight, not a dense (n, k) float64 solution.
 
     Parameters
     ----------
@@ -168,16 +148,27 @@ def solve_spd_3d(
     method : {"auto", "cholmod", "superlu", "amg"}, keyword-only
         ``"auto"`` picks by size (see the module docstring).
     rtol : float, keyword-only
-        Relative residual the iterative method reaches in every column.
+        Relative residual the iterative method reaches in every column. Default:
+        ``RTOL`` (1e-12, float64 refinement) for a float64 ``out``, ``RTOL32`` (1e-6,
+        float32 CG and a float64 check) for a float32 one.
     progress : callable, keyword-only
         ``progress(fraction, stage)``, called between stages and blocks; it may raise
         :class:`hcvis.Cancelled`.
     progress_range : (float, float), keyword-only
         The part of the caller's progress bar this solve fills.
+    out : (K, k) float32 or float64, keyword-only
+        Where the solution goes: row ``out_rows[i]`` receives unknown i. Default: a new
+        (n, k) float64 array.
+    out_rows : (n,) int, keyword-only
+    block : int, keyword-only
+        Right-hand sides per block (per thread); default ``BLOCK`` (iterative) or up to
+        96 (direct).
+    columns : (int, int), keyword-only
+        Solve only columns ``start:stop`` of ``B`` (into the same columns of ``out``).
 
     Returns
     -------
-    X : (n, k) float64
+    out
 
     Raises
     ------
@@ -190,10 +181,17 @@ def solve_spd_3d(
         method = choose_method(n)
     if method not in ("cholmod", "superlu", "amg"):
         raise ValueError(f"unknown 3D solver {method!r}: choose auto, cholmod, superlu or amg")
-    _check_memory(
-        estimate_solve_bytes(n, k, A.nnz, method),
-        f"the 3D solve ({n:,} unknowns x {k} coordinates, {method})",
-    )
+    if out is None:
+        out = np.empty((n, k), dtype=np.float64)
+        _check_memory(
+            estimate_solve_bytes(n, k, A.nnz, method),
+            f"the 3D solve ({n:,} unknowns x {k} coordinates, {method})",
+        )
+    if out_rows is None:
+        out_rows = np.arange(n)
+    if rtol is None:
+        rtol = RTOL32 if out.dtype == np.float32 else RTOL
+    first, last = columns if columns is not None else (0, k)
     lo, hi = progress_range
 
     def report(fraction: float, stage: str) -> None:
@@ -201,10 +199,12 @@ def solve_spd_3d(
             progress(lo + (hi - lo) * fraction, stage)
 
     if method in ("cholmod", "superlu"):
-        return _solve_direct(A, B, method, report)
-    if not _pyamg_available():
-        raise ValueError("the 3D multigrid solver needs pyamg (pip install pyamg)")
-    return _solve_amg(A, B, rtol, report)
+        _solve_direct(A, B, method, report, out, out_rows, block, first, last)
+    else:
+        if not _pyamg_available():
+            raise ValueError("the 3D multigrid solver needs pyamg (pip install pyamg)")
+        _solve_amg(A, B, rtol, report, out, out_rows, block or BLOCK, first, last)
+    return out
 
 
 def _dense_columns(B, start: int, stop: int) -> NDArray[np.float64]:
@@ -213,8 +213,15 @@ def _dense_columns(B, start: int, stop: int) -> NDArray[np.float64]:
     return np.ascontiguousarray(B[:, start:stop], dtype=np.float64)
 
 
-def _solve_direct(A, B, method: str, report) -> NDArray[np.float64]:
-    report(0.0, f"factoring ({method})")
+def _store_block(out, out_rows, start: int, stop: int, X: NDArray[np.float64]) -> None:
+    """Write a solved block into the store's columns ``start:stop`` (its precision)."""
+    if out.dtype != X.dtype:
+        X = X.astype(out.dtype)
+    out[out_rows, start:stop] = X
+
+
+def direct_factor(A, method: str):
+    """A solve function ``solve(B) -> X`` of the sparse Cholesky (or LU) factor of ``A``."""
     if method == "cholmod":
         if not cholmod_available():
             raise ValueError(
@@ -227,30 +234,34 @@ def _solve_direct(A, B, method: str, report) -> NDArray[np.float64]:
             symbolic = analyze(A, mode="supernodal", ordering_method="metis")
         except Exception:  # CHOLMOD built without METIS: its default (AMD) ordering
             symbolic = analyze(A, mode="supernodal")
-        solve = symbolic.cholesky(A)
-    else:
-        import scipy.sparse.linalg as spla
+        return symbolic.cholesky(A)
+    import scipy.sparse.linalg as spla
 
-        lu = spla.splu(
-            sp.csc_matrix(A),
-            permc_spec="MMD_AT_PLUS_A",
-            diag_pivot_thresh=0.0,
-            options={"SymmetricMode": True},
-        )
-        solve = lu.solve
-    n, k = B.shape
-    X = np.empty((n, k), dtype=np.float64)
+    lu = spla.splu(
+        sp.csc_matrix(A),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    return lu.solve
+
+
+def _solve_direct(A, B, method: str, report, out, out_rows, block, first, last) -> None:
+    report(0.0, f"factoring ({method})")
+    solve = direct_factor(A, method)
+    k = last - first
     # CHOLMOD's supernodal solve gains from many columns at once, given column-major:
     # 162 columns at level 6 took 5.6 s in blocks of 32, 3.6 s in 81, 2.5 s in one
     # Fortran-ordered block. Blocks of up to 96 keep progress reports and Cancel.
-    n_blocks = -(-k // 96)
-    block = -(-k // n_blocks)
-    for start in range(0, k, block):
-        stop = min(k, start + block)
-        report(0.4 + 0.6 * start / k, f"solving {start + 1}-{stop} of {k}")
-        X[:, start:stop] = solve(np.asfortranarray(_dense_columns(B, start, stop)))
+    if block is None:
+        n_blocks = -(-k // 96)
+        block = -(-k // max(n_blocks, 1))
+    for start in range(first, last, max(1, block)):
+        stop = min(last, start + block)
+        report(0.4 + 0.6 * (start - first) / max(k, 1), f"solving {start + 1}-{stop} of {last}")
+        X = solve(np.asfortranarray(_dense_columns(B, start, stop)))
+        _store_block(out, out_rows, start, stop, np.asarray(X))
     report(1.0, "solved")
-    return X
 
 
 # ----------------------------------------------------------------------------------
@@ -562,35 +573,69 @@ class _Stopped(Exception):
 
 def _workers() -> int:
     """Threads for the block solves: the cores this process may use (at most 4)."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return max(1, min(4, cores))
+    from ._memory import solver_threads
+
+    return solver_threads()
 
 
-def _solve_amg(A, B, rtol: float, report) -> NDArray[np.float64]:
-    n, k = B.shape
-    report(0.0, "setting up multigrid")
-    vcycle = BlockVCycle(A)
+def _float32_block(
+    vcycle: "BlockVCycle",
+    b: NDArray[np.float64],
+    rtol: float,
+    check: Callable[[], None] | None = None,
+) -> NDArray[np.float32]:
+    """Float32 multigrid CG to ``rtol``, checked (and if need be refined) in float64.
+
+    For a float32 store: its own rounding (6e-8 relative) is what the field keeps, so
+    solving to 1e-12 would be thrown away. ``b`` and the result in the cycle's order.
+    """
+    b32 = b.astype(np.float32)
+    x, _ = block_pcg(vcycle.fine_matrix32, b32, vcycle, rtol=rtol, check=check)
+    b_norm = np.linalg.norm(b, axis=0)
+    scale = np.where(b_norm > 0, b_norm, 1.0)
+    for _ in range(4):
+        r = b - vcycle.A @ x.astype(np.float64)
+        res = float((np.linalg.norm(r, axis=0) / scale).max())
+        if res <= 4 * rtol:
+            return x
+        d, _ = block_pcg(vcycle.fine_matrix32, r.astype(np.float32), vcycle,
+                         rtol=max(INNER_RTOL, rtol / res), check=check)
+        x += d
+    raise RuntimeError(f"multigrid CG did not converge (relative residual {res:.1e})")
+
+
+def _solve_amg(A, B, rtol: float, report, out, out_rows, block: int, first: int, last: int,
+               vcycle: "BlockVCycle | None" = None) -> None:
+    k = last - first
+    if vcycle is None:
+        report(0.0, "setting up multigrid")
+        vcycle = BlockVCycle(A)
     report(0.1, f"multigrid ready ({vcycle.n_levels} levels)")
     perm = vcycle.perm
-    X = np.empty((n, k), dtype=np.float64)
-    starts = list(range(0, k, BLOCK))
+    rows_perm = out_rows[perm]
+    starts = list(range(first, last, block))
+    single = out.dtype == np.float32
     done = 0
 
     import threading
 
     stop_now = threading.Event()
+    lock = threading.Lock()
 
     def check() -> None:
         if stop_now.is_set():
             raise _Stopped
 
     def one_block(start: int) -> int:
-        stop = min(k, start + BLOCK)
+        stop = min(last, start + block)
         b = _dense_columns(B, start, stop)[perm]
-        X[perm, start:stop] = _refined_block(vcycle, b, rtol, check)
+        if single:
+            x = _float32_block(vcycle, b, rtol, check)
+        else:
+            x = _refined_block(vcycle, b, rtol, check)
+        del b
+        with lock:  # fancy-index writes into one array from two threads: one at a time
+            _store_block(out, rows_perm, start, stop, x)
         return stop - start
 
     # scipy's sparse products and numpy release the GIL: blocks run on all cores
@@ -601,7 +646,7 @@ def _solve_amg(A, B, rtol: float, report) -> NDArray[np.float64]:
         try:
             for fut in futures:
                 done += fut.result()
-                report(0.1 + 0.9 * done / k, f"solved {done} of {k} (multigrid CG)")
+                report(0.1 + 0.9 * done / max(k, 1), f"solved {done} of {k} (multigrid CG)")
         except BaseException:
             # a progress callback raised (hcvis.Cancelled): stop the running blocks at
             # their next iteration, drop the waiting ones
@@ -610,4 +655,3 @@ def _solve_amg(A, B, rtol: float, report) -> NDArray[np.float64]:
                 fut.cancel()
             raise
     report(1.0, "solved")
-    return X

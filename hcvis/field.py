@@ -152,7 +152,10 @@ class CoordinateField:
     ----------
     cage : Cage
     grid : pyvista.ImageData
-        With ``point_data["coordinates"]`` (n_points, N) and ``point_data["label"]``.
+        With ``point_data["label"]`` and, while the dense (n_points, N) float64 array
+        is at most ``DENSE_GRID_MAX_BYTES``, ``point_data["coordinates"]``; larger 3D
+        fields give their coordinates one at a time (:meth:`coordinate`) or by node
+        (:meth:`node_values`).
     level : int
     family : str
     """
@@ -161,7 +164,7 @@ class CoordinateField:
 
     def __init__(self, cage: Cage, grid: "pv.ImageData", level: int) -> None:
         self.cage = cage
-        self.grid = grid
+        self._grid = grid
         self.level = int(level)
         grid.field_data["family"] = np.array([self.family])
         grid.field_data["level"] = np.array([self.level])
@@ -170,6 +173,11 @@ class CoordinateField:
             grid.field_data["cage_faces"] = np.asarray(cage.faces)
 
     # -- the coordinates ------------------------------------------------------------
+    @property
+    def grid(self) -> "pv.ImageData":
+        """The grid (see the class docstring)."""
+        return self._grid
+
     @property
     def n_vertices(self) -> int:
         """N: the number of cage vertices, one coordinate each."""
@@ -182,7 +190,7 @@ class CoordinateField:
     @property
     def spacing(self) -> float:
         """Side of a grid cell, in cage units."""
-        return float(self.grid.spacing[0])
+        return float(self._grid.spacing[0])
 
     def coordinate(self, index: int) -> NDArray[np.float64]:
         """(n_points,) float: coordinate ``index`` at every grid node (NaN outside)."""
@@ -238,19 +246,33 @@ class CoordinateField:
         return self.cage.as_points(points)
 
     # -- checks ---------------------------------------------------------------------
+    def _node_blocks(self):
+        """Yield (node positions (m, dim), values (m, N) float64) over the known nodes."""
+        values = np.asarray(self.grid.point_data["coordinates"])
+        inside = ~np.isnan(values[:, 0])
+        yield np.asarray(self.grid.points)[inside][:, : self.dim], values[inside]
+
     def diagnostics(self, points: ArrayLike | None = None) -> Diagnostics:
         """Partition-of-unity and linear-reproduction errors, and the coordinate range.
 
         Parameters
         ----------
         points : (M, dim) float, optional
-            Where to check; by default every inside grid node.
+            Where to check; by default every inside grid node (read in blocks).
         """
         if points is None:
-            values = np.asarray(self.grid.point_data["coordinates"])
-            inside = ~np.isnan(values[:, 0])
-            values = values[inside]
-            pts = np.asarray(self.grid.points)[inside][:, : self.dim]
+            pou = lin = 0.0
+            low, high, count = np.inf, -np.inf, 0
+            for pts, values in self._node_blocks():
+                if len(values) == 0:
+                    continue
+                pou = max(pou, float(np.abs(values.sum(axis=1) - 1.0).max()))
+                lin = max(lin, float(np.abs(values @ self.cage.vertices - pts).max()))
+                low, high = min(low, float(values.min())), max(high, float(values.max()))
+                count += len(values)
+            if count == 0:
+                return Diagnostics(0.0, 0.0, float("nan"), float("nan"), 0)
+            return Diagnostics(pou, lin, low, high, count)
         else:
             pts = self._points(points)
             values = self.weights(pts)
@@ -263,14 +285,30 @@ class CoordinateField:
         return Diagnostics(pou, lin, float(values.min()), float(values.max()), len(values))
 
     # -- files ----------------------------------------------------------------------
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the field (grid, arrays and cage) to a ``.vti`` file, atomically."""
+    def save(self, path: str | os.PathLike[str], *, progress: ProgressCallback | None = None) -> None:
+        """Write the field (grid, arrays and cage) atomically.
+
+        ``.vti`` (VTK XML image, the whole (n_points, N) array at once) or ``.vtkhdf``
+        (VTK's HDF5 image, written a slab at a time, only the chunks inside the cage:
+        the format for large 3D fields, see docs/3d.md). ParaView opens both.
+        """
         from ._atomic import atomic_write_vtk
 
         path = os.fspath(path)
-        if not path.lower().endswith(".vti"):
-            raise HcvisInputError(f"{path}: a field is saved as .vti")
-        atomic_write_vtk(self.grid, path)
+        ext = os.path.splitext(path)[1].lower()
+        if ext == ".vtkhdf":
+            self._save_vtkhdf(path, progress)
+            return
+        if ext != ".vti":
+            raise HcvisInputError(f"{path}: a field is saved as .vti or .vtkhdf, not {ext or 'no extension'}")
+        atomic_write_vtk(self._dense_grid(), path)
+
+    def _dense_grid(self) -> "pv.ImageData":
+        """The grid with every array, for a ``.vti`` file."""
+        return self.grid
+
+    def _save_vtkhdf(self, path: str, progress) -> None:
+        raise HcvisInputError(f"{path}: only harmonic fields are saved as .vtkhdf; use .vti")
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> "CoordinateField":
@@ -286,6 +324,11 @@ class CoordinateField:
         path = os.fspath(path)
         if not os.path.exists(path):
             raise FileFormatError(f"{path}: no such file")
+        if path.lower().endswith(".vtkhdf"):
+            field = HarmonicField._load_vtkhdf(path)
+            if cls is not CoordinateField and not isinstance(field, cls):
+                raise FileFormatError(f"{path}: holds a harmonic field, not a {cls.family!r} one")
+            return field
         try:
             grid = pv.read(path)
         except Exception as exc:  # VTK raises many things on garbage
@@ -324,7 +367,7 @@ class CoordinateField:
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(family={self.family!r}, n_vertices={self.n_vertices}, "
-            f"level={self.level}, dimensions={tuple(self.grid.dimensions)})"
+            f"level={self.level}, dimensions={tuple(self._grid.dimensions)})"
         )
 
 
@@ -345,6 +388,11 @@ class HarmonicField(CoordinateField):
     Made by :func:`harmonic_field`. The boundary is placed where the cage really cuts
     the grid (ghost-value scheme of Gibou et al. 2002), so coordinates converge at
     second order, reproduce linear functions exactly at the nodes, and stay in [0, 1].
+
+    The coordinates live in a lean store (:mod:`hcvis._store`: the nodes inside the cage
+    and on it, float32 by default in 3D); every row read (:meth:`weights`,
+    :meth:`node_values`, :meth:`coordinate`, ``grid``) is corrected in float64 so that
+    partition of unity and linear reproduction hold to 1e-12.
     """
 
     family = "harmonic"
@@ -358,6 +406,86 @@ class HarmonicField(CoordinateField):
 
             _lattice = Lattice.from_grid(cage, grid)
         self._lattice = _lattice
+        self._dense_done = "coordinates" in grid.point_data
+
+    @property
+    def store(self):
+        """The :class:`hcvis._store.NodeStore` holding the coordinates."""
+        return self._lattice.store
+
+    @property
+    def grid(self) -> "pv.ImageData":
+        grid = self._grid
+        if not self._dense_done:
+            self._dense_done = True
+            store = self.store
+            if store.dim == 2 or 8 * store.n_points * store.n_vertices <= DENSE_GRID_MAX_BYTES:
+                grid.point_data["coordinates"] = store.dense()
+        return grid
+
+    def _dense_grid(self) -> "pv.ImageData":
+        """The grid with the store's raw values (its precision), so a loaded field reads
+        back exactly the same store (and the same corrected rows)."""
+        import pyvista as pv
+
+        grid = self._grid
+        out = pv.ImageData(dimensions=grid.dimensions, origin=grid.origin, spacing=grid.spacing)
+        out.field_data.update(grid.field_data)
+        out.point_data["label"] = grid.point_data["label"]
+        store = self.store
+        dense = np.full((store.n_points, self.n_vertices), np.nan, dtype=store.dtype)
+        dense[store.node_ids] = store.values
+        out.point_data["coordinates"] = dense
+        return out
+
+    def _node_blocks(self):
+        for ids, rows in self.store.blocks():
+            yield self.store.positions(ids), rows
+
+    def coordinate(self, index: int) -> NDArray[np.float64]:
+        if not 0 <= index < self.n_vertices:
+            raise IndexError(f"cage vertex {index} does not exist (N = {self.n_vertices})")
+        return self.store.column(index)
+
+    def _save_vtkhdf(self, path: str, progress) -> None:
+        from ._fieldfile import write_field
+
+        write_field(path, self.store, np.asarray(self._grid.point_data["label"]),
+                    family=self.family, level=self.level,
+                    cage_vertices=self.cage.vertices, cage_faces=self.cage.faces,
+                    progress=progress)
+
+    @classmethod
+    def _load_vtkhdf(cls, path: str) -> "HarmonicField":
+        import pyvista as pv
+
+        from ._fieldfile import read_field
+        from ._lattice import Lattice
+
+        family, level, vertices, faces, store, label = read_field(path)
+        if family != "harmonic":
+            raise FileFormatError(f"{path}: holds a {family!r} field; .vtkhdf holds harmonic ones")
+        try:
+            cage = Cage(vertices, faces)
+        except HcvisInputError as exc:
+            raise FileFormatError(f"{path}: the stored cage is invalid: {exc}") from None
+        try:
+            expected = make_grid(cage, level)
+        except HcvisInputError as exc:
+            raise FileFormatError(f"{path}: {exc}") from None
+        dims3 = tuple(int(d) for d in store.dims) + (1,) * (3 - store.dim)
+        if (tuple(expected.dimensions) != dims3
+                or not np.allclose(np.asarray(expected.origin)[: store.dim], store.origin,
+                                   rtol=0, atol=1e-9 * store.spacing * 2**level)
+                or not np.isclose(expected.spacing[0], store.spacing, rtol=1e-9)):
+            raise FileFormatError(
+                f"{path}: the grid {dims3} does not match its cage at level {level} "
+                f"(expected {tuple(expected.dimensions)})"
+            )
+        grid = pv.ImageData(dimensions=dims3, origin=expected.origin, spacing=expected.spacing)
+        grid.point_data["label"] = label
+        lattice = Lattice.from_store(cage, store)
+        return cls(cage, grid, level, _lattice=lattice)
 
     @classmethod
     def _from_grid(cls, cage: Cage, grid: "pv.ImageData", level: int) -> "HarmonicField":
@@ -370,7 +498,19 @@ class HarmonicField(CoordinateField):
         return self._lattice.cell_kinds()
 
     def node_values(self, node_ids: ArrayLike) -> NDArray[np.float64]:
-        return self._lattice.values[np.asarray(node_ids, dtype=np.int64)]
+        """(..., N) float64 for ``node_ids`` of any shape: the store's rows, corrected in
+        float64 (partition of unity and linear reproduction to rounding); NaN outside."""
+        return self.store.rows(np.asarray(node_ids, dtype=np.int64))
+
+
+#: ``field.grid`` of a 3D field carries the dense (n_points, N) float64 ``coordinates``
+#: array up to this size (level 6 with 162 vertices: 0.43 GB; 2D grids always do); above
+#: it, read coordinates one at a time (``field.coordinate(i)``) or by node
+#: (``field.node_values(ids)``).
+DENSE_GRID_MAX_BYTES = 1 << 30
+
+#: Store precision of 3D harmonic fields by default (2D fields are float64).
+STORE_DTYPE_3D = np.float32
 
 
 def harmonic_field(
@@ -378,6 +518,9 @@ def harmonic_field(
     *,
     level: int = 8,
     solver: str = "auto",
+    precision: str | None = None,
+    memory_limit: float | None = None,
+    output: str | None = None,
     progress: ProgressCallback | None = None,
 ) -> HarmonicField:
     """Compute harmonic coordinates of ``cage`` on a grid.
@@ -390,6 +533,14 @@ def harmonic_field(
         ``2**level`` cells along the longest side of the cage's bounding box.
     solver : str, keyword-only
         ``"auto"`` (measured best available), ``"cholmod"`` or ``"superlu"``.
+    precision : {"float32", "float64"}, keyword-only
+        How the coordinates are stored. Default float32 in 3D (half the memory; each
+        row read is corrected in float64, see :class:`HarmonicField`), float64 in 2D.
+    memory_limit : float, keyword-only
+        Bytes the computation may use at most (default: what the machine, the cgroup
+        and the address-space limit leave); the solver's blocks are sized to fit.
+    output : str, keyword-only
+        The file the field will be saved to, so that the memory check counts the write.
     progress : callable, keyword-only
         ``progress(fraction, stage)`` is called between stages; it may raise
         :class:`hcvis.Cancelled` to stop.
@@ -397,49 +548,30 @@ def harmonic_field(
     Returns
     -------
     HarmonicField
+
+    Raises
+    ------
+    hcvis.ResourceError
+        Before any work, if the estimate (store, solver, blocks, file write) does not fit
+        in the memory available; the message names the largest level that does.
     """
     from ._lattice import solve_harmonic
+    from ._memory import check_field
 
     if not isinstance(cage, Cage):
         cage = Cage(cage)
     level = check_level(level, cage.dim)
+    if precision is None:
+        precision = "float32" if cage.dim == 3 else "float64"
+    if precision not in ("float32", "float64"):
+        raise HcvisInputError(f"precision must be float32 or float64, got {precision!r}")
+    dtype = np.float32 if precision == "float32" else np.float64
+    plan = check_field(cage, level, itemsize=np.dtype(dtype).itemsize, output=output,
+                       memory_limit=None if memory_limit is None else int(memory_limit))
     grid = make_grid(cage, level)
-    _check_memory(cage, grid, level)
-    lattice = solve_harmonic(cage, grid, solver=solver, progress=progress)
+    lattice = solve_harmonic(cage, grid, solver=solver, progress=progress, dtype=dtype,
+                             block=plan.block if cage.dim == 3 else None)
     return HarmonicField(cage, grid, level, _lattice=lattice)
-
-
-def estimate_bytes(cage: Cage, n_points: int) -> int:
-    """Rough peak memory (bytes) of :func:`harmonic_field` on a grid of ``n_points`` nodes.
-
-    The stored coordinates (n_points, N) float64, the right-hand sides and the solution
-    (at most n_points rows each, N columns), and in 2D the sparse Cholesky factor
-    (measured: about 30 entries a row on these grids, 12 bytes an entry). The 3D solver
-    checks its own factor or multigrid hierarchy before it starts.
-    """
-    n = cage.n_vertices
-    total = 8 * n * n_points * 3
-    if cage.dim == 2:
-        total += 12 * 30 * n_points
-    return int(total)
-
-
-def _check_memory(cage: Cage, grid: "pv.ImageData", level: int) -> None:
-    from ._solvers3d import available_bytes
-    from .errors import ResourceError
-
-    need = estimate_bytes(cage, grid.n_points)
-    have = available_bytes()
-    if have is None or need <= 0.9 * have:
-        return
-    fits = level - 1
-    while fits > 1 and estimate_bytes(cage, make_grid(cage, fits).n_points) > 0.9 * have:
-        fits -= 1
-    raise ResourceError(
-        f"level {level} needs about {need / 1e9:.1f} GB of memory for "
-        f"{grid.n_points:,} grid nodes and {cage.n_vertices} coordinates, but only "
-        f"{have / 1e9:.1f} GB are available: use level {fits} or lower"
-    )
 
 
 def coordinate_field(

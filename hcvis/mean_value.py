@@ -43,7 +43,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .cage import Cage
-from .errors import HcvisInputError, ResourceError
+from ._memory import check_field
+from .errors import HcvisInputError
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .field import CoordinateField, check_level, make_grid
 
@@ -73,8 +74,6 @@ _EDGE_MARGIN = 1e-6
 _CHUNK_ELEMENTS = 1 << 20
 _CHUNK_ELEMENTS_3D = 1 << 16
 
-#: The largest coordinates array a field may allocate (bytes) before ResourceError.
-_MAX_FIELD_BYTES = 4 << 30
 
 
 # ----------------------------------------------------------------------------------
@@ -198,12 +197,8 @@ def mean_value_field(
     level = check_level(level, cage.dim)
     grid = make_grid(cage, level)
     n_points = int(grid.n_points)
-    need = n_points * cage.n_vertices * 8
-    if need > _MAX_FIELD_BYTES:
-        raise ResourceError(
-            f"mean value coordinates at level {level} need {need / 2**30:.1f} GiB "
-            f"({n_points} nodes x {cage.n_vertices} vertices); choose a lower level"
-        )
+    # the (n_points, N) float64 array against what the machine, cgroup and RLIMIT_AS leave
+    check_field(cage, level, itemsize=8, family="mean-value")
     if progress is not None:
         progress(0.0, "finding where the cage cuts the grid")
     label, evaluate_at = _grid_labels(cage, grid)

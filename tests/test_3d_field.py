@@ -20,8 +20,6 @@ from hcvis import Cage
 from hcvis._solvers3d import (
     BlockVCycle,
     block_pcg,
-    check_field_memory,
-    estimate_field_bytes,
     choose_method,
     estimate_solve_bytes,
     solve_spd_3d,
@@ -246,13 +244,3 @@ def test_a_progress_callback_can_cancel_the_multigrid_solve():
     assert sum(s.startswith("solved") for s in stages) == 1
 
 
-def test_whole_field_memory_estimate(monkeypatch):
-    # level 7, 162 vertices: measured 6.3 GB peak; the estimate errs on the safe side
-    need = estimate_field_bytes(133**3, 1_060_843, 162)
-    assert 6.3e9 < need < 10e9
-    from hcvis import _solvers3d
-
-    monkeypatch.setattr(_solvers3d, "available_bytes", lambda: 4_000_000_000)
-    with pytest.raises(hcvis.ResourceError, match=r"level 7 with 162 cage vertices needs about \d+\.\d GB"):
-        check_field_memory(133**3, 1_060_843, 162, what="level 7 with 162 cage vertices")
-    check_field_memory(37**3, 16_651, 162, what="level 5")  # fits

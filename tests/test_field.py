@@ -273,9 +273,9 @@ def test_saved_files_get_the_usual_permissions(tmp_path):
 
 
 def test_a_level_too_large_for_memory_is_refused_before_it_starts(monkeypatch):
-    import hcvis._solvers3d as solvers3d
+    import hcvis._memory as memory
 
-    monkeypatch.setattr(solvers3d, "available_bytes", lambda: 50_000_000)
+    monkeypatch.setattr(memory, "available_bytes", lambda: 50_000_000)
     cage = hcvis.Cage(star())
     with pytest.raises(hcvis.ResourceError, match=r"level 9 needs about .* use level \d or lower"):
         hcvis.harmonic_field(cage, level=9)

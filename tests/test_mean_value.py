@@ -291,8 +291,12 @@ def test_progress_is_reported_and_can_cancel():
         mean_value_field(HORSESHOE, level=4, progress=cancel)
 
 
-def test_too_fine_a_grid_is_refused_before_allocating():
-    with pytest.raises(hcvis.ResourceError, match="lower level"):
+def test_too_fine_a_grid_is_refused_before_allocating(monkeypatch):
+    from hcvis import _memory
+
+    # against what is available (here 1 GB), not a fixed cap
+    monkeypatch.setattr(_memory, "available_bytes", lambda: 1_000_000_000)
+    with pytest.raises(hcvis.ResourceError, match=r"only 1\.0 GB are available: use level \d+ or lower"):
         mean_value_field(HORSESHOE, level=14)
 
 

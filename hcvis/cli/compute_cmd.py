@@ -34,7 +34,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="coordinate family (default harmonic)",
     )
     parser.add_argument(
-        "-o", "--output", required=True, metavar="FIELD.vti", help="where to save the field"
+        "-o", "--output", required=True, metavar="FIELD.vti|.vtkhdf",
+        help="where to save the field: .vti, or .vtkhdf (VTK HDF5 image, for large 3D "
+        "fields: written and read a slab at a time; ParaView opens both)",
+    )
+    parser.add_argument(
+        "--precision", choices=("float32", "float64"), default=None,
+        help="how coordinates are stored (default float32 in 3D, float64 in 2D)",
+    )
+    parser.add_argument(
+        "--memory", type=float, default=None, metavar="GB",
+        help="use at most this much memory (default: what is available)",
     )
     add_common_options(parser)
     parser.set_defaults(func=run)
@@ -44,12 +54,22 @@ def run(args: argparse.Namespace) -> int:
     from .. import coordinate_field
     from ..io import read_cage
 
-    check_output(args.output, (".vti",), "a field", inputs={"CAGE": args.cage})
+    check_output(args.output, (".vti", ".vtkhdf"), "a field", inputs={"CAGE": args.cage})
+    if args.memory is not None and not args.memory > 0:
+        raise HcvisInputError(f"--memory must be a positive number of GB, got {args.memory}")
     cage = read_cage(args.cage)
     start = time.perf_counter()
-    field = coordinate_field(
-        cage, family=args.family, level=args.level, progress=progress_printer(args)
-    )
+    progress = progress_printer(args)
+    if args.family == "harmonic":
+        from ..field import harmonic_field
+
+        field = harmonic_field(
+            cage, level=args.level, precision=args.precision, output=args.output,
+            memory_limit=None if args.memory is None else args.memory * 1e9,
+            progress=progress,
+        )
+    else:
+        field = coordinate_field(cage, family=args.family, level=args.level, progress=progress)
     seconds = time.perf_counter() - start
     field.save(args.output)
     diag = field.diagnostics()

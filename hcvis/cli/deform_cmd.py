@@ -43,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="compute the field at this grid level (default 8)",
     )
     source.add_argument(
-        "--field", default=None, metavar="FIELD.vti",
+        "--field", default=None, metavar="FIELD.vti|.vtkhdf",
         help="use a field saved by 'hcvis compute' (it must be CAGE's)",
     )
     parser.add_argument(

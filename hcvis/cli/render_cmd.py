@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "source", metavar="CAGE_OR_SCENE",
-        help="a cage (.csv .txt .json .vtp .vtk), a scene file (.json), a field (.vti) "
+        help="a cage (.csv .txt .json .vtp .vtk), a scene file (.json), a field (.vti, .vtkhdf) "
         "or a built-in example name (figure, horseshoe, simple)",
     )
     parser.add_argument("--mesh", metavar="MESH", help="a mesh to draw (and deform)")
@@ -115,7 +115,7 @@ def load_model(source: str):
     if os.path.exists(source):
         if os.path.isdir(source):
             raise HcvisInputError(f"{source}: is a folder, not a cage, scene or field file")
-        if source.lower().endswith(".vti"):
+        if source.lower().endswith((".vti", ".vtkhdf")):
             field = CoordinateField.load(source)
             model = Model(field.cage, level=field.level, family=field.family)
             model.set_field(field)

@@ -1,0 +1,317 @@
+"""How much memory a field needs, how much this process may use, and the refusal.
+
+:func:`available_bytes` is the least of what the machine has free (``MemAvailable``), what
+the process's cgroup still allows (``memory.max - memory.current`` at every level of
+``/sys/fs/cgroup``, cgroup v2) and what its address-space limit (``RLIMIT_AS``, e.g.
+``prlimit --as``) leaves above its current size (``VmSize``).
+
+:func:`plan_field` estimates, *before* the grid is labelled, the peak memory of a whole
+field computation: the grid's per-node arrays, the assembly, the lean store
+(:class:`hcvis._store.NodeStore`), the solver (Cholesky factor or multigrid hierarchy),
+the blocks of right-hand sides in flight and, when an output file is named, the write.
+The number of unknowns is estimated from the cage's volume (area in 2D) over the cell
+size. Constants are fitted to measured peaks (``benchmarks/bench_3d.py``, docs/3d.md).
+:func:`check_field` raises :class:`hcvis.ResourceError` naming the largest level that fits.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ResourceError
+
+__all__ = ["available_bytes", "FieldPlan", "plan_field", "check_field", "solver_threads"]
+
+#: Files read for the limits (tests point them at a fake tree).
+MEMINFO = "/proc/meminfo"
+SELF_STATUS = "/proc/self/status"
+SELF_CGROUP = "/proc/self/cgroup"
+CGROUP_ROOT = "/sys/fs/cgroup"
+
+#: Part of the available memory a computation may plan to use.
+USABLE_FRACTION = 0.9
+#: Python, numpy, scipy, VTK and pyvista once imported (measured ~0.15 GB). Not part of
+#: the estimate (what is available is what the process has not taken yet); add it when
+#: comparing an estimate with a measured peak resident size.
+BASELINE_BYTES = 150_000_000
+#: Right-hand sides per solver block at most (larger blocks gain nothing measurable).
+MAX_BLOCK = 16
+
+
+def _meminfo_available() -> int | None:
+    try:
+        with open(MEMINFO, encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def _read_int(path: str) -> int | None:
+    """An integer file (``max`` and unreadable files are None)."""
+    try:
+        with open(path, encoding="ascii") as fh:
+            text = fh.read().strip()
+    except OSError:
+        return None
+    if not text or text == "max":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        return None
+
+
+def _cgroup_headroom() -> int | None:
+    """Least ``memory.max - memory.current`` from the process's cgroup up to the root."""
+    try:
+        with open(SELF_CGROUP, encoding="ascii") as fh:
+            lines = fh.read().splitlines()
+    except OSError:
+        return None
+    rel = None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) == 3 and parts[0] == "0":  # cgroup v2 unified hierarchy
+            rel = parts[2]
+    if rel is None:
+        return None
+    best = None
+    path = os.path.normpath(os.path.join(CGROUP_ROOT, rel.lstrip("/")))
+    root = os.path.normpath(CGROUP_ROOT)
+    while True:
+        limit = _read_int(os.path.join(path, "memory.max"))
+        if limit is not None:
+            used = _read_int(os.path.join(path, "memory.current")) or 0
+            room = max(0, limit - used)
+            best = room if best is None else min(best, room)
+        if path == root or not path.startswith(root):
+            break
+        path = os.path.dirname(path)
+    return best
+
+
+def _address_space_headroom() -> int | None:
+    """``RLIMIT_AS`` (soft) minus the current ``VmSize``; None when unlimited."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return None
+    size = 0
+    try:
+        with open(SELF_STATUS, encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("VmSize:"):
+                    size = int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return max(0, soft - size)
+
+
+def available_bytes() -> int | None:
+    """Bytes this process can still allocate (see the module docstring); None if unknown."""
+    known = [v for v in (_meminfo_available(), _cgroup_headroom(), _address_space_headroom())
+             if v is not None]
+    return min(known) if known else None
+
+
+def solver_threads() -> int:
+    """Threads for the block solves: the cores this process may use (at most 4)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
+# ----------------------------------------------------------------------------------
+# the estimate
+# ----------------------------------------------------------------------------------
+#: Per grid node while labelling and assembling (masks, index maps, cut cells), bytes.
+PER_POINT = 48
+#: Per unknown while assembling (COO triplets of about 7 entries, the CSC matrix).
+PER_UNKNOWN_ASSEMBLY = 260
+#: Per unknown held by the multigrid solver (float64 and float32 matrices, red-black
+#: splits, hierarchy), fitted to level 6 and 7 peaks.
+PER_UNKNOWN_AMG = 420
+#: Per unknown and right-hand side in flight: float32 block (CG vectors, V-cycle
+#: temporaries, a float64 right-hand side and residual).
+PER_UNKNOWN_COLUMN = {4: 64, 8: 96}
+#: The direct solver's dense right-hand-side block and its solution (float64, twice).
+DIRECT_PER_COLUMN = 32
+
+
+def _measure(cage) -> float:
+    """Volume (3D) or area (2D) inside the cage, in cage units."""
+    v = np.asarray(cage.vertices, dtype=np.float64)
+    if cage.dim == 2:
+        x, y = v[:, 0], v[:, 1]
+        return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+    f = np.asarray(cage.faces)
+    return float(abs(np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum()) / 6)
+
+
+@dataclass(frozen=True)
+class FieldPlan:
+    """The memory estimate of one field computation (bytes) and its solver blocks.
+
+    Attributes
+    ----------
+    level, n_points, n_unknowns : int
+        The grid level, its nodes, and the estimated unknowns (inside nodes).
+    store, solver, blocks, write, peak : int
+        The lean store, the solver (factor or hierarchy plus matrix), the right-hand-side
+        blocks in flight, the output file's write, and the estimated peak of the process.
+    block : int
+        Right-hand sides per solver block (per thread) that fit.
+    threads : int
+    """
+
+    level: int
+    n_points: int
+    n_unknowns: int
+    n_vertices: int
+    store: int
+    solver: int
+    blocks: int
+    write: int
+    peak: int
+    block: int
+    threads: int
+    method: str
+
+    def describe(self) -> str:
+        gb = lambda b: f"{b / 1e9:.1f}"  # noqa: E731
+        return (f"store {gb(self.store)} GB, solver {gb(self.solver)} GB, "
+                f"blocks {gb(self.blocks)} GB, file write {gb(self.write)} GB")
+
+
+def plan_field(
+    cage,
+    level: int,
+    *,
+    itemsize: int = 4,
+    output: str | None = None,
+    available: int | None = None,
+    family: str = "harmonic",
+) -> FieldPlan:
+    """Estimate the peak memory of computing (and saving) a field, before any work.
+
+    Parameters
+    ----------
+    cage : hcvis.Cage
+    level : int
+    itemsize : {4, 8}, keyword-only
+        Bytes per stored coordinate (float32 or float64 store).
+    output : str, optional, keyword-only
+        The file the field will be written to (its extension decides the write's cost).
+    available : int, optional, keyword-only
+        Bytes usable; the block size is chosen to fit them (default: 16 a block).
+    family : {"harmonic", "mean-value"}, keyword-only
+    """
+    from ._solvers3d import choose_method
+    from .field import make_grid
+
+    grid = make_grid(cage, level)
+    n_points = int(grid.n_points)
+    spacing = float(grid.spacing[0])
+    n = cage.n_vertices
+    dim = cage.dim
+    # inside nodes: measure / h^d, plus half the boundary layer (rounded up by 5 %)
+    n_unknowns = int(min(n_points, 1.05 * _measure(cage) / spacing**dim + 64))
+    if family == "mean-value" or dim == 2:
+        # dense (n_points, N) float64 grid array (mean value; 2D harmonic), 2D factor
+        store = 8 * n_points * n
+        solver = 0 if family == "mean-value" else 12 * 30 * n_points + 16 * n_points * n
+        threads, block, blocks = 1, n, 0
+        method = "closed form" if family == "mean-value" else "cholmod"
+    else:
+        from ._store import NodeStore
+
+        store = NodeStore.bytes_for(n_points, n_unknowns, n, dim, itemsize)
+        method = choose_method(n_unknowns)
+        threads = solver_threads() if method == "amg" else 1
+        per_column = (PER_UNKNOWN_COLUMN[itemsize] if method == "amg" else DIRECT_PER_COLUMN) * n_unknowns
+        if method == "amg":
+            solver = PER_UNKNOWN_AMG * n_unknowns
+        else:
+            nnz_l = 5.2 * float(n_unknowns) ** 1.37
+            solver = int(2 * 12 * nnz_l * (3 if method == "superlu" else 1))
+            threads = 1
+        fixed = PER_POINT * n_points + store + solver
+        if method != "amg":
+            block = min(n, 96)
+        elif available is None:
+            block = MAX_BLOCK
+        else:
+            room = USABLE_FRACTION * available - fixed
+            block = int(max(1, min(MAX_BLOCK, room // max(1, threads * per_column))))
+        block = max(1, min(block, n))
+        blocks = threads * block * per_column
+    write = _write_bytes(output, tuple(int(d) for d in grid.dimensions), n, itemsize)
+    assembly = PER_POINT * n_points + (PER_UNKNOWN_ASSEMBLY * n_unknowns
+                                       if family == "harmonic" else 0)
+    solving = PER_POINT * n_points + store + solver + blocks
+    writing = PER_POINT * n_points + store + write
+    peak = int(max(assembly, solving, writing))
+    return FieldPlan(level, n_points, n_unknowns, n, int(store), int(solver), int(blocks),
+                     int(write), peak, int(block), int(threads), method)
+
+
+def _write_bytes(output: str | None, dims: tuple[int, int, int], n: int, itemsize: int) -> int:
+    """Extra memory of writing the field to ``output`` (grid ``dims``, N = ``n``)."""
+    if output is None:
+        return 0
+    n_points = dims[0] * dims[1] * dims[2]
+    ext = os.path.splitext(output)[1].lower()
+    if ext == ".vti":
+        # the whole (n_points, N) grid array in the file's precision, and VTK's copy
+        return 2 * itemsize * n_points * n
+    # .vtkhdf: one slab of grid planes at a time, and its chunk copies (hcvis._fieldfile)
+    from ._fieldfile import SLAB_PLANES
+
+    return 2 * itemsize * min(dims[2], SLAB_PLANES) * dims[0] * dims[1] * n
+
+
+def check_field(
+    cage,
+    level: int,
+    *,
+    itemsize: int = 4,
+    output: str | None = None,
+    family: str = "harmonic",
+    memory_limit: int | None = None,
+) -> FieldPlan:
+    """The plan of :func:`plan_field` if it fits, else :class:`hcvis.ResourceError`.
+
+    ``memory_limit`` (bytes), when given, caps what the computation may use below what
+    is available. The error names the estimate, what is available and the largest
+    level that fits.
+    """
+    have = available_bytes()
+    if memory_limit is not None:
+        have = memory_limit if have is None else min(have, int(memory_limit))
+    plan = plan_field(cage, level, itemsize=itemsize, output=output, available=have,
+                      family=family)
+    if have is None or plan.peak <= USABLE_FRACTION * have:
+        return plan
+    fits = level - 1
+    while fits >= 1:
+        smaller = plan_field(cage, fits, itemsize=itemsize, output=output, available=have,
+                             family=family)
+        if smaller.peak <= USABLE_FRACTION * have:
+            break
+        fits -= 1
+    advice = (f"use level {fits} or lower" if fits >= 1
+              else "no level fits: free some memory")
+    where = f" and writing {output}" if output else ""
+    raise ResourceError(
+        f"level {level} needs about {plan.peak / 1e9:.1f} GB of memory for "
+        f"{plan.n_points:,} grid nodes and {cage.n_vertices} coordinates{where} "
+        f"({plan.describe()}), but only {have / 1e9:.1f} GB are available: {advice}"
+    )

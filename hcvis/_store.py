@@ -1,0 +1,300 @@
+"""The lean store of a field's node values: only the nodes that matter, float32 in 3D.
+
+A harmonic field needs coordinates at the nodes strictly inside the cage and at the nodes
+on it; every other node is outside (NaN). :class:`NodeStore` keeps exactly those rows,
+``values`` (K, N), in float32 (3D default: half the memory, and the float32 multigrid
+solve writes its blocks straight in) or float64 (2D, and 3D on request).
+
+Every row read from the store is corrected in float64 (:meth:`NodeStore.rows`): the
+least-norm change that makes it sum to one and reproduce its node's position,
+
+    w' = w + A^T (A A^T)^-1 (t - A w),   A = [1; C^T] (dim + 1, N),  t = [1, x],
+
+so partition of unity and linear reproduction hold to float64 rounding whatever the
+storage precision. ``(A A^T)^-1 (t - A w)`` is (dim + 1) numbers a node; they are computed
+once for all stored nodes (two passes, like :func:`hcvis.deform._exact_affine`) and kept
+(:attr:`NodeStore.multipliers`, K x (dim + 1) float64), so a corrected row costs one small
+product. Stored values are clipped at 0 when written (harmonic coordinates are
+non-negative; an iterative solve can undershoot by its tolerance), and the correction
+moves a coordinate by about the storage rounding (1e-8 in float32), so corrected
+coordinates stay above -1e-7.
+
+Optionally (:meth:`NodeStore.sparsified`) weights below a threshold are dropped and each
+node's remaining weights are corrected the same way, restricted to the kept entries
+(so the row stays sparse): a CSR store.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+__all__ = ["NodeStore", "project_rows"]
+
+#: Rows corrected per block (bounds the float64 temporaries to BLOCK x N).
+_ROW_BLOCK = 1 << 16
+
+
+def _affine_matrix(cage_vertices: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A = [1; C^T], (dim + 1, N)."""
+    return np.vstack([np.ones(len(cage_vertices)), np.asarray(cage_vertices, np.float64).T])
+
+
+def project_rows(
+    rows: NDArray, positions: NDArray[np.float64], cage_vertices: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Rows (M, N) corrected in float64 onto sum(w) = 1 and w @ C = x (least-norm).
+
+    Parameters
+    ----------
+    rows : (M, N) float, any precision
+    positions : (M, dim) float
+    cage_vertices : (N, dim) float
+
+    Returns
+    -------
+    (M, N) float64
+    """
+    a = _affine_matrix(cage_vertices)
+    gram = a @ a.T
+    out = np.array(rows, dtype=np.float64)
+    target = np.column_stack([np.ones(len(positions)), positions])
+    for _ in range(2):
+        out += np.linalg.solve(gram, (target - out @ a.T).T).T @ a
+    return out
+
+
+class NodeStore:
+    """Values of the stored grid nodes, (K, N), and their float64 corrections.
+
+    Parameters
+    ----------
+    dims : (dim,) int
+        Grid dimensions (x-fastest flat node index ``i + nx * (j + ny * k)``).
+    origin : (dim,) float
+    spacing : float
+    cage_vertices : (N, dim) float
+    node_ids : (K,) int
+        Flat indices of the stored nodes, strictly increasing.
+    values : (K, N) float32 or float64, or scipy.sparse CSR
+        Row k holds the coordinates of node ``node_ids[k]`` (filled later if the caller
+        writes into :attr:`values`; call :meth:`finish` after the last write).
+    """
+
+    def __init__(self, dims, origin, spacing, cage_vertices, node_ids, values) -> None:
+        self.dims = np.asarray(dims, dtype=np.int64)
+        self.dim = len(self.dims)
+        self.origin = np.asarray(origin, dtype=np.float64)[: self.dim]
+        self.spacing = float(spacing)
+        self.cage_vertices = np.asarray(cage_vertices, dtype=np.float64)
+        self.node_ids = np.asarray(node_ids, dtype=np.int64)
+        self.values = values
+        self.n_points = int(np.prod(self.dims))
+        self.strides = np.concatenate([[1], np.cumprod(self.dims[:-1])]).astype(np.int64)
+        if self.node_ids.size and (
+            np.any(np.diff(self.node_ids) <= 0)
+            or self.node_ids[0] < 0
+            or self.node_ids[-1] >= self.n_points
+        ):
+            raise ValueError("node_ids must be increasing flat indices inside the grid")
+        if values.shape != (self.node_ids.size, len(self.cage_vertices)):
+            raise ValueError(
+                f"values have shape {values.shape}, expected "
+                f"({self.node_ids.size}, {len(self.cage_vertices)})"
+            )
+        self._row_of: NDArray[np.int32] | None = None
+        self.multipliers: NDArray[np.float64] | None = None
+        self._centre = self.cage_vertices.mean(axis=0)
+        self._a = _affine_matrix(self.cage_vertices - self._centre)
+
+    @classmethod
+    def empty(cls, dims, origin, spacing, cage_vertices, node_ids, *, dtype=np.float32):
+        """A store whose values are to be written (uninitialised (K, N) of ``dtype``)."""
+        values = np.empty((len(node_ids), len(cage_vertices)), dtype=dtype)
+        return cls(dims, origin, spacing, cage_vertices, node_ids, values)
+
+    @classmethod
+    def from_dense(cls, dims, origin, spacing, cage_vertices, dense, *, dtype=np.float64):
+        """From (n_points, N) node values with NaN rows outside (a loaded ``.vti``)."""
+        dense = np.asarray(dense)
+        known = np.flatnonzero(~np.isnan(dense[:, 0]))
+        store = cls(dims, origin, spacing, cage_vertices, known,
+                    np.ascontiguousarray(dense[known], dtype=dtype))
+        store.finish()
+        return store
+
+    # -- sizes -----------------------------------------------------------------------
+    @property
+    def n_vertices(self) -> int:
+        return int(len(self.cage_vertices))
+
+    @property
+    def n_stored(self) -> int:
+        """K, the stored nodes."""
+        return int(self.node_ids.size)
+
+    @property
+    def dtype(self):
+        return self.values.dtype
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held: the values, the node ids, the row index and the multipliers."""
+        if sp.issparse(self.values):
+            v = self.values.data.nbytes + self.values.indices.nbytes + self.values.indptr.nbytes
+        else:
+            v = self.values.nbytes
+        extra = 0 if self.multipliers is None else self.multipliers.nbytes
+        index = 0 if self._row_of is None else self._row_of.nbytes
+        return int(v + self.node_ids.nbytes + extra + index)
+
+    @staticmethod
+    def bytes_for(n_points: int, n_stored: int, n_vertices: int, dim: int, itemsize: int) -> int:
+        """What :attr:`nbytes` will be for a dense store of these sizes."""
+        return int(n_stored * (n_vertices * itemsize + 8 + 8 * (dim + 1)) + 4 * n_points)
+
+    # -- lookup ----------------------------------------------------------------------
+    @property
+    def row_of(self) -> NDArray[np.int32]:
+        """(n_points,) int32: the store row of every node, -1 where nothing is stored."""
+        if self._row_of is None:
+            row_of = np.full(self.n_points, -1, dtype=np.int32)
+            row_of[self.node_ids] = np.arange(self.n_stored, dtype=np.int32)
+            self._row_of = row_of
+        return self._row_of
+
+    @property
+    def known(self) -> NDArray[np.bool_]:
+        """(n_points,) bool: nodes with values (inside the cage or on it)."""
+        return self.row_of >= 0
+
+    def positions(self, node_ids: NDArray[np.int64]) -> NDArray[np.float64]:
+        """(..., dim) float: where grid nodes are."""
+        ids = np.asarray(node_ids, dtype=np.int64)
+        ijk = np.stack(np.unravel_index(ids.ravel(), tuple(self.dims), order="F"), axis=-1)
+        return (self.origin + ijk * self.spacing).reshape(ids.shape + (self.dim,))
+
+    # -- correction ------------------------------------------------------------------
+    def _raw(self, rows) -> NDArray[np.float64]:
+        """Rows (an index array or a slice) as float64."""
+        if sp.issparse(self.values):
+            return np.asarray(self.values[rows].toarray(), dtype=np.float64)
+        return self.values[rows].astype(np.float64)
+
+    def finish(self) -> None:
+        """Clip values at 0 and compute every stored node's correction multipliers.
+
+        Call once after the values are written; blocks of ``_ROW_BLOCK`` rows, so no
+        float64 copy of the store is made. The affine matrix is centred on the cage's
+        centroid, which keeps its (dim + 1)^2 Gram matrix well conditioned, so one
+        float64 solve per row is exact to rounding.
+        """
+        k = self.dim + 1
+        mult = np.zeros((self.n_stored, k), dtype=np.float64)
+        gram = self._a @ self._a.T
+        a_t = np.ascontiguousarray(self._a.T)
+        dense = not sp.issparse(self.values)
+        for start in range(0, self.n_stored, _ROW_BLOCK):
+            stop = min(self.n_stored, start + _ROW_BLOCK)
+            if dense:
+                block = self.values[start:stop]
+                np.maximum(block, 0, out=block)
+                rows = block.astype(np.float64)
+            else:
+                rows = np.asarray(self.values[start:stop].toarray(), dtype=np.float64)
+            target = np.empty((stop - start, k))
+            target[:, 0] = 1.0
+            target[:, 1:] = self.positions(self.node_ids[start:stop]) - self._centre
+            mult[start:stop] = np.linalg.solve(gram, (target - rows @ a_t).T).T
+        self.multipliers = mult
+
+    def corrected(self, rows: NDArray[np.int64]) -> NDArray[np.float64]:
+        """(len(rows), N) float64: stored rows ``rows`` (store row numbers), corrected."""
+        if self.multipliers is None:
+            raise RuntimeError("NodeStore.finish() was not called")
+        out = self._raw(rows)
+        out += self.multipliers[rows] @ self._a
+        return out
+
+    def rows(self, node_ids: NDArray[np.int64]) -> NDArray[np.float64]:
+        """(..., N) float64: the corrected values of grid nodes; NaN rows where none."""
+        ids = np.asarray(node_ids, dtype=np.int64)
+        flat = ids.ravel()
+        row = self.row_of[flat]
+        out = np.full((flat.size, self.n_vertices), np.nan)
+        have = row >= 0
+        if have.any():
+            out[have] = self.corrected(row[have].astype(np.int64))
+        return out.reshape(ids.shape + (self.n_vertices,))
+
+    def column(self, index: int) -> NDArray[np.float64]:
+        """(n_points,) float64: coordinate ``index`` at every node (corrected; NaN outside)."""
+        if self.multipliers is None:
+            raise RuntimeError("NodeStore.finish() was not called")
+        out = np.full(self.n_points, np.nan)
+        if sp.issparse(self.values):
+            raw = np.asarray(self.values[:, index].toarray()).ravel()
+        else:
+            raw = np.asarray(self.values[:, index], dtype=np.float64)
+        out[self.node_ids] = raw + self.multipliers @ self._a[:, index]
+        return out
+
+    def blocks(self, block: int = _ROW_BLOCK) -> Iterator[tuple[NDArray[np.int64], NDArray[np.float64]]]:
+        """Yield (node ids, corrected rows) over the whole store, ``block`` rows at a time."""
+        for start in range(0, self.n_stored, block):
+            rows = slice(start, min(self.n_stored, start + block))
+            yield self.node_ids[rows], self.corrected(rows)
+
+    def dense(self) -> NDArray[np.float64]:
+        """(n_points, N) float64, NaN rows outside: the whole grid (small grids only)."""
+        out = np.full((self.n_points, self.n_vertices), np.nan)
+        for ids, rows in self.blocks():
+            out[ids] = rows
+        return out
+
+    # -- sparsification --------------------------------------------------------------
+    def sparsified(self, threshold: float) -> "NodeStore":
+        """A CSR copy without weights below ``threshold``, each row corrected on its support.
+
+        The kept entries w_i of a row change by w_i (lambda . a_i), with lambda the
+        (dim + 1) numbers that restore partition of unity and linear reproduction (a
+        least-norm change weighted by the weights themselves: dropped entries stay
+        zero, small ones stay non-negative); rows whose kept vertices do not span the
+        space keep all entries.
+
+        Returns
+        -------
+        NodeStore with ``values`` a float32 CSR matrix (float64 for a float64 store).
+        """
+        n, k = self.n_vertices, self.dim + 1
+        dtype = self.values.dtype
+        pieces = []
+        for start in range(0, self.n_stored, _ROW_BLOCK):
+            rows = np.arange(start, min(self.n_stored, start + _ROW_BLOCK))
+            w = self.corrected(rows)
+            kept = np.where(w >= threshold, w, 0.0)
+            pos = self.positions(self.node_ids[rows]) - self._centre
+            target = np.column_stack([np.ones(len(rows)), pos])
+            # change proportional to each kept weight (w_i (lambda . a_i)): dropped
+            # entries stay zero, and small ones change little (they stay >= 0)
+            gram = np.einsum("in,mn,jn->mij", self._a, kept, self._a)
+            ok = np.linalg.cond(gram) < 1e12
+            for _ in range(2):
+                resid = target - kept @ self._a.T
+                lam = np.zeros((len(rows), k))
+                if ok.any():
+                    lam[ok] = np.linalg.solve(gram[ok], resid[ok][:, :, None])[:, :, 0]
+                kept += kept * (lam @ self._a)
+            kept[~ok] = w[~ok]
+            pieces.append(sp.csr_matrix(kept.astype(dtype)))
+        values = sp.vstack(pieces, format="csr") if pieces else sp.csr_matrix((0, n), dtype=dtype)
+        store = NodeStore(self.dims, self.origin, self.spacing, self.cage_vertices,
+                          self.node_ids, values)
+        store._row_of = self._row_of
+        # no clipping (it would break the corrected sparse rows): multipliers of the
+        # rounding only
+        store.finish()
+        return store
