@@ -59,6 +59,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from ._meshfiles import recompute_normals
 from ._typing import CELL_MULTILINEAR, CELL_OTHER, CELL_OUTSIDE
 from .errors import HcvisInputError
 
@@ -411,6 +412,10 @@ class Deformer:
     def deformed_mesh(self, moved_vertices: ArrayLike) -> "pv.DataSet":
         """A copy of the mesh (same connectivity and arrays) with the deformed points.
 
+        Point and cell ``Normals`` are recomputed for the deformed shape
+        (:func:`hcvis._meshfiles.recompute_normals`); a mesh read from an OBJ keeps its
+        records, so :func:`hcvis.io.write_mesh` writes it back line for line.
+
         Points are ``(M, 3)``; for a 2D cage the mesh's ``z`` is kept. When an array was
         bound, the result is a :class:`pyvista.PolyData` point cloud. Image and
         rectilinear grids become structured grids (their points are implicit).
@@ -436,6 +441,7 @@ class Deformer:
                 mesh = mesh.cast_to_structured_grid()
             out = mesh.copy(deep=True)
             out.points = new
+            recompute_normals(out)  # normals follow the posed shape; other arrays are kept
         self.last_distortion = add_distortion_arrays(out, rest)
         return out
 

@@ -21,18 +21,20 @@ from __future__ import annotations
 
 import contextlib
 import json
-import logging
 import math
 import os
 import re
-import warnings
 from dataclasses import dataclass, field as dataclass_field
 from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._atomic import atomic_write_text, atomic_write_vtk
+from . import _obj
+from ._atomic import atomic_write_bytes, atomic_write_text, atomic_write_vtk
+from ._meshfiles import READ_NOTE_KEY, SURFACE_EXTENSIONS, fan_triangles, polygon_cells, read_surface
+from ._text import check_regular_file, quote, read_capped, shown_path, shown_value
+from ._vtkguard import read_vtk_file
 from .cage import Cage
 from .errors import CageError, FileFormatError, HcvisInputError
 
@@ -49,6 +51,8 @@ __all__ = [
     "read_cage",
     "read_mesh",
     "read_points",
+    "read_moved_cage",
+    "read_note",
     "write_cage",
     "write_points",
     "write_mesh",
@@ -60,8 +64,10 @@ __all__ = [
 #: Plain-text point lists: one point per line.
 TEXT_EXTENSIONS = (".csv", ".txt")
 JSON_EXTENSIONS = (".json",)
-#: Read and written through pyvista (VTK).
-VTK_EXTENSIONS = (".vtp", ".vtk", ".vtu", ".obj", ".ply", ".stl")
+#: Mesh formats: VTK's own (read by VTK after their headers are checked against the
+#: file, :mod:`hcvis._vtkguard`) and the surface formats read without VTK
+#: (:mod:`hcvis._meshfiles`).
+VTK_EXTENSIONS = (".vtp", ".vtk", ".vtu", ".obj", ".ply", ".stl", ".off")
 #: Extensions that can hold a polyline (a 2D cage or mesh polygon) in VTK.
 _POLYLINE_VTK = (".vtp", ".vtk")
 
@@ -83,96 +89,64 @@ def _known_formats() -> str:
 
 
 def _check_readable(path: str) -> None:
-    """Raise FileFormatError unless ``path`` is an existing, readable, non-empty file."""
-    if not os.path.exists(path):
-        raise FileFormatError(f"{path}: no such file")
-    if os.path.isdir(path):
-        raise FileFormatError(f"{path}: is a folder, not a file")
-    if not os.access(path, os.R_OK):
-        raise FileFormatError(f"{path}: cannot be read (permission denied)")
-    if os.path.getsize(path) == 0:
-        raise FileFormatError(f"{path}: the file is empty")
+    """Raise FileFormatError unless ``path`` is an existing, readable, non-empty regular
+    file (a folder, a FIFO or a device is named as such)."""
+    check_regular_file(path)
 
 
 def _check_extension(path: str, allowed: tuple[str, ...], what: str) -> str:
     ext = _ext(path)
     if ext not in allowed:
-        shown = f"{ext!r}" if ext else "no extension"
+        shown = quote(ext, limit=20) if ext else "no extension"
         raise FileFormatError(
-            f"{path}: unknown format ({shown}) for {what}; use one of {', '.join(allowed)}"
+            f"{shown_path(path)}: unknown format ({shown}) for {what}; use one of "
+            f"{', '.join(allowed)}"
         )
     return ext
 
 
 def _read_text(path: str) -> str:
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot be read ({exc.strerror})") from None
+    """The text of ``path`` (UTF-8), refused before reading when larger than
+    :data:`hcvis._text.MAX_TEXT_BYTES` or when it holds binary data."""
+    data = read_capped(path)
     if b"\x00" in data:
-        raise FileFormatError(f"{path}: not a text file (it holds binary data)")
+        raise FileFormatError(f"{shown_path(path)}: not a text file (it holds binary data)")
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         line = data[: exc.start].count(b"\n") + 1
         raise FileFormatError(
-            f"{path} line {line}: not a text file (byte {exc.start} is not UTF-8)"
+            f"{shown_path(path)} line {line}: not a text file (byte {exc.start} is not UTF-8)"
         ) from None
-
-
-@contextlib.contextmanager
-def _quiet_vtk() -> Iterator[None]:
-    """Silence VTK's own output, pyvista's logging and warnings while reading a file.
-
-    Errors are still raised (``pyvista.VTKExecutionError``); the caller turns them into
-    :class:`FileFormatError`.
-    """
-    import pyvista as pv
-
-    previous = logging.root.manager.disable
-    logging.disable(logging.CRITICAL)
-    try:
-        with pv.vtk_verbosity("off"), warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            with pv.VtkErrorCatcher(raise_errors=True, send_to_logging=False):
-                yield
-    finally:
-        logging.disable(previous)
-
-
-def _first_line(text: str, limit: int = 160) -> str:
-    """A one-line summary of a (possibly multi-line) VTK error message."""
-    lines = [ln.strip() for ln in str(text).splitlines() if ln.strip()]
-    lines = [ln for ln in lines if not ln.startswith("ERROR: In ")] or lines or [""]
-    line = re.sub(r"\s*\(0x[0-9a-f]+\)", "", lines[0])
-    return line if len(line) <= limit else line[: limit - 3] + "..."
 
 
 def _read_vtk(path: str) -> "pv.DataSet":
-    """``pyvista.read`` that raises FileFormatError (one line) for any unreadable file."""
-    import pyvista as pv
-
+    """A mesh file read faithfully: the surface formats without VTK, VTK's own formats
+    by VTK after their headers were checked. FileFormatError (one line) otherwise."""
     _check_readable(path)
-    try:
-        with _quiet_vtk():
-            data = pv.read(path)
-    except Exception as exc:  # VTK and pyvista raise many kinds of errors on garbage
-        raise FileFormatError(
-            f"{path}: not a readable {_ext(path)} file ({_first_line(str(exc)) or type(exc).__name__})"
-        ) from None
-    if isinstance(data, pv.MultiBlock):
-        blocks = [b for b in data if b is not None and b.n_points]
-        if len(blocks) != 1:
-            raise FileFormatError(f"{path}: holds {len(blocks)} data sets; expected one")
-        data = blocks[0]
-    if data is None or data.n_points == 0:
-        raise FileFormatError(f"{path}: holds no points (empty or not a {_ext(path)} file)")
+    ext = _ext(path)
+    if ext in SURFACE_EXTENSIONS:
+        data = read_surface(path, read_capped(path), ext)
+    else:
+        data = read_vtk_file(path, ext)
+    if data.n_points == 0:
+        raise FileFormatError(f"{shown_path(path)}: holds no points (empty or not a {ext} file)")
     points = np.asarray(data.points)
     bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
     if bad.size:
-        raise FileFormatError(f"{path}: point {bad[0]} has a non-finite coordinate")
+        raise FileFormatError(f"{shown_path(path)}: point {bad[0]} has a non-finite coordinate")
     return data
+
+
+def read_note(mesh: "pv.DataSet") -> str | None:
+    """What reading changed in a file's records, to tell the user; ``None`` for nothing.
+
+    Only STL files are changed: their facet corners are merged into vertices by exact
+    position, and the note gives the counts.
+    """
+    if READ_NOTE_KEY in mesh.field_data:
+        return str(mesh.field_data[READ_NOTE_KEY][0])
+    return None
 
 
 def _parse_text_points(path: str, *, columns: tuple[int, ...]) -> NDArray[np.float64]:
@@ -196,26 +170,26 @@ def _parse_text_points(path: str, *, columns: tuple[int, ...]) -> NDArray[np.flo
                 seen_data_line = True  # a header line such as "x, y"
                 continue
             raise FileFormatError(
-                f"{path} line {number}: expected {ncols or expected} numbers, got {line!r}"
+                f"{shown_path(path)} line {number}: expected {ncols or expected} numbers, got {quote(line)}"
             )
         seen_data_line = True
         if ncols is None:
             if len(values) not in columns:
                 raise FileFormatError(
-                    f"{path} line {number}: expected {expected} numbers, got {len(values)} "
-                    f"({line!r})"
+                    f"{shown_path(path)} line {number}: expected {expected} numbers, got {len(values)} "
+                    f"({quote(line)})"
                 )
             ncols = len(values)
         elif len(values) != ncols:
             raise FileFormatError(
-                f"{path} line {number}: expected {ncols} numbers like the lines before, "
-                f"got {len(values)} ({line!r})"
+                f"{shown_path(path)} line {number}: expected {ncols} numbers like the lines before, "
+                f"got {len(values)} ({quote(line)})"
             )
         if not all(math.isfinite(v) for v in values):
-            raise FileFormatError(f"{path} line {number}: coordinate is not finite ({line!r})")
+            raise FileFormatError(f"{shown_path(path)} line {number}: coordinate is not finite ({quote(line)})")
         rows.append(values)
     if not rows:
-        raise FileFormatError(f"{path}: holds no points (only comments or blank lines)")
+        raise FileFormatError(f"{shown_path(path)}: holds no points (only comments or blank lines)")
     return np.array(rows, dtype=np.float64)
 
 
@@ -227,26 +201,44 @@ def _is_number(token: str) -> bool:
     return True
 
 
+def _parse_int(text: str) -> int | float:
+    """JSON integers: exact up to 18 digits, a float beyond (huge ones become inf and are
+    refused as non-finite, never turned into a 5000-digit Python int)."""
+    return int(text) if len(text.lstrip("-")) <= 18 else float(text)
+
+
+def _load_json(path: str, text: str) -> Any:
+    """``json.loads`` whose every failure is a one-line FileFormatError."""
+    try:
+        return json.loads(text, parse_int=_parse_int)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(
+            f"{shown_path(path)} line {exc.lineno}: not valid JSON ({exc.msg})"
+        ) from None
+    except RecursionError:
+        raise FileFormatError(f"{shown_path(path)}: JSON nested too deeply to read") from None
+    except ValueError as exc:  # e.g. a number Python will not convert
+        raise FileFormatError(
+            f"{shown_path(path)}: not valid JSON ({quote(exc, limit=80)})"
+        ) from None
+
+
 def _parse_json_vertices(
     path: str, *, columns: tuple[int, ...], moved: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.int64] | None]:
     """Vertices (and faces) of a JSON point list; of a scene file, its cage -- or, with
     ``moved``, its moved cage when it has one."""
-    text = _read_text(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"{path} line {exc.lineno}: not valid JSON ({exc.msg})") from None
+    data = _load_json(path, _read_text(path))
     if isinstance(data, dict) and data.get("format") == SCENE_FORMAT:
         scene_cage = data.get("cage")
         if not isinstance(scene_cage, dict):
-            raise FileFormatError(f"{path}: a scene file without a 'cage' object")
+            raise FileFormatError(f"{shown_path(path)}: a scene file without a 'cage' object")
         if moved and data.get("moved_vertices") is not None:
             scene_cage = {"vertices": data["moved_vertices"]}
         data = scene_cage
     if not isinstance(data, dict) or "vertices" not in data:
         raise FileFormatError(
-            f"{path}: expected a JSON object with a \"vertices\" list, "
+            f"{shown_path(path)}: expected a JSON object with a \"vertices\" list, "
             f'like {{"vertices": [[0, 0], [1, 0], [0, 1]]}}'
         )
     vertices = _json_array(path, data["vertices"], "vertices", columns=columns)
@@ -260,7 +252,7 @@ def _json_array(
     path: str, value: Any, key: str, *, columns: tuple[int, ...]
 ) -> NDArray[np.float64]:
     if not isinstance(value, list) or not value:
-        raise FileFormatError(f"{path}: {key!r} must be a non-empty list of points")
+        raise FileFormatError(f"{shown_path(path)}: {key!r} must be a non-empty list of points")
     expected = " or ".join(str(c) for c in columns)
     width = None
     for k, row in enumerate(value):
@@ -269,20 +261,28 @@ def _json_array(
         )
         if not ok or len(row) not in columns or (width is not None and len(row) != width):
             raise FileFormatError(
-                f"{path}: {key} entry {k}: expected {width or expected} numbers, got {row!r}"
+                f"{shown_path(path)}: {key} entry {k}: expected {width or expected} numbers, "
+                f"got {shown_value(row)}"
             )
         width = len(row)
         if not all(math.isfinite(c) for c in row):
-            raise FileFormatError(f"{path}: {key} entry {k}: coordinate is not finite ({row!r})")
+            raise FileFormatError(
+                f"{shown_path(path)}: {key} entry {k}: coordinate is not finite "
+                f"({shown_value(row)})"
+            )
     return np.array(value, dtype=np.float64)
 
 
 def _json_faces(path: str, value: Any) -> NDArray[np.int64]:
     if not isinstance(value, list) or not all(
-        isinstance(f, list) and len(f) == 3 and all(isinstance(i, int) and not isinstance(i, bool) for i in f)
+        isinstance(f, list) and len(f) == 3
+        and all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i < 2**53 for i in f)
         for f in value
     ):
-        raise FileFormatError(f"{path}: 'faces' must be a list of [i, j, k] vertex indices")
+        raise FileFormatError(
+            f"{shown_path(path)}: 'faces' must be a list of [i, j, k] vertex indices "
+            f"(whole numbers from 0)"
+        )
     return np.array(value, dtype=np.int64).reshape(-1, 3)
 
 
@@ -296,14 +296,14 @@ def _polyline_order(path: str, poly: "pv.PolyData") -> NDArray[np.int64]:
             ids = _chain_segments(path, cells)
         else:
             raise FileFormatError(
-                f"{path}: holds {len(cells)} separate polylines; a 2D cage or mesh polygon "
+                f"{shown_path(path)}: holds {len(cells)} separate polylines; a 2D cage or mesh polygon "
                 f"is one closed polyline"
             )
     elif _n_polys(poly) == 1:
         ids = _split_cells(np.asarray(poly.faces))[0]
     elif _n_polys(poly) > 1:
         raise FileFormatError(
-            f"{path}: holds {_n_polys(poly)} polygons in the z = 0 plane; a 2D cage is "
+            f"{shown_path(path)}: holds {_n_polys(poly)} polygons in the z = 0 plane; a 2D cage is "
             f"one closed polyline (or one polygon)"
         )
     else:
@@ -334,21 +334,21 @@ def _chain_segments(path: str, segments: list[NDArray[np.int64]]) -> NDArray[np.
     nxt: dict[int, int] = {}
     for a, b in segments:
         if int(a) in nxt:
-            raise FileFormatError(f"{path}: the line segments do not form one closed loop")
+            raise FileFormatError(f"{shown_path(path)}: the line segments do not form one closed loop")
         nxt[int(a)] = int(b)
     start = int(segments[0][0])
     order = [start]
     while True:
         following = nxt.get(order[-1])
         if following is None:
-            raise FileFormatError(f"{path}: the line segments do not form one closed loop")
+            raise FileFormatError(f"{shown_path(path)}: the line segments do not form one closed loop")
         if following == start:
             break
         if len(order) > len(segments):
-            raise FileFormatError(f"{path}: the line segments do not form one closed loop")
+            raise FileFormatError(f"{shown_path(path)}: the line segments do not form one closed loop")
         order.append(following)
     if len(order) != len(segments):
-        raise FileFormatError(f"{path}: the line segments form more than one loop")
+        raise FileFormatError(f"{shown_path(path)}: the line segments form more than one loop")
     return np.array(order, dtype=np.int64)
 
 
@@ -358,31 +358,59 @@ def _planar(points: NDArray[np.float64]) -> bool:
     return bool(np.all(np.abs(points[:, 2]) <= 1e-12 * scale))
 
 
+def _as_polydata(data: "pv.DataSet") -> "pv.PolyData":
+    """``data`` as PolyData with the same points in the same order (its surface's cells,
+    mapped back to the original point ids, when it holds volume cells)."""
+    import pyvista as pv
+
+    if isinstance(data, pv.PolyData):
+        return data
+    surface = data.extract_surface(pass_pointid=True, algorithm=None)
+    original = np.asarray(surface.point_data["vtkOriginalPointIds"], dtype=np.int64)
+    offsets, corners = polygon_cells(surface)
+    poly = pv.PolyData(np.asarray(data.points, dtype=np.float64))
+    if len(offsets) > 1:
+        poly.faces = pv.CellArray.from_arrays(offsets, original[corners])
+    if surface.n_lines:
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        lines = surface.GetLines()
+        poly.lines = pv.CellArray.from_arrays(
+            vtk_to_numpy(lines.GetOffsetsArray()).astype(np.int64),
+            original[vtk_to_numpy(lines.GetConnectivityArray()).astype(np.int64)],
+        )
+    return poly
+
+
 def _vtk_vertices(
-    path: str, *, allow_3d: bool
+    path: str, *, allow_3d: bool, need_faces: bool = True
 ) -> tuple[NDArray[np.float64], NDArray[np.int64] | None]:
     """Vertices (and faces, in 3D) of a cage or moved cage stored in a VTK-read file."""
     import pyvista as pv
 
-    data = _read_vtk(path)
-    if not isinstance(data, pv.PolyData):
-        data = data.extract_surface(algorithm=None)
+    data = _as_polydata(_read_vtk(path))
     points = np.asarray(data.points, dtype=np.float64)
     planar = _planar(points)
     if data.n_lines or (planar and _n_polys(data) <= 1):
         ids = _polyline_order(path, data)
         if not planar:
             raise FileFormatError(
-                f"{path}: the polyline is not in the z = 0 plane; a 2D cage has z = 0"
+                f"{shown_path(path)}: the polyline is not in the z = 0 plane; a 2D cage has z = 0"
             )
         return points[ids, :2], None
     if not allow_3d:
-        raise FileFormatError(f"{path}: expected a 2D polyline, found a surface")
+        raise FileFormatError(f"{shown_path(path)}: expected a 2D polyline, found a surface")
     if _n_polys(data) == 0:
-        raise FileFormatError(f"{path}: holds no faces; a 3D cage is a closed triangle surface")
-    tri = data.triangulate() if not data.is_all_triangles else data
-    faces = np.asarray(tri.faces).reshape(-1, 4)[:, 1:].astype(np.int64)
-    return points, faces
+        if not need_faces:  # a moved cage given as its points only
+            return points, None
+        raise FileFormatError(
+            f"{shown_path(path)}: holds no faces; a 3D cage is a closed triangle surface"
+        )
+    if data.GetNumberOfStrips():
+        raise FileFormatError(
+            f"{shown_path(path)}: holds triangle strips; save the cage with polygons"
+        )
+    return points, fan_triangles(*polygon_cells(data))
 
 
 def _read_vertices(
@@ -395,7 +423,7 @@ def _read_vertices(
         return _parse_text_points(path, columns=(2,) if what == "a cage" else (2, 3)), None
     if ext in JSON_EXTENSIONS:
         return _parse_json_vertices(path, columns=(2, 3), moved=what == "points")
-    return _vtk_vertices(path, allow_3d=True)
+    return _vtk_vertices(path, allow_3d=True, need_faces=what == "a cage")
 
 
 # ---------------------------------------------------------------------------------------
@@ -433,13 +461,13 @@ def read_cage(path: str | os.PathLike[str]) -> Cage:
     if faces is None and vertices.shape[1] == 3:
         if not _planar(vertices):
             raise FileFormatError(
-                f"{path}: 3D points without faces; a 2D cage has 2 coordinates (or z = 0)"
+                f"{shown_path(path)}: 3D points without faces; a 2D cage has 2 coordinates (or z = 0)"
             )
         vertices = vertices[:, :2]
     try:
         return Cage(vertices, faces)
     except CageError as exc:
-        raise CageError(f"{path}: {exc}") from None
+        raise CageError(f"{shown_path(path)}: {exc}") from None
 
 
 def read_points(path: str | os.PathLike[str]) -> NDArray[np.float64]:
@@ -463,6 +491,66 @@ def read_points(path: str | os.PathLike[str]) -> NDArray[np.float64]:
     path = os.fspath(path)
     vertices, _ = _read_vertices(path, what="points")
     return vertices
+
+
+def read_moved_cage(path: str | os.PathLike[str], cage: Cage) -> NDArray[np.float64]:
+    """Read a moved cage and match it to ``cage``, vertex for vertex.
+
+    A moved cage is matched by vertex order: the file must hold as many vertices as the
+    rest cage and, when it has faces (a 3D surface file, or JSON with ``"faces"``),
+    the same faces, triangulated by the same rule (:func:`hcvis._meshfiles.fan_triangles`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        Any format :func:`read_points` reads.
+    cage : Cage
+        The rest cage.
+
+    Returns
+    -------
+    (N, dim) float64
+        The moved vertex positions (checked by :meth:`hcvis.Cage.moved`).
+
+    Raises
+    ------
+    hcvis.CageError
+        The count, the dimension or the faces do not match the rest cage.
+    """
+    path = os.fspath(path)
+    vertices, faces = _read_vertices(path, what="points")
+    if cage.dim == 2 and vertices.shape[1] == 3 and _planar(vertices):
+        vertices = vertices[:, :2]
+    if len(vertices) != cage.n_vertices or vertices.shape[1] != cage.dim:
+        raise CageError(
+            f"{shown_path(path)}: the moved cage has {len(vertices)} vertices of dimension "
+            f"{vertices.shape[1]}, the rest cage {cage.n_vertices} of dimension {cage.dim}: "
+            f"a moved cage is the rest cage's vertices, in the same order"
+        )
+    if faces is not None and cage.faces is not None:
+        differ = _first_different_face(faces, np.asarray(cage.faces))
+        if differ is not None:
+            raise CageError(
+                f"{shown_path(path)}: its faces are not the rest cage's ({differ}); a moved "
+                f"cage keeps the rest cage's faces and moves only its vertices"
+            )
+    try:
+        return cage.moved(vertices)
+    except CageError as exc:
+        raise CageError(f"{shown_path(path)}: {exc}") from None
+
+
+def _first_different_face(faces: NDArray[np.int64], rest: NDArray[np.int64]) -> str | None:
+    """None if ``faces`` and ``rest`` are the same triangles (any order, rotation or
+    orientation: the rest cage may have been reoriented); else what differs."""
+    if len(faces) != len(rest):
+        return f"{len(faces)} triangles against {len(rest)}"
+    a = np.unique(np.sort(faces, axis=1), axis=0)
+    b = np.unique(np.sort(rest, axis=1), axis=0)
+    if a.shape == b.shape and np.array_equal(a, b):
+        return None
+    missing = next((row for row in a if not (b == row).all(axis=1).any()), a[0])
+    return f"triangle {tuple(int(i) for i in missing)} is not one of the rest cage's"
 
 
 def read_mesh(path: str | os.PathLike[str]) -> "pv.DataSet":
@@ -605,24 +693,116 @@ def write_cage(cage: Cage, path: str | os.PathLike[str]) -> None:
     atomic_write_vtk(pv.PolyData(np.asarray(cage.vertices), faces=faces), path)
 
 
+def _faithful_obj(mesh: "pv.DataSet") -> bytes | None:
+    """The OBJ file ``mesh`` was read from, with its ``v`` lines set to the mesh's points
+    and its ``vn`` lines recomputed for them; None when the mesh carries no OBJ records
+    or its faces are no longer the file's."""
+    import pyvista as pv
+
+    fd = mesh.field_data
+    if not isinstance(mesh, pv.PolyData) or any(
+        k not in fd for k in (_obj.SOURCE_KEY, _obj.FACES_DIGEST_KEY)
+    ):
+        return None
+    offsets, corners = polygon_cells(mesh)
+    if _obj.faces_digest(offsets, corners) != str(fd[_obj.FACES_DIGEST_KEY][0]):
+        return None
+    points = np.asarray(mesh.points, dtype=np.float64)
+    normals = np.zeros((0, 3))
+    if _obj.NORMALS_KEY in fd and _obj.CORNER_VN_KEY in fd:
+        normals = _obj.recomputed_obj_normals(
+            points, offsets, corners, np.asarray(fd[_obj.CORNER_VN_KEY]),
+            np.asarray(fd[_obj.NORMALS_KEY]),
+        )
+    elif _obj.NORMALS_KEY in fd:
+        normals = np.asarray(fd[_obj.NORMALS_KEY])  # no face uses them: kept as they are
+    try:
+        return _obj.obj_text(np.asarray(fd[_obj.SOURCE_KEY]).tobytes(), points, normals)
+    except ValueError:  # the records do not match the mesh any more
+        return None
+
+
+def _without_records(mesh: "pv.DataSet") -> "pv.DataSet":
+    """``mesh`` without the OBJ records and notes reading put in its field data."""
+    keys = [k for k in (*_obj.OBJ_KEYS, READ_NOTE_KEY) if k in mesh.field_data]
+    if not keys:
+        return mesh
+    out = mesh.copy(deep=False)
+    for k in keys:
+        out.field_data.remove(k)
+    return out
+
+
+def _plain_obj(mesh: "pv.PolyData") -> bytes:
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    offsets, corners = polygon_cells(mesh)
+    points = np.asarray(mesh.points, dtype=np.float64)
+    pd = mesh.point_data
+    tcoords = pd.active_texture_coordinates
+    normals = pd.active_normals if pd.active_normals_name else (pd["Normals"] if "Normals" in pd else None)
+    lines = []
+    if mesh.n_lines:
+        cells = mesh.GetLines()
+        lo = vtk_to_numpy(cells.GetOffsetsArray())
+        conn = vtk_to_numpy(cells.GetConnectivityArray())
+        lines = [conn[a:b] for a, b in zip(lo[:-1], lo[1:])]
+    return _obj.plain_obj_text(
+        points, offsets, corners,
+        texcoords=None if tcoords is None or len(tcoords) != len(points) else np.asarray(tcoords),
+        normals=None if normals is None or np.shape(normals) != points.shape else np.asarray(normals),
+        lines=lines,
+    )
+
+
+def _off_text(mesh: "pv.PolyData") -> str:
+    offsets, corners = polygon_cells(mesh)
+    points = np.asarray(mesh.points, dtype=np.float64)
+    sizes = np.diff(offsets)
+    out = [f"OFF\n{len(points)} {len(sizes)} 0"]
+    out.extend(" ".join(repr(float(c)) for c in row) for row in points.tolist())
+    for k, size in enumerate(sizes.tolist()):
+        out.append(f"{size} " + " ".join(str(i) for i in corners[offsets[k] : offsets[k + 1]].tolist()))
+    return "\n".join(out) + "\n"
+
+
 def write_mesh(mesh: "pv.DataSet", path: str | os.PathLike[str]) -> None:
     """Write a mesh, atomically, in the format ``path``'s extension names.
+
+    A mesh read from an OBJ and written to an OBJ keeps the file's records: every line
+    as it was (``vt``, ``f`` corners, groups, materials, comments, CRLF) except the
+    ``v`` lines, which take the mesh's points, and the ``vn`` lines, recomputed for
+    them (:func:`hcvis._obj.obj_text`). Vertex and face order are kept in every format.
 
     Parameters
     ----------
     mesh : pyvista.DataSet
     path : str or path-like
-        ``.vtp .vtk .vtu .obj .ply .stl`` through pyvista, or ``.csv .txt .json`` for a
-        polygon (its points in order; ``z`` is dropped when it is zero everywhere).
+        ``.vtp .vtk .vtu .ply .stl`` through pyvista, ``.obj`` (faithfully, see
+        above, or through pyvista for a mesh read from elsewhere), ``.off``, or
+        ``.csv .txt .json`` for a polygon (its points in order; ``z`` is dropped when it
+        is zero everywhere).
     """
     import pyvista as pv
 
     path = os.fspath(path)
     ext = _check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS, "a mesh")
-    if ext in (".vtp", ".obj", ".ply", ".stl") and not isinstance(mesh, pv.PolyData):
-        mesh = mesh.extract_surface(algorithm=None)
+    if ext == ".obj":
+        text = _faithful_obj(mesh)
+        if text is not None:
+            atomic_write_bytes(path, text)
+            return
+    mesh = _without_records(mesh)
+    if ext in (".vtp", ".obj", ".ply", ".stl", ".off") and not isinstance(mesh, pv.PolyData):
+        mesh = _as_polydata(mesh)
     if ext == ".vtu" and not isinstance(mesh, pv.UnstructuredGrid):
         mesh = mesh.cast_to_unstructured_grid()
+    if ext == ".off":
+        atomic_write_text(path, _off_text(mesh))
+        return
+    if ext == ".obj":
+        atomic_write_bytes(path, _plain_obj(mesh))
+        return
     if ext in VTK_EXTENSIONS:
         atomic_write_vtk(mesh, path)
         return
@@ -685,9 +865,8 @@ def is_scene_file(path: str | os.PathLike[str]) -> bool:
     if _ext(path) not in JSON_EXTENSIONS or not os.path.isfile(path):
         return False
     try:
-        with open(path, "rb") as fh:
-            data = json.loads(fh.read().decode("utf-8-sig"))
-    except (OSError, ValueError):
+        data = _load_json(path, _read_text(path))
+    except HcvisInputError:
         return False
     return isinstance(data, dict) and data.get("format") == SCENE_FORMAT
 
@@ -712,7 +891,7 @@ def _mesh_from_inline(path: str, data: Any) -> "pv.PolyData":
     import pyvista as pv
 
     if not isinstance(data, dict) or "points" not in data:
-        raise FileFormatError(f"{path}: 'mesh' must be an object with 'points' (or 'path')")
+        raise FileFormatError(f"{shown_path(path)}: 'mesh' must be an object with 'points' (or 'path')")
     points = _json_array(path, data["points"], "mesh points", columns=(2, 3))
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
@@ -725,11 +904,11 @@ def _mesh_from_inline(path: str, data: Any) -> "pv.PolyData":
             isinstance(c, list) and c and all(isinstance(i, int) and not isinstance(i, bool) for i in c)
             for c in cells
         ):
-            raise FileFormatError(f"{path}: mesh {key!r} must be a list of lists of point indices")
+            raise FileFormatError(f"{shown_path(path)}: mesh {key!r} must be a list of lists of point indices")
         flat = [i for c in cells for i in c]
         if flat and (min(flat) < 0 or max(flat) >= len(points)):
             raise FileFormatError(
-                f"{path}: mesh {key!r} refers to a point that does not exist "
+                f"{shown_path(path)}: mesh {key!r} refers to a point that does not exist "
                 f"(there are {len(points)})"
             )
         kwargs[key] = np.array([x for c in cells for x in (len(c), *c)], dtype=np.int64)
@@ -801,35 +980,31 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
     path = os.fspath(path)
     _check_extension(path, JSON_EXTENSIONS, "a scene")
     _check_readable(path)
-    text = _read_text(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(f"{path} line {exc.lineno}: not valid JSON ({exc.msg})") from None
+    data = _load_json(path, _read_text(path))
     if not isinstance(data, dict) or data.get("format") != SCENE_FORMAT:
-        raise FileFormatError(f'{path}: not an hcvis scene file (no "format": "{SCENE_FORMAT}")')
+        raise FileFormatError(f'{shown_path(path)}: not an hcvis scene file (no "format": "{SCENE_FORMAT}")')
     version = data.get("version")
     if version != SCENE_VERSION:
         raise FileFormatError(
-            f"{path}: scene file version {version!r} is not supported (this hcvis reads "
+            f"{shown_path(path)}: scene file version {shown_value(version)} is not supported (this hcvis reads "
             f"version {SCENE_VERSION})"
         )
     cage_data = data.get("cage")
     if not isinstance(cage_data, dict) or "vertices" not in cage_data:
-        raise FileFormatError(f"{path}: 'cage' must be an object with 'vertices'")
+        raise FileFormatError(f"{shown_path(path)}: 'cage' must be an object with 'vertices'")
     vertices = _json_array(path, cage_data["vertices"], "cage vertices", columns=(2, 3))
     faces = _json_faces(path, cage_data["faces"]) if cage_data.get("faces") is not None else None
     try:
         cage = Cage(vertices, faces)
     except CageError as exc:
-        raise CageError(f"{path}: {exc}") from None
+        raise CageError(f"{shown_path(path)}: {exc}") from None
 
     moved = None
     if data.get("moved_vertices") is not None:
         moved = _json_array(path, data["moved_vertices"], "moved_vertices", columns=(2, 3))
         if moved.shape != cage.vertices.shape:
             raise FileFormatError(
-                f"{path}: 'moved_vertices' has {len(moved)} points of dimension "
+                f"{shown_path(path)}: 'moved_vertices' has {len(moved)} points of dimension "
                 f"{moved.shape[1]}, the cage {cage.n_vertices} of dimension {cage.dim}"
             )
 
@@ -839,14 +1014,14 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
     if isinstance(mesh_entry, dict) and "path" in mesh_entry:
         mesh_path = mesh_entry["path"]
         if not isinstance(mesh_path, str) or not mesh_path:
-            raise FileFormatError(f"{path}: mesh 'path' must be a file name")
+            raise FileFormatError(f"{shown_path(path)}: mesh 'path' must be a file name")
         full = mesh_path if os.path.isabs(mesh_path) else os.path.join(
             os.path.dirname(os.path.abspath(path)), mesh_path
         )
         try:
             mesh = read_mesh(full)
         except FileFormatError as exc:
-            raise FileFormatError(f"{path}: its mesh cannot be read: {exc}") from None
+            raise FileFormatError(f"{shown_path(path)}: its mesh cannot be read: {exc}") from None
     elif mesh_entry is not None:
         mesh = _mesh_from_inline(path, mesh_entry)
 
@@ -857,7 +1032,7 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
         else:
             ok = isinstance(value, kind)
         if not ok:
-            raise FileFormatError(f"{path}: {key!r} has the wrong type ({value!r})")
+            raise FileFormatError(f"{shown_path(path)}: {key!r} has the wrong type ({shown_value(value)})")
         return value
 
     level = get("level", int, 7)
@@ -865,7 +1040,7 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
     selected = get("selected_vertex", int, 0)
     if not 0 <= selected < cage.n_vertices:
         raise FileFormatError(
-            f"{path}: 'selected_vertex' is {selected}, the cage has {cage.n_vertices} vertices"
+            f"{shown_path(path)}: 'selected_vertex' is {selected}, the cage has {cage.n_vertices} vertices"
         )
     cmap = get("cmap", str, "viridis")
     isolines = data.get("isolines", 10)
@@ -877,7 +1052,7 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
         ))
     ):
         raise FileFormatError(
-            f"{path}: 'isolines' must be a count or a list of values, got {isolines!r}"
+            f"{shown_path(path)}: 'isolines' must be a count or a list of values, got {shown_value(isolines)}"
         )
     if isinstance(isolines, list):
         isolines = [float(v) for v in isolines]

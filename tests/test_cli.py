@@ -330,6 +330,7 @@ def test_3d_round_trip(capsys, tmp_path):
     if importlib.util.find_spec("hcvis._surface") is None:
         pytest.skip("the 3D engine (hcvis._surface) is not written yet")
     cube = pv.Cube().triangulate().clean()
+    cube.point_data.clear()  # VTK's OBJ writer gets vt indices wrong after clean()
     cube.save(str(tmp_path / "cube.obj"))
     moved = cube.copy()
     linear = np.array([[1.2, 0.1, 0.0], [0.0, 0.9, 0.2], [0.1, 0.0, 1.1]])

@@ -165,6 +165,9 @@ def test_polyline_off_the_plane_is_refused(tmp_path):
 @pytest.mark.parametrize("ext", [".obj", ".ply", ".stl", ".vtp"])
 def test_3d_cage_from_surface_files(tmp_path, ext):
     surface = pv.Cube().triangulate().clean()
+    # VTK's OBJ writer writes vt indices past its vt records for this mesh (8 points,
+    # 6 vt lines), a file the faithful reader refuses: save it without texture coords
+    surface.point_data.clear()
     path = str(tmp_path / f"cube{ext}")
     surface.save(path)
     cage = io.read_cage(path)
@@ -173,7 +176,9 @@ def test_3d_cage_from_surface_files(tmp_path, ext):
 
 def test_3d_quads_are_triangulated(tmp_path):
     path = str(tmp_path / "cube.obj")
-    pv.Cube().clean().save(path)  # six quads
+    quads = pv.Cube().clean()  # six quads
+    quads.point_data.clear()  # (VTK's OBJ writer gets its vt indices wrong after clean)
+    quads.save(path)
     cage = io.read_cage(path)
     assert len(cage.faces) == 12
 

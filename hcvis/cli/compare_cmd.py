@@ -84,10 +84,7 @@ def _load(args: argparse.Namespace):
     if args.mesh is not None:
         mesh = io.read_mesh(args.mesh)
     if args.moved is not None:
-        moved = io.read_points(args.moved)
-        if moved.shape[1] == 3 and cage.dim == 2:
-            moved = moved[:, :2]
-        moved = cage.moved(moved)
+        moved = io.read_moved_cage(args.moved, cage)
     if args.vertex is not None:
         vertex = args.vertex
     if args.level is not None:

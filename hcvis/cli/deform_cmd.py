@@ -67,7 +67,7 @@ def default_output(mesh_path: str) -> str:
 def run(args: argparse.Namespace) -> int:
     from .. import CoordinateField, coordinate_field
     from ..deform import Deformer
-    from ..io import read_cage, read_mesh, read_points, write_mesh
+    from ..io import read_cage, read_mesh, read_moved_cage, read_note, write_mesh
 
     output = args.output or default_output(args.mesh)
     check_output(output, _MESH_OUTPUTS, "a mesh", inputs={
@@ -75,13 +75,10 @@ def run(args: argparse.Namespace) -> int:
     })
     cage = read_cage(args.cage)
     mesh = read_mesh(args.mesh)
-    moved_points = read_points(args.moved)
-    if cage.dim == 2 and moved_points.shape[1] == 3 and np.all(moved_points[:, 2] == 0):
-        moved_points = moved_points[:, :2]
-    try:
-        moved = cage.moved(moved_points)
-    except CageError as exc:
-        raise CageError(f"{args.moved}: {exc} ({args.cage})") from None
+    moved = read_moved_cage(args.moved, cage)  # same count, same faces, vertex for vertex
+    note = read_note(mesh)  # an STL's corners merged into vertices: say how many
+    if note:
+        say(args, note)
 
     if args.field is not None:
         field = CoordinateField.load(args.field)

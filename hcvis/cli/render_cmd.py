@@ -147,10 +147,7 @@ def run(args: argparse.Namespace) -> int:
     if args.mesh is not None:
         model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
     if args.moved is not None:
-        moved = io.read_points(args.moved)
-        if moved.ndim == 2 and moved.shape[1] == 3 and model.cage.dim == 2:
-            moved = moved[:, :2]
-        model.set_moved(moved)
+        model.set_moved(io.read_moved_cage(args.moved, model.cage))
     elif args.rest:
         model.reset_moved()
     if model.cage.dim == 2:
