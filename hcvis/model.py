@@ -25,9 +25,19 @@ thread that changed the model: change the model from the interface thread only
 
 Undo history
 ------------
-The history records positions of the moved cage. A drag (``begin_drag()``, any number
-of ``move_vertex`` calls, ``end_drag()``) is one step; ``move_vertex`` outside a drag,
-``set_moved`` and ``reset_moved`` are one step each. Replacing the cage clears it.
+The history records the rest cage, the moved cage and the mesh. A drag
+(``begin_drag()``, any number of ``move_vertex`` calls, ``end_drag()``) is one step, and
+so is anything else between ``begin_step()`` and ``end_step()`` (a polygon drawn click by
+click); ``move_vertex`` outside a step, ``set_moved``, ``reset_moved``, ``set_cage`` and
+``set_mesh`` are one step each. A change that changes nothing (a handle pressed and let
+go where it was) records nothing. Undoing a new cage brings the old one back, with its
+field when the model still has it. :meth:`clear_history` forgets every step.
+
+Saved state
+-----------
+:attr:`Model.dirty` compares what a scene file keeps (cage, moved cage, mesh, level,
+family, view settings except the selected vertex) with the state of the last
+:meth:`mark_saved`: undoing back to the saved state makes the model clean again.
 """
 
 from __future__ import annotations
@@ -142,7 +152,19 @@ class ModelEvent:
     index: int | None = None
 
 
+@dataclass(frozen=True)
+class _State:
+    """One step of the undo history: what :meth:`Model.undo` puts back."""
+
+    cage: Cage | None
+    moved: NDArray[np.float64] | None
+    mesh: Any
+    mesh_path: str | None
+
+
 _VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
+# view settings that do not make a model dirty (what is looked at, not what is made)
+_UNSAVED_VIEW_FIELDS = ("selected_vertex",)
 # view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
 _EXTRA_VIEW_FIELDS = (
     "mode", "show_mesh", "show_cage", "show_field", "deform_field", "show_vertex_numbers",
@@ -218,14 +240,18 @@ class Model:
         self.view = ViewSettings()
         self._level = _check_level_any(level, None)
         self._family = _check_family(family)
-        self._undo: list[NDArray[np.float64] | None] = []
-        self._redo: list[NDArray[np.float64] | None] = []
-        self._drag_start: NDArray[np.float64] | None | _NoDrag = _NO_DRAG
+        self._undo: list[_State] = []
+        self._redo: list[_State] = []
+        self._in_step = False  # between begin_step and end_step
+        self._step_recorded = False  # the step's start is on the undo list already
+        self._forced_dirty = False
+        self._saved: tuple[Any, ...] = ()
         if cage is not None:
             self.set_cage(cage)
         if mesh is not None:
             self.set_mesh(mesh)
-        self.dirty = False
+        self.clear_history()
+        self.mark_saved()
 
     # -- events ---------------------------------------------------------------------
     def on(self, event: str, callback: Callable[[ModelEvent], Any]) -> None:
@@ -273,9 +299,7 @@ class Model:
     @level.setter
     def level(self, level: int) -> None:
         level = _check_level_any(level, self.cage.dim if self.cage is not None else None)
-        if level != self._level:
-            self._level = level
-            self.dirty = True
+        self._level = level
 
     @property
     def family(self) -> str:
@@ -284,10 +308,7 @@ class Model:
 
     @family.setter
     def family(self, family: str) -> None:
-        family = _check_family(family)
-        if family != self._family:
-            self._family = family
-            self.dirty = True
+        self._family = _check_family(family)
 
     @property
     def dim(self) -> int | None:
@@ -296,29 +317,35 @@ class Model:
 
     # -- cage, mesh, field ----------------------------------------------------------
     def set_cage(self, cage: Cage | ArrayLike) -> None:
-        """Replace the rest cage.
+        """Replace the rest cage (one undo step).
 
-        Resets the moved cage, clears the undo history, marks the field stale (the old
-        field is kept in :attr:`field` until a new one is set, but the deformer is
-        dropped) and clamps the selected vertex. Emits ``"cage"`` and ``"field"``
-        (and ``"view"`` if the selected vertex changed).
+        Resets the moved cage, marks the field stale (the old field is kept in
+        :attr:`field` until a new one is set, but the deformer is dropped) and clamps the
+        selected vertex. Emits ``"cage"`` and ``"field"`` (and ``"view"`` if the selected
+        vertex changed).
+
+        Raises
+        ------
+        hcvis.CageError
+            For an invalid cage (nothing changes).
+        hcvis.HcvisInputError
+            When the mesh does not fit the cage (a 2D cage needs a flat mesh).
         """
         if not isinstance(cage, Cage):
             cage = Cage(cage)
+        _check_fits(cage.dim, self.mesh)
+        self._record()
+        self._replace_cage(cage)
+
+    def _replace_cage(self, cage: Cage | None, moved: NDArray[np.float64] | None = None) -> None:
+        """Use ``cage`` (and ``moved``) and tell the listeners; no undo step."""
         self.cage = cage
-        self.moved_vertices = None
-        self._undo.clear()
-        self._redo.clear()
-        self._drag_start = _NO_DRAG
-        self.field_stale = self.field is None or self.field.cage != cage
-        if self.field_stale:
-            self.deformer = None
-        else:
-            self._bind()
-        self.dirty = True
+        self.moved_vertices = moved
+        self.field_stale = self.field is None or cage is None or self.field.cage != cage
+        self._bind()
         # clamp before anyone hears of the new cage, so no listener sees a selected
         # vertex the cage does not have
-        reselect = self.view.selected_vertex >= cage.n_vertices
+        reselect = cage is not None and self.view.selected_vertex >= cage.n_vertices
         if reselect:
             self.view.selected_vertex = 0
         self._emit("cage")
@@ -330,7 +357,8 @@ class Model:
         """Forget every undo and redo step (for example after opening a scene)."""
         self._undo.clear()
         self._redo.clear()
-        self._drag_start = _NO_DRAG
+        self._in_step = False
+        self._step_recorded = False
 
     def set_mesh(self, mesh: "pv.DataSet | None", *, path: str | None = None) -> None:
         """Replace the mesh (``None`` removes it) and bind it to the field if current.
@@ -346,18 +374,27 @@ class Model:
             raise HcvisInputError(
                 f"a mesh must be a pyvista dataset with points, got {type(mesh).__name__}"
             )
+        if self.cage is not None:
+            _check_fits(self.cage.dim, mesh)
+        self._record()
         self.mesh = mesh
         self.mesh_path = path
         self._bind()
-        self.dirty = True
         self._emit("mesh")
 
-    def set_field(self, field: CoordinateField) -> None:
+    def set_field(self, field: CoordinateField, *, deformer: "Deformer | None" = None) -> None:
         """Use ``field`` (computed elsewhere or loaded from a file).
 
         Without a cage the model adopts the field's cage. A field for a different cage
         than the model's is kept but marked stale. The model's level and family follow
         the field's. Emits ``"field"`` (and ``"cage"`` when the cage was adopted).
+
+        Parameters
+        ----------
+        field : CoordinateField
+        deformer : hcvis.Deformer, keyword-only, optional
+            The mesh already bound to ``field`` (in a worker thread): used when it is
+            this field's binding of the model's current mesh, else the mesh is bound here.
         """
         if not isinstance(field, CoordinateField):
             raise HcvisInputError(
@@ -370,7 +407,13 @@ class Model:
             self.set_cage(field.cage)  # emits "cage" and "field", binds the mesh
         else:
             self.field_stale = field.cage != self.cage
-            self._bind()
+            if (
+                deformer is not None and not self.field_stale and self.mesh is not None
+                and deformer.field is field and getattr(deformer, "mesh", None) is self.mesh
+            ):
+                self.deformer = deformer
+            else:
+                self._bind()
             self._emit("field")
 
     def compute(self, progress: ProgressCallback | None = None) -> CoordinateField:
@@ -440,21 +483,23 @@ class Model:
                 f"position of vertex {index} must be {cage.dim} finite numbers, got {p.tolist()}"
             )
         before = self.moved_vertices
-        moved = (cage.vertices if before is None else before).copy()
+        current = cage.vertices if before is None else before
+        if np.array_equal(current[index], p):
+            return  # pressed and let go where it was: no edit
+        moved = current.copy()
         moved[index] = p
-        if self._drag_start is _NO_DRAG:
-            self._push_undo(before)
+        self._record()
         self.moved_vertices = moved
-        self.dirty = True
         self._emit("moved", index=index)
 
     def set_moved(self, vertices: ArrayLike | None) -> None:
         """Set every handle at once ((N, dim) float, or ``None`` for the rest cage)."""
         cage = self._require_cage()
         moved = None if vertices is None else cage.moved(vertices)
-        self._push_undo(self.moved_vertices)
+        if _same_positions(moved, self.moved_vertices):
+            return
+        self._record()
         self.moved_vertices = moved
-        self.dirty = True
         self._emit("moved")
 
     def reset_moved(self) -> None:
@@ -463,29 +508,62 @@ class Model:
             return
         self.set_moved(None)
 
+    def begin_step(self) -> None:
+        """Start one undo step: the changes until :meth:`end_step` are undone together."""
+        if not self._in_step:
+            self._in_step = True
+            self._step_recorded = False
+
+    def end_step(self) -> None:
+        """End the step started by :meth:`begin_step` (no-op outside a step)."""
+        self._in_step = False
+        self._step_recorded = False
+
     def begin_drag(self) -> None:
         """Start a drag: the moves until :meth:`end_drag` make one undo step."""
         self._require_cage()
-        if self._drag_start is _NO_DRAG:
-            self._drag_start = None if self.moved_vertices is None else self.moved_vertices.copy()
+        self.begin_step()
 
     def end_drag(self) -> None:
-        """End a drag; records one undo step if the cage moved during it."""
-        if self._drag_start is _NO_DRAG:
-            return
-        start = self._drag_start
-        self._drag_start = _NO_DRAG
-        if not _same_positions(start, self.moved_vertices):
-            self._push_undo(start)  # type: ignore[arg-type]
+        """End a drag (one undo step if the cage moved during it)."""
+        self.end_step()
 
     @property
     def dragging(self) -> bool:
-        """True between :meth:`begin_drag` and :meth:`end_drag`."""
-        return self._drag_start is not _NO_DRAG
+        """True between :meth:`begin_step` (or :meth:`begin_drag`) and its end."""
+        return self._in_step
 
-    def _push_undo(self, state: NDArray[np.float64] | None) -> None:
-        self._undo.append(None if state is None else state.copy())
+    def _snapshot(self) -> _State:
+        moved = None if self.moved_vertices is None else self.moved_vertices.copy()
+        return _State(self.cage, moved, self.mesh, self.mesh_path)
+
+    def _record(self) -> None:
+        """Put the state before a change on the undo list (once per step)."""
+        if self._in_step:
+            if self._step_recorded:
+                return
+            self._step_recorded = True
+        self._undo.append(self._snapshot())
         self._redo.clear()
+
+    def _restore(self, state: _State) -> None:
+        """Go to ``state`` and tell the listeners what changed."""
+        moved = None if state.moved is None else state.moved.copy()
+        if state.cage is not self.cage:
+            if state.mesh is not self.mesh:
+                self.mesh, self.mesh_path = state.mesh, state.mesh_path
+                self._replace_cage(state.cage, moved)  # binds the mesh
+                self._emit("mesh")
+            else:
+                self._replace_cage(state.cage, moved)
+            return
+        if state.mesh is not self.mesh:
+            self.mesh, self.mesh_path = state.mesh, state.mesh_path
+            self._bind()
+            self._emit("mesh")
+        if not _same_positions(moved, self.moved_vertices):
+            self.moved_vertices = moved
+            self._emit("moved")
 
     @property
     def can_undo(self) -> bool:
@@ -496,23 +574,20 @@ class Model:
         return bool(self._redo)
 
     def undo(self) -> None:
-        """Go back one step of the moved cage's history (no-op if there is none)."""
+        """Go back one step of the history (no-op if there is none)."""
+        self.end_step()
         if not self._undo:
             return
-        self.end_drag()
-        self._redo.append(self.moved_vertices)
-        self.moved_vertices = self._undo.pop()
-        self.dirty = True
-        self._emit("moved")
+        self._redo.append(self._snapshot())
+        self._restore(self._undo.pop())
 
     def redo(self) -> None:
         """Go forward one step (no-op if there is none)."""
+        self.end_step()
         if not self._redo:
             return
-        self._undo.append(self.moved_vertices)
-        self.moved_vertices = self._redo.pop()
-        self.dirty = True
-        self._emit("moved")
+        self._undo.append(self._snapshot())
+        self._restore(self._redo.pop())
 
     # -- view -----------------------------------------------------------------------
     def select_vertex(self, index: int) -> None:
@@ -537,7 +612,6 @@ class Model:
                 setattr(self.view, name, value)
                 changed.append(name)
         if changed:
-            self.dirty = True
             self._emit("view", changed=changed)
 
     def _check_view(self, name: str, value: Any) -> Any:
@@ -620,7 +694,30 @@ class Model:
     # -- files ----------------------------------------------------------------------
     def mark_saved(self) -> None:
         """Record that the current state was saved (``dirty`` becomes False)."""
-        self.dirty = False
+        self._forced_dirty = False
+        self._saved = self._saved_key()
+
+    @property
+    def dirty(self) -> bool:
+        """True when what a scene file keeps differs from the last :meth:`mark_saved`."""
+        return self._forced_dirty or not _same_key(self._saved_key(), self._saved)
+
+    @dirty.setter
+    def dirty(self, value: bool) -> None:
+        if value:
+            self._forced_dirty = True
+        else:
+            self.mark_saved()
+
+    def _saved_key(self) -> tuple[Any, ...]:
+        moved = self.moved_vertices
+        if moved is not None and self.cage is not None and np.array_equal(moved, self.cage.vertices):
+            moved = None  # every handle at rest: the same scene
+        view = tuple(
+            getattr(self.view, name) for name in _VIEW_FIELDS if name not in _UNSAVED_VIEW_FIELDS
+        )
+        return (self.cage, moved, _Same(self.mesh), self.mesh_path, self._level, self._family,
+                view)
 
     def to_scene_file(self) -> "SceneFile":
         """A :class:`hcvis.io.SceneFile` of the current state (for ``write_scene``)."""
@@ -681,6 +778,9 @@ class Model:
         for name, value in view.items():
             if name != "selected_vertex":
                 self._check_view(name, value)
+        _check_fits(scene.cage.dim, scene.mesh)
+        if not _fits(scene.cage.dim, self.mesh):
+            self.set_mesh(None)  # the old mesh does not fit the new cage
         self.set_cage(scene.cage)
         self.level = scene.level
         self.family = scene.family
@@ -704,11 +804,58 @@ class Model:
 
 
 # -- helpers ----------------------------------------------------------------------------
-class _NoDrag:
-    """Marker: no drag in progress (``None`` means "a drag that started at rest")."""
+def _check_fits(dim: int, mesh: Any) -> None:
+    """Raise HcvisInputError when ``mesh`` cannot be deformed by a ``dim``-D cage."""
+    if dim != 2 or mesh is None or not getattr(mesh, "n_points", 0):
+        return
+    z = np.asarray(mesh.points, dtype=np.float64)[:, 2]
+    if np.abs(z).max() > 0:
+        raise HcvisInputError(
+            "the cage is 2D but the mesh is not flat (its z runs from "
+            f"{z.min():.4g} to {z.max():.4g}): use a 2D mesh, or a 3D cage for this mesh"
+        )
 
 
-_NO_DRAG = _NoDrag()
+class _Same:
+    """Compares by identity (a mesh is the same mesh, not an equal one)."""
+
+    def __init__(self, obj: Any) -> None:
+        self.obj = obj
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Same) and other.obj is self.obj
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _fits(dim: int, mesh: Any) -> bool:
+    try:
+        _check_fits(dim, mesh)
+    except HcvisInputError:
+        return False
+    return True
+
+
+def _same_key(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
+    if len(a) != len(b):
+        return False
+    for x, y in zip(a, b):
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            if not (isinstance(x, np.ndarray) and isinstance(y, np.ndarray)
+                    and np.array_equal(x, y)):
+                return False
+        elif isinstance(x, Cage) or isinstance(y, Cage):
+            if not (x is y or (isinstance(x, Cage) and isinstance(y, Cage) and x == y)):
+                return False
+        elif isinstance(x, tuple) and isinstance(y, tuple):
+            if not _same_key(x, y):
+                return False
+        elif isinstance(x, _Same) or isinstance(y, _Same):
+            if x != y:
+                return False
+        elif x is not y and not _equal(x, y):
+            return False
+    return True
 
 
 def _same_positions(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None) -> bool:

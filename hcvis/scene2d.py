@@ -306,7 +306,7 @@ class Painter2D(Painter):
         cage_data = self.datasets["cage"]
         handles = self.datasets["handles"]
         if cage_data.n_points != n:
-            ring = np.r_[n, np.arange(n), 0]
+            ring = np.r_[n + 1, np.arange(n), 0]  # n + 1 ids: the ring closes
             self._replace(cage_data, pv.PolyData(xyz(current, self._z("cage")), lines=ring))
             self._replace(self.datasets["rest_cage"],
                           pv.PolyData(xyz(cage.vertices, self._z("rest_cage")), lines=ring))

@@ -25,6 +25,7 @@ Tools
 from __future__ import annotations
 
 import logging
+import re
 import warnings
 from typing import TYPE_CHECKING, Any, Callable
 
@@ -33,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._polygon_checks import crossing_edges
 from .cage import Cage
-from .errors import CageError
+from .errors import CageError, HcvisInputError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -235,7 +236,26 @@ class DrawingTool:
         self._crossing_actor: Any = None
         self._crossing_poly: "pv.PolyData | None" = None
         self._crossing = np.zeros(0, dtype=np.int64)
+        self._committing = False  # the model's events come from this tool's own change
+        self._own_step = False  # this tool began the model's undo step
         self.errors: list[BaseException] = []
+        model.on("cage", self._on_model_changed)
+        model.on("mesh", self._on_model_changed)
+
+    def close(self) -> None:
+        """Stop drawing and stop following the model."""
+        self.discard()
+        self.model.disconnect(self)
+
+    def _on_model_changed(self, event: "ModelEvent") -> None:
+        """Someone else changed the cage or mesh (undo, a file): the draft is void."""
+        if self._committing or not self._points:
+            return
+        self._points = []
+        self._own_step = False
+        if self.kind is None:
+            self._draft_kind = None
+        self._refresh()
 
     # -- state ----------------------------------------------------------------------
     @property
@@ -271,15 +291,30 @@ class DrawingTool:
         self._refresh()
 
     def stop(self) -> None:
-        """Stop taking clicks. An invalid cage draft stays on screen (red) until fixed."""
+        """Stop taking clicks and forget the draft.
+
+        The model keeps what the drawing gave it: a cage draft that is not a valid
+        polygon when drawing stops (too few vertices, crossing edges) is dropped with a
+        message, and the model's cage (the last valid outline, or the cage from before)
+        is what stays on screen, with its handles.
+        """
         if self._observer_tag is not None:
             self.plotter.iren.interactor.RemoveObserver(self._observer_tag)
             self._observer_tag = None
+        problem = self.problem
+        had_draft = bool(self._points)
+        given = self._own_step
         self.kind = None
-        if self.problem is None:
-            self._points = []
-            self._draft_kind = None
-            self._crossing = np.zeros(0, dtype=np.int64)
+        self._points = []
+        self._draft_kind = None
+        self._crossing = np.zeros(0, dtype=np.int64)
+        if self._own_step:
+            self.model.end_step()
+            self._own_step = False
+        if had_draft and problem is not None:
+            kept = ("the last valid outline drawn is the cage" if given
+                    else "the cage is as it was")
+            self.on_message(f"drawing dropped ({problem}): {kept}; Ctrl+Z undoes the drawing")
         self._refresh()
 
     def discard(self) -> None:
@@ -341,20 +376,41 @@ class DrawingTool:
         pts = self.points
         k = len(pts)
         if self._draft_kind == "mesh":
-            self.on_message(f"mesh: {k} vertices (press 5 to compute, 3 to drag handles)")
-            with _kept_camera(self.plotter), warnings_to_messages(self.on_message):
-                self.model.set_mesh(subdivided_polygon(pts, self.mesh_subdivisions) if k else None)
+            self.on_message(
+                f"mesh: {k} vertices drawn; it replaces the mesh (Ctrl+Z brings the old one "
+                "back), 3 ends drawing"
+            )
+            self._change_model(
+                lambda: self.model.set_mesh(
+                    subdivided_polygon(pts, self.mesh_subdivisions) if k else None
+                )
+            )
             return
         problem = polygon_problem(pts)
         if problem is None:
+            try:
+                self._change_model(lambda: self.model.set_cage(Cage(pts)))
+            except HcvisInputError as exc:  # the mesh does not fit a 2D cage
+                self.on_message(f"cage not used: {exc}")
+                return
             self.on_message(f"cage: {k} vertices - field stale, press 5 to compute")
-            # the scene re-frames a new cage: not while drawing
-            with _kept_camera(self.plotter), warnings_to_messages(self.on_message):
-                self.model.set_cage(Cage(pts))
         elif k >= 3:
             self.on_message(f"cage not valid: {problem}")
         else:
             self.on_message(f"cage: {k} of at least 3 vertices placed")
+
+    def _change_model(self, change: Callable[[], None]) -> None:
+        """Make one change of this drawing; the whole drawing is one undo step."""
+        if not self.model.dragging:
+            self.model.begin_step()
+            self._own_step = True
+        self._committing = True
+        try:
+            # the scene re-frames a new cage: not while drawing
+            with _kept_camera(self.plotter), warnings_to_messages(self.on_message):
+                change()
+        finally:
+            self._committing = False
 
     # -- drawing the draft ----------------------------------------------------------
     def _refresh(self) -> None:
@@ -415,29 +471,43 @@ class HandleSet:
 
     Pressing a handle selects that vertex (its coordinate field is shown) and starts a
     drag; every mouse move calls ``model.move_vertex`` (the mesh follows through the
-    model's :class:`hcvis.Deformer`); releasing ends the drag, which is one undo step.
-    The handles follow the model: new cage, undo/redo, reset, selection.
+    model's :class:`hcvis.Deformer`); releasing ends the drag, which is one undo step
+    (none when the handle was let go where it was). The handles follow the model: new
+    cage, undo/redo, reset, selection.
+
+    A dragged handle stays under the cursor: its centre is where the ray through the
+    cursor meets the plane through the handle parallel to the screen (the handle's own
+    depth; in 2D the z = 0 plane). Handles are sized in screen pixels, whatever the
+    zoom and the cage's size, and drawn on a layer above the scene (:class:`_HandleLayer`)
+    so that no marker, mesh or cage hides them; the selected handle is larger and gold.
 
     Parameters
     ----------
     plotter : pyvista.BasePlotter
     model : hcvis.model.Model
-    radius_fraction : float, keyword-only
-        Handle radius as a fraction of the cage's bounding-box diagonal.
+    radius_pixels : float, keyword-only
+        Handle radius on screen, in pixels (the selected one is
+        ``SELECTED_SCALE`` times larger).
     """
 
+    #: How much larger the selected handle is than the others.
+    SELECTED_SCALE = 1.45
+
     def __init__(
-        self, plotter: "pv.BasePlotter", model: "Model", *, radius_fraction: float = 0.018
+        self, plotter: "pv.BasePlotter", model: "Model", *, radius_pixels: float = 8.0
     ) -> None:
         self.plotter = plotter
         self.model = model
-        self.radius_fraction = float(radius_fraction)
+        self.radius_pixels = float(radius_pixels)
         self.widgets: list[Any] = []
         self.enabled = False
         self.dragged: int | None = None
         self.errors: list[BaseException] = []
+        # while dragging: (centre at the press, plane normal, centre - cursor point, press xy)
+        self._grab: tuple[Any, ...] | None = None
         #: Called with no arguments after each drag ends (the window updates Undo).
         self.on_drag_end: Callable[[], None] | None = None
+        self.layer = _HandleLayer(plotter, on_render=self._size_handles)
         model.on("cage", self._on_cage)
         model.on("moved", self._on_moved)
         model.on("view", self._on_view)
@@ -447,23 +517,17 @@ class HandleSet:
         """Remove the widgets and stop following the model."""
         self.model.disconnect(self)
         self._clear()
-
-    @property
-    def radius(self) -> float:
-        """Handle radius: ``radius_fraction`` of the cage's diagonal, up to 1.5 times
-        that where the vertices are far enough apart for bigger handles not to touch."""
-        if self.model.cage is None:
-            return 0.0
-        vertices = self.model.cage.vertices
-        lower, upper = self.model.cage.bounds
-        base = self.radius_fraction * float(np.linalg.norm(upper - lower))
-        gaps = np.linalg.norm(vertices[:, None, :] - vertices[None, :, :], axis=2)
-        np.fill_diagonal(gaps, np.inf)
-        return max(base, min(1.5 * base, 0.45 * float(gaps.min())))
+        self.layer.close()
 
     def centers(self) -> NDArray[np.float64]:
         """(N, 3) float: where the handles are now."""
         return np.array([w.GetCenter() for w in self.widgets], dtype=np.float64).reshape(-1, 3)
+
+    def radii_pixels(self) -> NDArray[np.float64]:
+        """(N,) float: each handle's radius on screen now, in pixels."""
+        return np.array(
+            [w.GetRadius() / self.layer.world_per_pixel(w.GetCenter()) for w in self.widgets]
+        )
 
     # -- building -------------------------------------------------------------------
     def _clear(self) -> None:
@@ -481,16 +545,15 @@ class HandleSet:
         if vertices is None:
             return
         interactor = self.plotter.iren.interactor
-        radius = self.radius
+        self.layer.sync_camera()
         for index, vertex in enumerate(vertices):
             widget = vtk_widgets.vtkSphereWidget()
             widget.SetInteractor(interactor)
-            widget.SetCurrentRenderer(self.plotter.renderer)
+            widget.SetCurrentRenderer(self.layer.renderer)
             widget.SetRepresentationToSurface()
             widget.SetThetaResolution(16)
             widget.SetPhiResolution(8)
             widget.ScaleOff()  # the right button zooms, it does not resize handles
-            widget.SetRadius(radius)
             widget.SetCenter(*_xyz(vertex))
             widget.GetSelectedSphereProperty().SetColor(_rgb(DRAGGED_HANDLE_COLOR))
             widget.AddObserver("StartInteractionEvent", self._callback(index, self._start))
@@ -498,6 +561,7 @@ class HandleSet:
             widget.AddObserver("EndInteractionEvent", self._callback(index, self._end))
             self.widgets.append(widget)
         self._color()
+        self._size_handles()
         self.set_enabled(self.enabled)
 
     def set_enabled(self, enabled: bool) -> None:
@@ -511,6 +575,16 @@ class HandleSet:
         for index, widget in enumerate(self.widgets):
             color = SELECTED_HANDLE_COLOR if index == selected else HANDLE_COLOR
             widget.GetSphereProperty().SetColor(_rgb(color))
+        self._size_handles()
+
+    def _size_handles(self) -> None:
+        """Give every handle its radius in pixels at its depth (before each render)."""
+        selected = self.model.view.selected_vertex
+        for index, widget in enumerate(self.widgets):
+            scale = self.SELECTED_SCALE if index == selected else 1.0
+            radius = scale * self.radius_pixels * self.layer.world_per_pixel(widget.GetCenter())
+            if radius > 0 and np.isfinite(radius) and abs(widget.GetRadius() - radius) > 1e-9 * radius:
+                widget.SetRadius(radius)
 
     # -- widget callbacks -----------------------------------------------------------
     def _callback(self, index: int, method: Callable[[int, Any], None]) -> Callable[[Any, str], None]:
@@ -525,22 +599,46 @@ class HandleSet:
 
     def _start(self, index: int, widget: Any) -> None:
         self.dragged = index
+        self.layer.sync_camera()
+        renderer = self.layer.renderer
+        camera = renderer.GetActiveCamera()
+        center = np.array(widget.GetCenter(), dtype=np.float64)
+        dim = self.model.cage.dim if self.model.cage is not None else 3
+        normal = np.array([0.0, 0.0, 1.0]) if dim == 2 else np.array(camera.GetDirectionOfProjection())
+        x, y = self.plotter.iren.interactor.GetEventPosition()
+        hit = _ray_plane(renderer, x, y, center, normal)
+        offset = np.zeros(3) if hit is None else center - hit
+        self._grab = (center, normal, offset, (x, y))
         self.model.begin_drag()
         if self.model.view.selected_vertex != index:
             self.model.select_vertex(index)
 
     def _move(self, index: int, widget: Any) -> None:
-        center = np.array(widget.GetCenter(), dtype=np.float64)
         dim = self.model.cage.dim if self.model.cage is not None else 3
-        if dim == 2 and center[2] != 0.0:
+        center = np.array(widget.GetCenter(), dtype=np.float64)
+        if self._grab is not None:
+            # the widget moves itself at the depth of the point picked on its surface,
+            # which runs ahead of the cursor in perspective: put it under the cursor
+            plane_point, normal, offset, pressed_at = self._grab
+            x, y = self.plotter.iren.interactor.GetEventPosition()
+            hit = _ray_plane(self.layer.renderer, x, y, plane_point, normal)
+            if (x, y) == pressed_at:
+                center = plane_point.copy()  # back where it was pressed: exactly there
+            elif hit is not None:
+                center = hit + offset
+        if dim == 2:
             center[2] = 0.0
+        if not np.array_equal(center, widget.GetCenter()):
             widget.SetCenter(*center)
         self.model.move_vertex(index, center[:dim])
 
     def _end(self, index: int, widget: Any) -> None:
-        self._move(index, widget)
-        self.dragged = None
-        self.model.end_drag()
+        try:
+            self._move(index, widget)
+        finally:
+            self._grab = None
+            self.dragged = None
+            self.model.end_drag()
         if self.on_drag_end is not None:
             self.on_drag_end()
 
@@ -559,10 +657,99 @@ class HandleSet:
             return
         for widget, vertex in zip(self.widgets, vertices):
             widget.SetCenter(*_xyz(vertex))
+        self._size_handles()
 
     def _on_view(self, event: "ModelEvent") -> None:
         if "selected_vertex" in event.changed:
             self._color()
+
+
+class _HandleLayer:
+    """A renderer over the plotter's own, for the handles, with a copy of its camera.
+
+    Drawn after the scene with its own depth buffer, so the handles stay visible over
+    every marker, mesh and cage of the scene; it takes no camera interaction (the
+    plotter's renderer does). Before each of its renders it copies the plotter's
+    camera and calls ``on_render()`` (the handles resize themselves to pixels there).
+    """
+
+    def __init__(self, plotter: "pv.BasePlotter", *, on_render: Callable[[], None]) -> None:
+        from vtkmodules.vtkRenderingCore import vtkCamera, vtkRenderer
+
+        self.plotter = plotter
+        self.source = plotter.renderer
+        self.on_render = on_render
+        self.renderer = vtkRenderer()
+        self.renderer.SetActiveCamera(vtkCamera())
+        self.renderer.InteractiveOff()
+        self.renderer.SetViewport(self.source.GetViewport())
+        self.renderer.SetUseDepthPeeling(False)
+        self.window = plotter.render_window
+        self._tag: int | None = None
+        if self.window is not None:
+            layers = self.window.GetNumberOfLayers()
+            self.window.SetNumberOfLayers(layers + 1)
+            self.renderer.SetLayer(layers)
+            self.window.AddRenderer(self.renderer)
+        self._tag = self.renderer.AddObserver("StartEvent", self._before_render)
+        self.sync_camera()
+
+    def close(self) -> None:
+        if self._tag is not None:
+            self.renderer.RemoveObserver(self._tag)
+            self._tag = None
+        if self.window is not None:
+            self.window.RemoveRenderer(self.renderer)
+            self.window = None
+
+    def sync_camera(self) -> None:
+        """Copy the plotter's camera (and viewport) to the handle layer."""
+        self.renderer.GetActiveCamera().DeepCopy(self.source.GetActiveCamera())
+        self.renderer.SetViewport(self.source.GetViewport())
+
+    def _before_render(self, *_args: Any) -> None:
+        try:
+            self.sync_camera()
+            self.on_render()
+            self.renderer.ResetCameraClippingRange()
+        except Exception:  # an observer must not throw into VTK
+            log.exception("sizing the handles failed")
+
+    def world_per_pixel(self, point: ArrayLike) -> float:
+        """World length of one screen pixel at ``point`` ((3,) float), on the screen plane."""
+        camera = self.source.GetActiveCamera()
+        height = _viewport_height(self.source)
+        if camera.GetParallelProjection():
+            return 2.0 * camera.GetParallelScale() / height
+        position = np.array(camera.GetPosition())
+        direction = np.array(camera.GetDirectionOfProjection())
+        depth = float(np.dot(np.asarray(point, dtype=np.float64) - position, direction))
+        depth = max(depth, 1e-6 * float(np.linalg.norm(position - np.array(camera.GetFocalPoint()))))
+        return 2.0 * depth * np.tan(np.radians(camera.GetViewAngle()) / 2.0) / height
+
+
+def _viewport_height(renderer: Any) -> float:
+    height = renderer.GetSize()[1]
+    if height <= 0:
+        window = renderer.GetRenderWindow()
+        size = window.GetSize() if window is not None else (0, 0)
+        viewport = renderer.GetViewport()
+        height = size[1] * (viewport[3] - viewport[1])
+    return float(max(height, 1))
+
+
+def _ray_plane(
+    renderer: Any, x: float, y: float, point: NDArray[np.float64], normal: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """(3,) float: where the view ray through display (x, y) meets a plane, or None."""
+    near = _display_to_world_point(renderer, x, y, 0.0)
+    far = _display_to_world_point(renderer, x, y, 1.0)
+    direction = far - near
+    denom = float(np.dot(direction, normal))
+    if abs(denom) <= 1e-12 * max(1.0, float(np.linalg.norm(direction))):
+        return None
+    t = float(np.dot(point - near, normal)) / denom
+    return near + t * direction
 
 
 # -- modes -------------------------------------------------------------------------------
@@ -608,7 +795,7 @@ class Tools:
 
     def close(self) -> None:
         self.model.disconnect(self)
-        self.drawing.stop()
+        self.drawing.close()
         self.handles.close()
 
     @property
@@ -621,8 +808,16 @@ class Tools:
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}: choose one of {', '.join(MODES)}")
         if mode in ("mesh", "cage") and self.model.dim == 3:
-            self.on_message("drawing works on 2D cages only; a 3D cage is opened from a file")
-            mode = "handles"
+            what = "a mesh" if mode == "mesh" else "a cage"
+            self.mode = "handles"
+            self.drawing.stop()
+            self.handles.set_enabled(True)
+            self.on_message(
+                f"cannot draw {what} on a 3D cage (drawing is 2D only): open a file "
+                "with File > Open; still dragging handles"
+            )
+            self.plotter.render()
+            return
         self.mode = mode
         if mode == "handles":
             self.drawing.stop()
@@ -676,7 +871,13 @@ class warnings_to_messages:
         self._catcher.__exit__(*exc)
         if exc[0] is None:
             for caught in self._caught:
-                self.on_message(str(caught.message))
+                self.on_message(plain_message(str(caught.message)))
+
+
+def plain_message(text: str) -> str:
+    """``text`` without asides that name the API (``"(... in Deformer.outside)"``):
+    what a status bar says to a user, not to a programmer."""
+    return re.sub(r"\s*\([^()]*\b[A-Z]\w*\.[a-z_]\w*[^()]*\)", "", text)
 
 
 class _kept_camera:

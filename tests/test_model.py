@@ -35,8 +35,11 @@ def test_set_cage_emits_cage_and_field_and_resets_moved():
     model.set_cage(hcvis.Cage(TRIANGLE))
     assert [e.type for e in seen] == ["cage", "field"]
     assert model.moved_vertices is None
-    assert not model.can_undo
     assert model.field_stale
+    # a new cage is one undo step: the old cage comes back with its moved handles
+    model.undo()
+    assert model.cage == hcvis.Cage(SQUARE)
+    np.testing.assert_array_equal(model.moved_vertices[1], (3.0, 0.0))
 
 
 def test_set_cage_clamps_selected_vertex():

@@ -138,7 +138,7 @@ def test_clicks_draw_a_cage_at_their_world_points_and_do_not_move_the_camera(plo
     assert tools.errors == []
 
 
-def test_a_crossing_draft_is_highlighted_kept_and_not_given_to_the_model(plotter):
+def test_a_crossing_draft_is_highlighted_not_given_to_the_model_and_dropped_on_leaving(plotter):
     pl = plotter
     model = Model(hcvis.Cage(SQUARE))
     tools = Tools(pl, model)
@@ -150,10 +150,16 @@ def test_a_crossing_draft_is_highlighted_kept_and_not_given_to_the_model(plotter
     assert tools.drawing._crossing_actor.visibility
     # the model still has the last valid cage: the first three clicks
     assert model.cage.n_vertices == 3
-    tools.set_mode("handles")  # leaving the mode keeps the invalid draft on screen
-    assert tools.drawing.problem is not None and tools.drawing._draft_actor.visibility
     tools.drawing.remove_last()
     assert tools.drawing.problem is None
+    _click_world(pl, [0.0, 1.0])
+    assert "cross" in tools.drawing.problem
+    # leaving the mode drops the invalid draft: what stays is the model's cage, whose
+    # handles are the ones on screen (no handles of a cage hidden under a red draft)
+    tools.set_mode("handles")
+    assert tools.drawing.problem is None and not tools.drawing._draft_actor.visibility
+    assert not tools.drawing._crossing_actor.visibility
+    np.testing.assert_allclose(tools.handles.centers()[:, :2], model.cage.vertices)
 
 
 def test_a_handle_drag_moves_the_vertex_and_is_one_undo_step(plotter):
