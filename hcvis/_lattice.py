@@ -230,16 +230,10 @@ def solve_harmonic(
     node_ids = np.union1d(unknown, on)  # disjoint: on the cage is not strictly inside
     store = NodeStore.empty(dims, origin, spacing, cage.vertices, node_ids, dtype=dtype)
     rows_unknown = np.searchsorted(node_ids, unknown)
-    solve_3d = None
-    if cage.dim == 3:
-        try:
-            from ._solvers3d import solve_spd_3d
-        except ImportError:
-            pass
-        else:
-            solve_3d = solve_spd_3d
-    if solve_3d is not None and solver == "auto":
-        solve_3d(A, B, progress=progress, out=store.values, out_rows=rows_unknown, block=block)
+    if cage.dim == 3 and solver == "auto":
+        from ._solvers3d import solve_spd_3d
+
+        solve_spd_3d(A, B, progress=progress, out=store.values, out_rows=rows_unknown, block=block)
     else:
         X = solve_spd(A, B.toarray(), method=solver, progress=progress,
                       progress_range=(0.15, 1.0))

@@ -43,7 +43,6 @@ family, view settings except the selected vertex) with the state of the last
 from __future__ import annotations
 
 import dataclasses
-import importlib
 from dataclasses import dataclass, field as dataclass_field
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
@@ -52,13 +51,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._typing import ProgressCallback
 from .cage import Cage
+from .deform import Deformer
 from .errors import CageError, HcvisInputError
 from .field import FAMILIES, CoordinateField, check_level
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-    from .deform import Deformer
     from .io import SceneFile
 
 __all__ = ["EVENTS", "MODES", "Model", "ModelEvent", "ViewSettings"]
@@ -449,9 +448,7 @@ class Model:
         self.deformer = None
         if self.mesh is None or self.field is None or self.field_stale:
             return
-        deformer_class = _deformer_class()
-        if deformer_class is not None:
-            self.deformer = deformer_class(self.field, self.mesh)
+        self.deformer = Deformer(self.field, self.mesh)
 
     # -- moving the cage ------------------------------------------------------------
     @property
@@ -933,14 +930,3 @@ def check_isolines(value: Any) -> int | list[float]:
     if not all(np.isfinite(values)):
         raise HcvisInputError(f"isoline values must be finite numbers, got {values}")
     return values
-
-
-def _deformer_class() -> "type[Deformer] | None":
-    """``hcvis.deform.Deformer``, or ``None`` while that module is not installed."""
-    try:
-        module = importlib.import_module("hcvis.deform")
-    except ModuleNotFoundError as exc:
-        if exc.name == "hcvis.deform":
-            return None
-        raise
-    return getattr(module, "Deformer", None)

@@ -18,9 +18,9 @@ from hcvis.widgets import display_to_world, world_to_display
 
 pytestmark = pytest.mark.gui
 
-QtCore = pytest.importorskip("qtpy.QtCore")
-QtWidgets = pytest.importorskip("qtpy.QtWidgets")
-QtGui = pytest.importorskip("qtpy.QtGui")
+os.environ.setdefault("QT_API", "pyqt6")
+from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
+
 Qt = QtCore.Qt
 
 LEVEL = 5

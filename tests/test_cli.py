@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import shutil
 import subprocess
@@ -145,8 +144,6 @@ def test_info_says_why_a_cage_is_invalid(capsys, tmp_path):
     assert "valid cage:" in out and "no: cage edges" in out and "cross" in out
 
 
-@pytest.mark.skipif(importlib.util.find_spec("hcvis.mean_value") is None,
-                    reason="hcvis.mean_value (mean-value coordinates) is not written yet")
 def test_compute_mean_value_family(capsys, tmp_path):
     path = str(tmp_path / "mv.vti")
     status, out, err = run(capsys, "compute", data("simple_cage.csv"), "--level", "4",
@@ -327,8 +324,6 @@ def test_subprocess_bad_input_is_one_line_and_status_2(tmp_path):
 
 
 def test_3d_round_trip(capsys, tmp_path):
-    if importlib.util.find_spec("hcvis._surface") is None:
-        pytest.skip("the 3D engine (hcvis._surface) is not written yet")
     cube = pv.Cube().triangulate().clean()
     cube.point_data.clear()  # VTK's OBJ writer gets vt indices wrong after clean()
     cube.save(str(tmp_path / "cube.obj"))

@@ -231,7 +231,8 @@ def test_overlays_follow_the_moved_cage_with_the_field(plotter):
 @pytest.mark.gui
 def test_the_view_works_in_a_qt_interactor(qtbot):
     """The window's widget: a QtInteractor with two renderers, drawn by the same code."""
-    pyvistaqt = pytest.importorskip("pyvistaqt")
+    import pyvistaqt
+
     widget = pyvistaqt.QtInteractor(shape=(1, 2), auto_update=False)
     qtbot.addWidget(widget)
     widget.resize(*SIZE)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import warnings
 
 import numpy as np
@@ -203,8 +202,6 @@ def test_deformer_is_public():
     assert hcvis.Deformer is Deformer
 
 
-@pytest.mark.skipif(importlib.util.find_spec("hcvis.mean_value") is None,
-                    reason="hcvis.mean_value (mean-value coordinates) is not written yet")
 def test_mean_value_field_deforms_with_the_same_identities(figure):
     field = hcvis.coordinate_field(figure.cage, family="mean-value", level=5)
     d = Deformer(field, figure.mesh)
@@ -219,15 +216,10 @@ def test_mean_value_field_deforms_with_the_same_identities(figure):
 
 
 def _tetrahedron_field():
-    if importlib.util.find_spec("hcvis._surface") is None:
-        pytest.skip("the 3D engine (hcvis._surface) is not written yet")
     cage = hcvis.Cage(
         [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
     )
-    try:
-        return cage, hcvis.harmonic_field(cage, level=4)
-    except (NotImplementedError, ImportError) as exc:  # pragma: no cover - engine not ready
-        pytest.skip(f"3D harmonic coordinates are not available yet: {exc}")
+    return cage, hcvis.harmonic_field(cage, level=4)
 
 
 def test_tetrahedron_cage_deforms_barycentrically():

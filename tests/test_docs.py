@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import doctest
-import importlib
 
 import pytest
 
+import hcvis
+import hcvis.cage
+import hcvis.deform
 
-@pytest.mark.parametrize("name", ["hcvis", "hcvis.cage", "hcvis.deform"])
-def test_docstring_examples_run(name):
-    module = importlib.import_module(name)
+
+@pytest.mark.parametrize("module", [hcvis, hcvis.cage, hcvis.deform], ids=lambda m: m.__name__)
+def test_docstring_examples_run(module):
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0

@@ -8,7 +8,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,7 +28,6 @@ def test_import_hcvis_needs_no_qt_and_no_display():
 
 def test_import_contracts_hold():
     lint = shutil.which("lint-imports")
-    if lint is None:
-        pytest.skip("import-linter is not installed (pip install 'hcvis[test]')")
+    assert lint is not None, "import-linter is not installed (pip install 'hcvis[test]')"
     result = subprocess.run([lint], capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 0, result.stdout + result.stderr

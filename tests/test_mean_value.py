@@ -302,7 +302,6 @@ def test_too_fine_a_grid_is_refused_before_allocating(monkeypatch):
 
 # -- 3D ---------------------------------------------------------------------------------
 def _surface_cage(mesh) -> hcvis.Cage:
-    pytest.importorskip("hcvis._surface")
     return hcvis.Cage(np.asarray(mesh.points, dtype=float), mesh.regular_faces)
 
 

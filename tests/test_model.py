@@ -244,7 +244,6 @@ def test_set_field_without_cage_adopts_its_cage():
 
 
 def test_mesh_follows_the_cage_through_the_deformer():
-    pytest.importorskip("hcvis.deform", reason="hcvis.deform is not committed yet")
     import pyvista as pv
 
     rng = np.random.default_rng(0)

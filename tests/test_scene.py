@@ -253,7 +253,6 @@ def test_grid_nodes_by_label(plotter, l_field):
 
 
 def test_moved_cage_moves_the_mesh_and_cage_in_place(plotter, l_field):
-    pytest.importorskip("hcvis.deform", reason="hcvis.deform is not committed yet")
     points = np.c_[_sample_points(40), np.zeros(40)]
     mesh = pv.PolyData(points)
     model = Model(l_field.cage, mesh)
@@ -457,7 +456,6 @@ def test_image_dominant_vertex(image_cache, l_field):
 
 
 def test_image_deformed_mesh(image_cache, l_field):
-    pytest.importorskip("hcvis.deform", reason="hcvis.deform is not committed yet")
     from hcvis.io import polygon_mesh
 
     ring = np.array([[0.3, 0.3], [1.7, 0.3], [1.7, 0.7], [0.7, 0.7], [0.7, 1.7], [0.3, 1.7]])

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib
 import os
 import sys
 import threading
@@ -23,8 +22,7 @@ from typing import Sequence
 from .. import __version__
 from ..errors import Cancelled, HcvisInputError
 
-# Sub-command modules, in the order --help lists them. A module that does not exist
-# yet is skipped, so the command line works while commands are being added.
+# Sub-commands, in the order --help lists them (module NAME_cmd of this package each).
 COMMANDS = ("gui", "demo", "compute", "deform", "render", "compare", "info")
 
 EXIT_OK = 0
@@ -50,15 +48,34 @@ def build_parser() -> argparse.ArgumentParser:
         "-q", "--quiet", action="store_true", help="print nothing but errors"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    from . import compare_cmd, compute_cmd, deform_cmd, demo_cmd, gui_cmd, info_cmd, render_cmd
+
+    modules = {"gui": gui_cmd, "demo": demo_cmd, "compute": compute_cmd, "deform": deform_cmd,
+               "render": render_cmd, "compare": compare_cmd, "info": info_cmd}
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"{__name__}.{name}_cmd")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"{__name__}.{name}_cmd":
-                continue
-            raise
-        module.register(sub)
+        modules[name].register(sub)
     return parser
+
+
+def import_window():
+    """The window module, :mod:`hcvis.app`.
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        When a package of the ``gui`` extra (PyQt6, pyvistaqt, qtpy) is missing, saying
+        how to install it. Any other import error is a packaging error and propagates.
+    """
+    try:
+        from .. import app
+    except ImportError as exc:
+        missing = (exc.name or "").split(".")[0]
+        if missing not in ("PyQt6", "pyvistaqt", "qtpy") and not type(exc).__module__.startswith("qtpy"):
+            raise
+        raise HcvisInputError(
+            f"the window needs PyQt6 and pyvistaqt ({exc}): pip install 'hcvis[gui]'"
+        ) from None
+    return app
 
 
 def add_common_options(parser: argparse.ArgumentParser) -> None:

@@ -72,13 +72,12 @@ def _load(args: argparse.Namespace):
         else:
             cage = io.read_cage(source)
     else:
-        try:
-            from .. import examples
-        except ImportError:
-            examples = None  # type: ignore[assignment]
-        if examples is None or source not in examples.names():
-            known = f" or an example name ({', '.join(examples.names())})" if examples else ""
-            raise HcvisInputError(f"{source}: no such file{known}")
+        from .. import examples
+
+        if source not in examples.names():
+            raise HcvisInputError(
+                f"{source}: no such file or an example name ({', '.join(examples.names())})"
+            )
         example = examples.load(source)
         cage, mesh = example.cage, example.mesh
     if args.mesh is not None:

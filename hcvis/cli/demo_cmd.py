@@ -10,11 +10,10 @@ working directory (or DIR), saying where.
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, progress_printer, say
+from . import add_common_options, import_window, progress_printer, say
 from . import parse_size
 from .render_cmd import use_offscreen_rendering_without_display
 
@@ -69,11 +68,10 @@ def _window_module():
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         return None
     try:
-        app = importlib.import_module("hcvis.app")
-    except ImportError:
+        app = import_window()
+    except HcvisInputError:  # no gui extra: the off-screen picture instead
         return None
-    problem = getattr(app, "display_problem", None)
-    if problem is not None and problem() is not None:
+    if app.display_problem() is not None:
         return None
     return app
 

@@ -11,7 +11,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, check_output, parse_size, say
+from . import add_common_options, check_output, import_window, parse_size, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -113,12 +113,7 @@ def run(args: argparse.Namespace) -> int:
         except HcvisInputError as exc:
             raise HcvisInputError(f"--screenshot: {exc}") from None
     model, scene_path = build_model(args.files, level=args.level, example=args.example)
-    try:
-        from .. import app
-    except ImportError as exc:
-        raise HcvisInputError(
-            f"the window needs PyQt6 and pyvistaqt ({exc}): pip install 'hcvis[gui]'"
-        ) from None
+    app = import_window()
     problem = app.display_problem()
     if problem is not None:
         raise HcvisInputError(problem)

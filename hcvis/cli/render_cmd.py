@@ -123,15 +123,12 @@ def load_model(source: str):
         if io.is_scene_file(source):
             return Model.from_scene_file(io.read_scene(source))
         return Model(io.read_cage(source))
-    try:
-        from .. import examples
-    except ImportError:  # pragma: no cover - examples ship with hcvis
-        examples = None  # type: ignore[assignment]
-    if examples is not None and source in examples.names():
+    from .. import examples
+
+    if source in examples.names():
         example = examples.load(source)
         return Model(example.cage, example.mesh)
-    known = f", nor an example name ({', '.join(examples.names())})" if examples else ""
-    raise HcvisInputError(f"{source}: no such file{known}")
+    raise HcvisInputError(f"{source}: no such file, nor an example name ({', '.join(examples.names())})")
 
 
 def run(args: argparse.Namespace) -> int:
