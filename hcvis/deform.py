@@ -150,6 +150,7 @@ class Deformer:
         self._z = points3[:, 2].copy() if points3.shape[1] == 3 else None
         self._last: tuple | None = None  # (moved, its points, updates since a full product)
         self._columns: dict[int, NDArray[np.float64]] = {}  # weight columns of dragged vertices
+        self._scratch_array: NDArray[np.float64] | None = None
         #: What the last :meth:`deformed_mesh` did to the mesh (hcvis.distortion).
         self.last_distortion: "DistortionSummary | None" = None
         self._bind(progress)
@@ -349,53 +350,93 @@ class Deformer:
             self.n_own_rows = int(inside_rows.size)
 
     # -- deforming --------------------------------------------------------------------
-    def deform(self, moved_vertices: ArrayLike) -> NDArray[np.float64]:
+    def deform(
+        self, moved_vertices: ArrayLike, *, out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         """Positions of the bound points for a moved cage.
 
         Parameters
         ----------
         moved_vertices : (N, dim) float
             The cage's vertices, moved (same count and order as the rest cage).
+        out : (M, dim) float64 array, keyword-only, optional
+            Where to write the positions (for instance the points array of the dataset
+            being drawn): no new array is made, which on a drag of a large mesh saves an
+            allocation and a copy per call.
 
         Returns
         -------
         (M, dim) float64
             ``sum_i h_i(p) C'_i`` for each point inside; points outside stay put.
+            ``out`` when given, else a new array.
 
         Raises
         ------
         hcvis.CageError
             If ``moved_vertices`` does not match the cage's shape or is not finite.
+        hcvis.HcvisInputError
+            If ``out`` is not a writable (M, dim) float64 array.
         """
         moved = self.cage.moved(moved_vertices)
+        result = self._output(out)
         if np.array_equal(moved, self.rest_vertices):
             self._last = None  # the rest cage: the rest points, bit for bit
-            return np.array(self.points)
+            np.copyto(result, self.points)
+            return result
         last = self._last
         if last is not None:
             last_moved, last_points, steps = last
             changed = np.flatnonzero(np.any(moved != last_moved, axis=1))
             if changed.size == 0:
-                return last_points.copy()
+                np.copyto(result, last_points)
+                return result
             if changed.size <= _INCREMENTAL_VERTICES and steps < _REFRESH_STEPS:
-                # a drag: p' = last p' + sum over moved vertices of h_i(p) * step_i
-                first, *others = (int(v) for v in changed)
-                out = np.multiply(self._column(first)[:, None], moved[first] - last_moved[first])
-                out += last_points
-                for vertex in others:
-                    out += self._column(vertex)[:, None] * (moved[vertex] - last_moved[vertex])
-                self._last = (moved, out.copy(), steps + 1)
-                return out
+                # a drag: p' = last p' + sum over moved vertices of h_i(p) * step_i,
+                # in place in the kept positions (no (M, dim) array is made)
+                scratch = self._scratch()
+                for vertex in (int(v) for v in changed):
+                    np.multiply(
+                        self._column(vertex)[:, None], moved[vertex] - last_moved[vertex], out=scratch
+                    )
+                    last_points += scratch
+                self._last = (moved, last_points, steps + 1)
+                np.copyto(result, last_points)
+                return result
         # (dim, R): node displacements, one contiguous row per axis
         node_displacement = _blocked_product_t(
             np.ascontiguousarray((moved - self.rest_vertices).T), self._node_weights_t
         )
-        out = np.array(self.points)
-        for axis in range(out.shape[1]):  # one sparse matrix-vector product per axis:
+        np.copyto(result, self.points)
+        for axis in range(result.shape[1]):  # one sparse matrix-vector product per axis:
             # faster than one product with a (R, dim) block (scipy's csr_matvecs)
-            out[:, axis] += self.interpolation @ node_displacement[axis]
-        self._last = (moved, out.copy(), 0)
+            result[:, axis] += self.interpolation @ node_displacement[axis]
+        kept = last[1] if last is not None else np.empty_like(result)
+        np.copyto(kept, result)
+        self._last = (moved, kept, 0)
+        return result
+
+    def _output(self, out: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        shape = (self.n_points, self.dim)
+        if out is None:
+            return np.empty(shape)
+        if (
+            not isinstance(out, np.ndarray)
+            or out.shape != shape
+            or out.dtype != np.float64
+            or not out.flags.writeable
+        ):
+            raise HcvisInputError(
+                f"out must be a writable {shape} float64 array, got "
+                f"{getattr(out, 'shape', type(out).__name__)} "
+                f"{getattr(out, 'dtype', '')}".rstrip()
+            )
         return out
+
+    def _scratch(self) -> NDArray[np.float64]:
+        """An (M, dim) float64 work array for drag updates, made once."""
+        if self._scratch_array is None:
+            self._scratch_array = np.empty((self.n_points, self.dim))
+        return self._scratch_array
 
     def _column(self, vertex: int) -> NDArray[np.float64]:
         """(M,) float: the bound weight of cage vertex ``vertex`` at every point (cached

@@ -663,17 +663,25 @@ class Model:
         dim = self.dim or points.shape[1]
         return points[:, :dim]
 
-    def deformed_points(self) -> NDArray[np.float64] | None:
+    def deformed_points(
+        self, *, out: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64] | None:
         """(M, dim) float: the mesh's points for the current cage.
 
         The rest points while the cage is at rest or there is no current field
-        (nothing can follow the cage then); ``None`` without a mesh.
+        (nothing can follow the cage then); ``None`` without a mesh. With ``out``, a
+        writable (M, dim) float64 array, they are written there (and it is returned):
+        a painter passes the points array it draws, which saves a copy per drag step.
         """
         if self.mesh is None:
             return None
         if self.moved_vertices is None or self.deformer is None:
-            return self.rest_points()
-        return np.asarray(self.deformer.deform(self.moved_vertices))
+            rest = self.rest_points()
+            if out is None or rest is None:
+                return rest
+            np.copyto(out, rest)
+            return out
+        return np.asarray(self.deformer.deform(self.moved_vertices, out=out))
 
     def deformed_mesh(self) -> "pv.DataSet | None":
         """A copy of the mesh at its points for the current cage (what File > Export

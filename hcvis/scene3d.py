@@ -378,6 +378,8 @@ class Scene3D(Painter):
                 )
             copy = surface.copy(deep=True)
             copy.clear_data()
+            if copy.points.dtype != np.float64:  # the deformer writes float64 in place
+                copy.points = np.asarray(copy.points, dtype=np.float64)
             target.copy_from(copy)
         self._on_moved(None)
 
@@ -408,12 +410,20 @@ class Scene3D(Painter):
         self._update_selected()
         target = self.datasets["mesh"]
         if target.n_points:
-            points = model.deformed_points()
-            if points is not None and self._mesh_point_ids is not None:
-                points = points[self._mesh_point_ids]
-            if points is not None and len(points) == target.n_points:
-                target.points[:] = points
+            drawn = target.points
+            if self._mesh_point_ids is None and drawn.dtype == np.float64 and (
+                model.mesh is not None and drawn.shape == (model.mesh.n_points, 3)
+            ):
+                # the deformer writes straight into the drawn points (no copy a step)
+                model.deformed_points(out=drawn)
                 target.GetPoints().Modified()
+            else:
+                points = model.deformed_points()
+                if points is not None and self._mesh_point_ids is not None:
+                    points = points[self._mesh_point_ids]
+                if points is not None and len(points) == target.n_points:
+                    target.points[:] = points
+                    target.GetPoints().Modified()
         self._warp_slices()
         self._warp_isosurface()
         self._apply_visibility()

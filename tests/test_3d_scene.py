@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import pyvista as pv
 
+import hcvis
 import hcvis.field as hcvis_labels
 from hcvis import Cage, HcvisInputError
 from hcvis._surface import contains
@@ -280,3 +281,23 @@ def test_a_volume_mesh_is_drawn_by_its_surface_and_follows(plotter):
     ids = painter._mesh_point_ids
     np.testing.assert_allclose(np.asarray(surface.points), model.deformed_points()[ids], atol=1e-12)
     assert np.abs(np.asarray(surface.points) - np.asarray(volume.points)[ids]).max() > 0.05
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_a_drag_writes_the_deformed_points_into_the_drawn_mesh(model, plotter, dtype):
+    """The deformer writes straight into the drawn points array (float64 whatever the
+    mesh's own type), and every drag step shows what a fresh deformer gives."""
+    mesh = model.mesh.copy()
+    mesh.points = np.asarray(mesh.points, dtype=dtype)
+    model.set_mesh(mesh)
+    painter = Scene(plotter, model).painter
+    drawn = painter.datasets["mesh"]
+    assert drawn.points.dtype == np.float64
+    start = model.cage.vertices[1].copy()
+    model.begin_drag()
+    for k in range(1, 6):
+        model.move_vertex(1, start + [0.05 * k, 0.02 * k, 0.0])
+        fresh = hcvis.Deformer(model.field, mesh).deform(model.current_vertices)
+        np.testing.assert_allclose(np.asarray(drawn.points), fresh, rtol=0, atol=1e-12)
+    model.end_drag()
+    assert painter.datasets["mesh"] is drawn

@@ -324,3 +324,26 @@ def test_whole_cells_are_bound_without_evaluating_their_weights(figure_field, fi
     np.testing.assert_allclose(fast.weights(), expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.weights(), slow.weights(), rtol=0, atol=1e-13)
     np.testing.assert_array_equal(fast.outside, slow.outside)
+
+
+def test_deform_writes_into_a_given_array_and_checks_it(bound, figure):
+    rng = np.random.default_rng(11)
+    moved = figure.cage.vertices + rng.normal(scale=0.1, size=figure.cage.vertices.shape)
+    expected = bound.deform(moved)
+    out = np.full_like(expected, np.nan)
+    assert bound.deform(moved, out=out) is out
+    np.testing.assert_array_equal(out, expected)
+    # a drag step written in place equals the one returned
+    step = moved.copy()
+    step[4] += [0.01, -0.02]
+    returned = Deformer(bound.field, bound.points).deform(moved)
+    np.testing.assert_array_equal(returned, expected)
+    bound.deform(step, out=out)
+    np.testing.assert_allclose(out, bound.field.weights(bound.points) @ step, rtol=0, atol=1e-12)
+    for bad in (np.zeros((3, 2)), np.zeros_like(expected, dtype=np.float32), [[0.0, 0.0]]):
+        with pytest.raises(hcvis.HcvisInputError, match="out must be"):
+            bound.deform(moved, out=bad)
+    frozen = np.zeros_like(expected)
+    frozen.setflags(write=False)
+    with pytest.raises(hcvis.HcvisInputError, match="writable"):
+        bound.deform(moved, out=frozen)
