@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,4 +33,42 @@ def test_import_contracts_hold():
     lint = shutil.which("lint-imports")
     assert lint is not None, "import-linter is not installed (pip install 'hcvis[test]')"
     result = subprocess.run([lint], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def _contracts() -> list[dict]:
+    if sys.version_info < (3, 11):
+        pytest.skip("reading pyproject.toml needs Python 3.11's tomllib")
+    import tomllib
+
+    with open(ROOT / "pyproject.toml", "rb") as fh:
+        return tomllib.load(fh)["tool"]["importlinter"]["contracts"]
+
+
+def _below_the_window() -> list[str]:
+    """hcvis modules on the floors from widgets down (the layers contract's order)."""
+    (layers,) = [c["layers"] for c in _contracts() if c["type"] == "layers"]
+    floors = [re.split(r"\s*[:|]\s*", floor.strip()) for floor in layers]
+    return [f"hcvis.{m}" for floor in floors[floors.index(["widgets"]):] for m in floor]
+
+
+def test_every_module_below_the_window_is_in_the_no_qt_contract():
+    (qt,) = [c for c in _contracts() if c["type"] == "forbidden" and "qtpy" in c["forbidden_modules"]]
+    assert sorted(qt["source_modules"]) == sorted(_below_the_window())
+
+
+def test_the_modules_below_the_window_load_no_qt():
+    modules = _below_the_window()
+    assert "hcvis.widgets" in modules and "hcvis.scene" in modules and "hcvis.field" in modules
+    code = (
+        "import importlib, sys\n"
+        f"for name in {modules!r}:\n"
+        "    importlib.import_module(name)\n"
+        "bad = [m for m in sys.modules if m.split('.')[0] in ('PyQt6', 'pyvistaqt', 'qtpy')]\n"
+        "print(bad)\n"
+        "sys.exit(1 if bad else 0)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                            cwd=ROOT)
     assert result.returncode == 0, result.stdout + result.stderr
