@@ -139,8 +139,11 @@ def _check_xml(path: str, data: bytes, kind: str) -> None:
                 counts = {k: _int_attr(path, attrs, f"NumberOf{k}", 0) for k in ("Verts", "Lines", "Strips", "Polys")}
                 if kind == "PolyData":
                     n_cells = sum(counts.values())
-            if n_points > _MAX_COUNT:
-                raise _bad(path, f"claims {n_points} points")
+            if n_points > _MAX_COUNT or max(n_points, n_cells) > size * _ZLIB_RATIO:
+                raise _bad(
+                    path, f"its Piece claims {n_points} points and {n_cells} cells, more than "
+                    f"a {size}-byte file can hold"
+                )
         elif name == "ImageData" and kind == "ImageData":
             extent = _extent(path, attrs.get("WholeExtent", ""))
             dims = [extent[2 * k + 1] - extent[2 * k] + 1 for k in range(3)]

@@ -321,18 +321,25 @@ class CoordinateField:
         """
         import pyvista as pv
 
+        from ._text import check_regular_file, shown_path, shown_value
+        from ._vtkguard import read_vtk_file
+
         path = os.fspath(path)
-        if not os.path.exists(path):
-            raise FileFormatError(f"{path}: no such file")
+        check_regular_file(path)  # names a folder, a FIFO, a missing file as such
+        ext = os.path.splitext(path)[1].lower()
+        if ext not in (".vti", ".vtkhdf"):
+            raise FileFormatError(
+                f"{shown_path(path)}: a field file is a .vti or .vtkhdf written by 'hcvis "
+                f"compute', not {shown_value(ext) if ext else 'a file without extension'}"
+            )
         if path.lower().endswith(".vtkhdf"):
             field = HarmonicField._load_vtkhdf(path)
             if cls is not CoordinateField and not isinstance(field, cls):
                 raise FileFormatError(f"{path}: holds a harmonic field, not a {cls.family!r} one")
             return field
-        try:
-            grid = pv.read(path)
-        except Exception as exc:  # VTK raises many things on garbage
-            raise FileFormatError(f"{path}: not a readable VTK image ({exc})") from None
+        # its header checked against the file before VTK reads it, VTK's output silenced
+        grid = read_vtk_file(path, ".vti")
+        path = shown_path(path)
         if not isinstance(grid, pv.ImageData):
             raise FileFormatError(f"{path}: not a VTK image (.vti) but {type(grid).__name__}")
         for key in ("family", "level", "cage_vertices"):
@@ -341,13 +348,13 @@ class CoordinateField:
         for key in ("coordinates", "label"):
             if key not in grid.point_data:
                 raise FileFormatError(f"{path}: not an hcvis field (no {key!r} point array)")
-        family = str(grid.field_data["family"][0])
+        family = _stored_value(path, grid, "family", str)
         faces = grid.field_data["cage_faces"] if "cage_faces" in grid.field_data else None
         try:
             cage = Cage(np.asarray(grid.field_data["cage_vertices"]), faces)
-        except HcvisInputError as exc:
+        except (HcvisInputError, ValueError, TypeError) as exc:
             raise FileFormatError(f"{path}: the stored cage is invalid: {exc}") from None
-        level = int(grid.field_data["level"][0])
+        level = _stored_value(path, grid, "level", int)
         coords = grid.point_data["coordinates"]
         if coords.ndim != 2 or coords.shape[1] != cage.n_vertices:
             raise FileFormatError(
@@ -369,6 +376,24 @@ class CoordinateField:
             f"{type(self).__name__}(family={self.family!r}, n_vertices={self.n_vertices}, "
             f"level={self.level}, dimensions={tuple(self._grid.dimensions)})"
         )
+
+
+def _stored_value(path: str, grid: "pv.ImageData", key: str, kind: type):
+    """The one value of field-data array ``key``, as ``kind``; FileFormatError if it is
+    empty or not of that kind (a level of 'abc')."""
+    from ._text import shown_value
+
+    values = np.asarray(grid.field_data[key]).ravel()
+    if values.size != 1:
+        raise FileFormatError(f"{path}: not an hcvis field ({key!r} holds {values.size} values)")
+    value = values[0]
+    if kind is int:
+        if isinstance(value, (str, bytes, np.str_, np.bytes_)) or not float(value).is_integer():
+            raise FileFormatError(
+                f"{path}: not an hcvis field ({key!r} is {shown_value(value.item() if hasattr(value, 'item') else value)}, not a whole number)"
+            )
+        return int(value)
+    return str(value)
 
 
 def _field_class(family: str, path: str = "") -> type[CoordinateField]:
