@@ -35,6 +35,11 @@ __all__ = [
     "vertex_colours",
     "map_colours",
     "make_scalar_bar",
+    "colour_bar_ticks",
+    "show_on_colour_bar",
+    "make_colour_bar_title",
+    "COLOUR_BAR_FONT_SIZES",
+    "COLOUR_BAR_BOX",
     "points_view",
     "write_points",
     "renderer_size",
@@ -124,10 +129,23 @@ class Painter:
         labels.mapper.scalar_range = (-0.5, 2.5)
 
     def _add_scalar_bar(self) -> None:
+        """The colour bar (``"scalar_bar"``) and its title above it (``"scalar_bar_title"``)."""
         self._scalar_bar = make_scalar_bar()
+        self._scalar_bar_title = make_colour_bar_title()
         self.actors["scalar_bar"] = self._scalar_bar
-        self.renderer.add_actor(self._scalar_bar, name=f"hcvis-scalar_bar-{id(self)}",
-                                reset_camera=False, render=False)
+        self.actors["scalar_bar_title"] = self._scalar_bar_title
+        for name in ("scalar_bar", "scalar_bar_title"):
+            self.renderer.add_actor(self.actors[name], name=f"hcvis-{name}-{id(self)}",
+                                    reset_camera=False, render=False)
+
+    def _set_colour_bar(self, lut: Any, title: str) -> None:
+        """Show ``lut`` on the colour bar under ``title`` (:func:`show_on_colour_bar`)."""
+        show_on_colour_bar(self._scalar_bar, lut)
+        self._scalar_bar_title.SetInput(title)
+
+    def _show_colour_bar(self, visible: bool) -> None:
+        self._scalar_bar.SetVisibility(bool(visible))
+        self._scalar_bar_title.SetVisibility(bool(visible))
 
     def _handlers(self) -> dict[str, Any]:
         return {
@@ -229,29 +247,119 @@ def map_colours(lut: Any, values: NDArray[np.float64]) -> NDArray[np.uint8]:
     return packed.take(scaled.astype(np.intp)).view(np.uint8).reshape(-1, 4)
 
 
+#: The colour bar's text sizes in points, the same in every picture and window (a size
+#: made from the window's height changed from one run of the window to the next).
+COLOUR_BAR_FONT_SIZES = {"title": 16, "labels": 14}
+#: The colour bar's box (labels included), in normalised viewport coordinates.
+COLOUR_BAR_BOX = {"left": 0.88, "bottom": 0.05, "width": 0.1, "height": 0.82}
+#: Pixels between the top of the colour bar's box and its title (drawn above the box by
+#: a text actor of its own: VTK's title overlapped the top label and left its box).
+COLOUR_BAR_TITLE_GAP = 6
+#: The colour bar's backdrop: its text stays readable over the model and on any
+#: background colour (dark text on a nearly opaque light box with a thin frame).
+COLOUR_BAR_BACKDROP = {"color": "#ffffff", "opacity": 0.85, "frame": "#b0b0b0"}
+
+
 def make_scalar_bar() -> Any:
+    """The colour bar: vertical, on the right, fixed font sizes, on a light backdrop."""
     import pyvista as pv
     from vtkmodules.vtkRenderingAnnotation import vtkScalarBarActor
 
+    box = COLOUR_BAR_BOX
     bar = vtkScalarBarActor()
     bar.SetOrientationToVertical()
-    bar.SetPosition(0.88, 0.1)
-    bar.SetWidth(0.09)
-    bar.SetHeight(0.8)
-    bar.SetBarRatio(0.35)
-    bar.SetLabelFormat("%.2g")
-    bar.UnconstrainedFontSizeOn()
-    colour = pv.Color(COLORS["text"]).float_rgb
-    for text in (bar.GetLabelTextProperty(), bar.GetTitleTextProperty(),
-                 bar.GetAnnotationTextProperty()):
-        text.SetColor(*colour)
-        text.SetShadow(False)
-        text.SetBold(False)
-        text.SetItalic(False)
-        text.SetFontSize(14)
-    bar.GetTitleTextProperty().SetFontSize(16)
+    bar.SetPosition(box["left"], box["bottom"])
+    bar.SetWidth(box["width"])
+    bar.SetHeight(box["height"])
+    bar.SetBarRatio(0.3)
+    bar.SetLabelFormat("%.3g")
+    bar.UnconstrainedFontSizeOn()  # the sizes below, whatever the bar's size
+    bar.SetTextPad(4)
+    for text in (bar.GetLabelTextProperty(), bar.GetAnnotationTextProperty()):
+        _style_text(text, COLOUR_BAR_FONT_SIZES["labels"])
+    # the title is drawn above the box (make_colour_bar_title); a blank one of half a
+    # label's height keeps room in the box for the upper half of the top label
+    bar.SetTitle(" ")
+    _style_text(bar.GetTitleTextProperty(), COLOUR_BAR_FONT_SIZES["labels"] // 2)
+    bar.SetVerticalTitleSeparation(0)
+    bar.DrawBackgroundOn()
+    background = bar.GetBackgroundProperty()
+    background.SetColor(*pv.Color(COLOUR_BAR_BACKDROP["color"]).float_rgb)
+    background.SetOpacity(COLOUR_BAR_BACKDROP["opacity"])
+    bar.DrawFrameOn()
+    bar.GetFrameProperty().SetColor(*pv.Color(COLOUR_BAR_BACKDROP["frame"]).float_rgb)
     bar.SetPickable(False)
     return bar
+
+
+def make_colour_bar_title() -> Any:
+    """The colour bar's title: a text actor right-aligned above the bar's box, on a
+    backdrop of its own, :data:`COLOUR_BAR_TITLE_GAP` pixels above the box."""
+    import pyvista as pv
+    from vtkmodules.vtkRenderingCore import vtkCoordinate, vtkTextActor
+
+    title = vtkTextActor()
+    text = title.GetTextProperty()
+    _style_text(text, COLOUR_BAR_FONT_SIZES["title"])
+    text.SetJustificationToRight()
+    text.SetVerticalJustificationToBottom()
+    text.SetBackgroundColor(*pv.Color(COLOUR_BAR_BACKDROP["color"]).float_rgb)
+    text.SetBackgroundOpacity(COLOUR_BAR_BACKDROP["opacity"])
+    text.SetFrame(True)
+    text.SetFrameColor(*pv.Color(COLOUR_BAR_BACKDROP["frame"]).float_rgb)
+    box = COLOUR_BAR_BOX
+    anchor = vtkCoordinate()
+    anchor.SetCoordinateSystemToNormalizedViewport()
+    anchor.SetValue(box["left"] + box["width"], box["bottom"] + box["height"])
+    position = title.GetPositionCoordinate()
+    position.SetCoordinateSystemToDisplay()
+    position.SetReferenceCoordinate(anchor)
+    position.SetValue(0.0, float(COLOUR_BAR_TITLE_GAP))
+    title.SetPickable(False)
+    return title
+
+
+def _style_text(text: Any, size: int) -> None:
+    import pyvista as pv
+
+    text.SetColor(*pv.Color(COLORS["text"]).float_rgb)
+    text.SetShadow(False)
+    text.SetBold(False)
+    text.SetItalic(False)
+    text.SetFontSize(int(size))
+
+
+def colour_bar_ticks(low: float, high: float, *, most: int = 6) -> NDArray[np.float64]:
+    """(K,) float: at most ``most`` round values from ``low`` to ``high``, both included
+    when round (a step of 1, 2, 2.5 or 5 times a power of ten)."""
+    span = float(high - low)
+    if not np.isfinite(span) or span <= 0:
+        return np.array([low], dtype=np.float64)
+    for power in range(int(np.floor(np.log10(span / most))) - 1, 30):
+        for factor in (1.0, 2.0, 2.5, 5.0):
+            step = factor * 10.0**power
+            if span / step <= most - 1 + 1e-9:
+                first = np.ceil(low / step - 1e-9) * step
+                ticks = np.arange(first, high + 1e-9 * step, step)
+                return np.round(ticks / step) * step + 0.0  # no "-0"
+    return np.array([low, high], dtype=np.float64)  # pragma: no cover - span is finite
+
+
+def show_on_colour_bar(bar: Any, lut: Any) -> None:
+    """Show ``lut`` on ``bar``: round tick values, or one swatch a name for an annotated
+    (categorical) table."""
+    from vtkmodules.vtkCommonCore import vtkDoubleArray
+
+    bar.SetLookupTable(lut)
+    if lut.GetIndexedLookup():
+        bar.SetUseCustomLabels(False)
+        return
+    low, high = lut.GetRange()
+    labels = vtkDoubleArray()
+    for value in colour_bar_ticks(low, high):
+        labels.InsertNextValue(float(value))
+    bar.SetUseCustomLabels(True)
+    bar.SetCustomLabels(labels)
 
 
 # -- writing points into VTK datasets ------------------------------------------------------

@@ -212,11 +212,6 @@ class Painter2D(Painter):
         camera.up = (0.0, 1.0, 0.0)
         camera.parallel_scale = scale
         pl.ResetCameraClippingRange()
-        # text that fits a small picture as well as a large window
-        bar = self._scalar_bar
-        bar.GetTitleTextProperty().SetFontSize(int(np.clip(height / 48, 10, 18)))
-        for text in (bar.GetLabelTextProperty(), bar.GetAnnotationTextProperty()):
-            text.SetFontSize(int(np.clip(height / 56, 9, 15)))
 
     def _on_mesh(self, event: ModelEvent | None) -> None:
         import pyvista as pv
@@ -362,13 +357,11 @@ class Painter2D(Painter):
         self._texture_image.point_data["rgba"].VTKObject.Modified()
         self._texture_image.Modified()
         self._texture.interpolate = view.mode != "dominant"
-        self._scalar_bar.SetLookupTable(bar_lut)
         if view.mode == "coordinate":
             iso_mapper = self.actors["isolines"].mapper
             iso_mapper.lookup_table = contrast_lut(view.cmap)
             iso_mapper.scalar_range = (0.0, 1.0)
-        self._scalar_bar.SetTitle(title)
-        self._scalar_bar.SetNumberOfLabels(5 if view.mode == "pou-error" else 6)
+        self._set_colour_bar(bar_lut, title)
 
     def _use_texture_factor(self, factor: int) -> None:
         """Give the texture ``factor`` texels a grid cell (and matching coordinates)."""
@@ -462,7 +455,7 @@ class Painter2D(Painter):
         self.actors["isolines"].visibility = (
             has_field and view.show_field and view.mode == "coordinate"
         )
-        self.actors["scalar_bar"].SetVisibility(has_field and view.show_field)
+        self._show_colour_bar(has_field and view.show_field)
         self.actors["labels"].visibility = has_field and view.show_labels
         self.actors["mesh"].visibility = view.show_mesh and model.mesh is not None
         self._style_mesh()

@@ -577,7 +577,7 @@ class Scene3D(Painter):
             err = np.abs(w.sum(axis=1) - 1.0) if len(w) else np.zeros(0)
             with np.errstate(divide="ignore"):
                 values = np.maximum(np.log10(err), POU_ERROR_FLOOR)
-            return values, colormap_lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error\nof sum h = 1"
+            return values, colormap_lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error"
         i = view.selected_vertex
         lut = _cut_lut(view.cmap, self.colour_range(), SLICE_CUTOFF_SHARE)
         return w[:, i].copy(), lut, f"vertex {i}"
@@ -607,8 +607,7 @@ class Scene3D(Painter):
         if self.model.view.mode == "dominant" and self.model.cage.n_vertices <= 20:
             # one named swatch a vertex (more would not fit: then the plain bar)
             bar_lut = annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
-        self._scalar_bar.SetLookupTable(bar_lut)
-        self._scalar_bar.SetTitle(title)
+        self._set_colour_bar(bar_lut, title)
         self._mode_lut = lut
         self._update_isolines()
         self._update_isosurface()
@@ -710,7 +709,7 @@ class Scene3D(Painter):
         self.actors["isolines"].visibility = slices and view.mode == "coordinate"
         self.actors["isosurface"].visibility = isosurfaces and view.show_field
         self.actors["labels"].visibility = has_field and view.show_labels
-        self.actors["scalar_bar"].SetVisibility(has_field and view.show_field)
+        self._show_colour_bar(has_field and view.show_field)
         self.actors["mesh"].visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
         self.actors["mesh"].prop.show_edges = bool(view.show_edges)
         for name in ("cage", "handles", "selected"):

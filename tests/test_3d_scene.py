@@ -121,7 +121,7 @@ def test_selection_changes_scalars_and_slices_follow_it(model, plotter):
     model.select_vertex(2)
     assert painter.datasets["slices"] is ds
     np.testing.assert_array_equal(np.asarray(ds.points), before)
-    assert "vertex 2" in painter.actors["scalar_bar"].GetTitle()
+    assert painter.actors["scalar_bar_title"].GetInput() == "vertex 2"
 
 
 def test_moving_the_cage_carries_slices_and_mesh_in_place(model, plotter):
