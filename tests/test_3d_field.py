@@ -27,7 +27,9 @@ from hcvis._solvers3d import (
 
 TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
 TET_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
-TOL = 1e-9
+#: The README's figure for partition of unity, linear reproduction and the exact cases
+#: (about 1e-13, rounding); measured at most 5e-16 on these unit-sized cages.
+TOL = 1e-13
 
 
 def icosphere(nsub: int = 1) -> Cage:
@@ -188,6 +190,16 @@ def lattice_system(cage: Cage, level: int):
     ras, _, _, dims = _rasterize(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     return A, B.toarray()  # assemble gives the right-hand sides sparse
+
+
+def test_the_3d_solve_matches_an_independent_dense_solve():
+    from reference import dense_solution
+
+    cage = l_prism()
+    unknown, expected = dense_solution(cage, 4)
+    assert len(unknown) > 500
+    field = hcvis.harmonic_field(cage, level=4, precision="float64")
+    np.testing.assert_allclose(field.node_values(unknown), expected, rtol=0, atol=1e-13)
 
 
 def test_multigrid_cg_matches_the_direct_solve():

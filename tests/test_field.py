@@ -9,11 +9,15 @@ from hypothesis import strategies as st
 
 import hcvis
 from hcvis._polygon import contains
-from hcvis._solvers import available_methods
+from hcvis._solvers import cholmod_available
 
+from reference import dense_solution
 from shapes import horseshoe, points_near_edges, star, trefoil
 
-TOL = 1e-9
+#: The README: partition of unity and linear reproduction hold to rounding, about 1e-13,
+#: and so do the exact cases (triangle, rectangle). Measured: at most 2e-15 on these cages
+#: (unit-sized), so 1e-13 is the claim itself with a margin of 50 over what is seen.
+TOL = 1e-13
 
 
 def barycentric(points, triangle):
@@ -250,14 +254,22 @@ def test_progress_is_reported_and_cancel_stops(tmp_path):
         hcvis.harmonic_field(star(), level=5, progress=cancel)
 
 
-@pytest.mark.parametrize("method", available_methods())
-def test_solvers_agree(method):
+@pytest.mark.parametrize(
+    "method",
+    [
+        "superlu",
+        pytest.param("cholmod", marks=pytest.mark.skipif(
+            not cholmod_available(),
+            reason="CHOLMOD is not installed (scikit-sparse: pip install 'hcvis[fast]'), "
+                   "so only SuperLU is compared with the dense solve")),
+    ],
+)
+def test_solvers_agree_with_an_independent_dense_solve(method):
     cage = hcvis.Cage(star())
-    reference = hcvis.harmonic_field(cage, level=6, solver="superlu")
+    unknown, expected = dense_solution(cage, 6)
+    assert len(unknown) > 1000
     field = hcvis.harmonic_field(cage, level=6, solver=method)
-    a = field.grid.point_data["coordinates"]
-    b = reference.grid.point_data["coordinates"]
-    np.testing.assert_allclose(a, b, atol=1e-11)
+    np.testing.assert_allclose(field.node_values(unknown), expected, rtol=0, atol=1e-13)
 
 
 def test_saved_files_get_the_usual_permissions(tmp_path):

@@ -1,0 +1,19 @@
+"""Independent references the tests compare hcvis against."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def dense_solution(cage, level: int) -> tuple[np.ndarray, np.ndarray]:
+    """(unknown node ids (K,), their coordinates (K, N)): the engine's own equations
+    solved by a dense LAPACK Cholesky solve, with no sparse factor and nothing of
+    ``hcvis._solvers`` / ``hcvis._solvers3d``."""
+    import scipy.linalg
+
+    from hcvis._lattice import _rasterize, assemble
+    from hcvis.field import make_grid
+
+    ras, _, _, dims = _rasterize(cage, make_grid(cage, level))
+    unknown, A, B, _ = assemble(cage, ras, dims)
+    return unknown, scipy.linalg.solve(A.toarray(), B.toarray(), assume_a="pos")
