@@ -29,6 +29,10 @@ def validate_polygon(v: NDArray[np.float64]) -> None:
     n = len(v)
     if n < 3:
         raise CageError(f"a 2D cage needs at least 3 vertices, got {n}")
+    # centred coordinates: areas and orientations far from the origin (a unit square
+    # at 1e8) lose nothing to cancellation; points in messages are moved back
+    centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+    original, v = v, v - centre
     nxt = np.roll(v, -1, axis=0)
     seg = nxt - v
     length = np.hypot(seg[:, 0], seg[:, 1])
@@ -40,7 +44,7 @@ def validate_polygon(v: NDArray[np.float64]) -> None:
         i = int(zero[0])
         raise CageError(
             f"cage edge {i} (vertices {i} and {(i + 1) % n}) has zero length: "
-            f"vertex {(i + 1) % n} repeats vertex {i} at {format_point(v[i])}"
+            f"vertex {(i + 1) % n} repeats vertex {i} at {format_point(original[i])}"
         )
     area = 0.5 * float(np.dot(v[:, 0], nxt[:, 1]) - np.dot(nxt[:, 0], v[:, 1]))
     centred = v - v.mean(axis=0)
@@ -49,7 +53,7 @@ def validate_polygon(v: NDArray[np.float64]) -> None:
     crossing = first_crossing_pair(v)
     if crossing is not None:
         a, b, p = crossing
-        raise CageError(f"cage edges {a} and {b} cross at {format_point(p)}")
+        raise CageError(f"cage edges {a} and {b} cross at {format_point(p + centre)}")
     if abs(area) <= 1e-12 * scale * scale:
         raise CageError(f"the cage has zero area ({area:.3g}): its vertices are collinear")
 

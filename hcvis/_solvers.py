@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from ._typing import ProgressCallback
 
-__all__ = ["available_methods", "solve_spd", "cholmod_available"]
+__all__ = ["available_methods", "check_method", "solve_spd", "cholmod_available", "METHODS"]
 
 
 def cholmod_available() -> bool:
@@ -34,6 +34,26 @@ def cholmod_available() -> bool:
 def available_methods() -> tuple[str, ...]:
     """The solver names that work on this machine, best first."""
     return ("cholmod", "superlu") if cholmod_available() else ("superlu",)
+
+
+#: What ``harmonic_field(solver=...)`` takes.
+METHODS = ("auto", "cholmod", "superlu")
+
+
+def check_method(method: object) -> str:
+    """``method`` if it names a solver that works here, else :class:`HcvisInputError`."""
+    from .errors import HcvisInputError
+
+    if not isinstance(method, str) or method not in METHODS:
+        raise HcvisInputError(
+            f"unknown solver {method!r}: choose one of {', '.join(METHODS)}"
+        )
+    if method == "cholmod" and not cholmod_available():
+        raise HcvisInputError(
+            "solver 'cholmod' needs scikit-sparse (pip install 'hcvis[fast]'); "
+            "use solver='superlu' or 'auto'"
+        )
+    return method
 
 
 def _factor(A: sp.spmatrix, method: str) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:

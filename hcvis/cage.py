@@ -49,10 +49,7 @@ class Cage:
     __slots__ = ("_vertices", "_faces", "_flipped")
 
     def __init__(self, vertices: ArrayLike, faces: ArrayLike | None = None) -> None:
-        try:
-            v = np.array(vertices, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise CageError(f"cage vertices are not an array of numbers: {exc}") from None
+        v = _real_array(vertices, "cage vertices")
         if v.ndim != 2 or v.shape[1] not in (2, 3):
             raise CageError(
                 f"cage vertices must have shape (N, 2) or (N, 3), got {v.shape}"
@@ -63,6 +60,7 @@ class Cage:
                 f"cage vertex {bad[0]} has a non-finite coordinate {format_point(v[bad[0]])}"
                 + (f" ({bad.size} such vertices)" if bad.size > 1 else "")
             )
+        check_coordinate_range(v, "cage vertex")
         self._flipped = False
         if faces is None:
             if v.shape[1] != 2:
@@ -128,7 +126,8 @@ class Cage:
         """Signed area of a 2D polygon (positive when counter-clockwise)."""
         if self.dim != 2:
             raise AttributeError("signed_area is defined for 2D cages only")
-        x, y = self._vertices[:, 0], self._vertices[:, 1]
+        centred = self._vertices - self._vertices.mean(axis=0)  # no cancellation far out
+        x, y = centred[:, 0], centred[:, 1]
         return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
     def moved(self, moved_vertices: ArrayLike) -> NDArray[np.float64]:
@@ -147,10 +146,7 @@ class Cage:
         hcvis.CageError
             If the shape differs from the cage's or a coordinate is not finite.
         """
-        try:
-            m = np.array(moved_vertices, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise CageError(f"moved cage vertices are not an array of numbers: {exc}") from None
+        m = _real_array(moved_vertices, "moved cage vertices")
         if m.shape != self._vertices.shape:
             raise CageError(
                 f"the moved cage has {m.shape[0] if m.ndim else 0} vertices of shape "
@@ -160,6 +156,7 @@ class Cage:
         bad = np.flatnonzero(~np.isfinite(m).all(axis=1))
         if bad.size:
             raise CageError(f"moved cage vertex {bad[0]} has a non-finite coordinate")
+        check_coordinate_range(m, "moved cage vertex", sizes=False)
         return m
 
     def as_points(self, points: ArrayLike) -> NDArray[np.float64]:
@@ -177,6 +174,8 @@ class Cage:
         """
         from .errors import HcvisInputError
 
+        if np.iscomplexobj(points):
+            raise HcvisInputError("points are complex numbers: give real coordinates")
         try:
             p = np.asarray(points, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -215,3 +214,54 @@ class Cage:
         return np.array_equal(self._faces, other._faces)
 
     __hash__ = None  # type: ignore[assignment]
+
+
+#: Largest coordinate magnitude accepted: products of two coordinates (areas, squared
+#: lengths) stay far from overflow.
+MAX_COORDINATE = 1e150
+#: Smallest cage size accepted, absolute and relative to its distance from the origin
+#: (below that the vertices cannot be told apart in float64, or products underflow).
+MIN_SIZE = 1e-150
+MIN_RELATIVE_SIZE = 1e-12
+
+
+def _real_array(values: ArrayLike, what: str) -> NDArray[np.float64]:
+    """``values`` as float64, refusing complex numbers (whose imaginary part would go)."""
+    if np.iscomplexobj(values):
+        raise CageError(f"{what} are complex numbers: give real coordinates")
+    try:
+        return np.array(values, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise CageError(f"{what} are not an array of numbers: {exc}") from None
+
+
+def check_coordinate_range(v: NDArray[np.float64], what: str, *, sizes: bool = True) -> None:
+    """Raise :class:`CageError` if finite coordinates ``v`` (N, dim) are out of range.
+
+    Too large: beyond ``MAX_COORDINATE``. Too small (``sizes``): the bounding box's
+    largest side below ``MIN_SIZE``, or below ``MIN_RELATIVE_SIZE`` times the largest
+    coordinate (a cage of size 1e-10 at 1e8 is one point in float64).
+    """
+    if v.size == 0:
+        return
+    magnitude = np.abs(v).max(axis=1)
+    big = np.flatnonzero(magnitude > MAX_COORDINATE)
+    if big.size:
+        i = int(big[0])
+        raise CageError(
+            f"{what} {i} has a coordinate too large ({magnitude[i]:.3g}): coordinates "
+            f"must lie within +-{MAX_COORDINATE:.0e}; rescale the cage"
+        )
+    if not sizes or len(v) < 2:
+        return
+    size = float((v.max(axis=0) - v.min(axis=0)).max())
+    if size == 0.0:
+        return  # "all vertices at one point": the geometry check says so
+    largest = float(magnitude.max())
+    if size < MIN_SIZE or size < MIN_RELATIVE_SIZE * largest:
+        raise CageError(
+            f"the cage is too small ({size:.3g} across"
+            + (f", at {largest:.3g} from the origin" if size >= MIN_SIZE else "")
+            + "): float64 cannot resolve it; rescale or move it towards the origin"
+        )
+

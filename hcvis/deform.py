@@ -141,6 +141,13 @@ class Deformer:
         *,
         progress: "Callable[[float, str], None] | None" = None,
     ) -> None:
+        from .field import CoordinateField
+
+        if not isinstance(field, CoordinateField):
+            raise HcvisInputError(
+                "Deformer needs a coordinate field (hcvis.harmonic_field(cage) or "
+                f"hcvis.CoordinateField.load(path)), got {type(field).__name__}"
+            )
         self.field = field
         self.cage = field.cage
         self.rest_vertices = np.asarray(field.cage.vertices, dtype=np.float64)
@@ -586,6 +593,8 @@ class _CellGeometry:
 def _mesh_points(mesh: "pv.DataSet | ArrayLike") -> tuple["pv.DataSet | None", NDArray[np.float64]]:
     """(the mesh or None, its points as an (M, 2|3) float64 array)."""
     points_attr = getattr(mesh, "points", None)
+    if np.iscomplexobj(mesh if points_attr is None else points_attr):
+        raise HcvisInputError("mesh points are complex numbers: give real coordinates")
     if points_attr is not None and hasattr(mesh, "n_points"):
         return mesh, np.array(points_attr, dtype=np.float64)  # type: ignore[return-value]
     try:

@@ -194,9 +194,19 @@ class CoordinateField:
 
     def coordinate(self, index: int) -> NDArray[np.float64]:
         """(n_points,) float: coordinate ``index`` at every grid node (NaN outside)."""
-        if not 0 <= index < self.n_vertices:
-            raise IndexError(f"cage vertex {index} does not exist (N = {self.n_vertices})")
+        index = self._check_vertex_index(index)
         return np.asarray(self.grid.point_data["coordinates"][:, index])
+
+    def _check_vertex_index(self, index: object) -> int:
+        """``index`` as an int if it names a cage vertex, else HcvisInputError."""
+        if isinstance(index, (bool, np.bool_)) or not isinstance(index, (int, np.integer)):
+            raise HcvisInputError(f"a cage vertex index is a whole number, got {index!r}")
+        if not 0 <= index < self.n_vertices:
+            raise HcvisInputError(
+                f"cage vertex {index} does not exist: the cage has vertices 0 to "
+                f"{self.n_vertices - 1}"
+            )
+        return int(index)
 
     def weights(self, points: ArrayLike) -> NDArray[np.float64]:
         """Coordinates of arbitrary points.
@@ -292,10 +302,14 @@ class CoordinateField:
         (VTK's HDF5 image, written a slab at a time, only the chunks inside the cage:
         the format for large 3D fields, see docs/3d.md). ParaView opens both.
         """
-        from ._atomic import atomic_write_vtk
+        from ._atomic import atomic_write_vtk, check_writable
 
         path = os.fspath(path)
         ext = os.path.splitext(path)[1].lower()
+        try:
+            check_writable(path)  # a missing folder, a read-only file: the caller's input
+        except OSError as exc:
+            raise HcvisInputError(f"{path}: {exc.strerror}") from None
         if ext == ".vtkhdf":
             self._save_vtkhdf(path, progress)
             return
@@ -361,6 +375,13 @@ class CoordinateField:
                 f"{path}: 'coordinates' has shape {coords.shape}, expected "
                 f"(n_points, {cage.n_vertices})"
             )
+        from ._field_checks import check_loaded_field
+
+        check_loaded_field(
+            path, cage=cage, level=level, family=family, origin=grid.origin,
+            spacing=grid.spacing, dimensions=grid.dimensions, coordinates=coords,
+            labels=grid.point_data["label"],
+        )
         field_class = _field_class(family, path)
         if cls is not CoordinateField and not issubclass(field_class, cls):
             raise FileFormatError(f"{path}: holds a {family!r} field, not a {cls.family!r} one")
@@ -468,9 +489,7 @@ class HarmonicField(CoordinateField):
             yield self.store.positions(ids), rows
 
     def coordinate(self, index: int) -> NDArray[np.float64]:
-        if not 0 <= index < self.n_vertices:
-            raise IndexError(f"cage vertex {index} does not exist (N = {self.n_vertices})")
-        return self.store.column(index)
+        return self.store.column(self._check_vertex_index(index))
 
     def _save_vtkhdf(self, path: str, progress) -> None:
         from ._fieldfile import write_field
@@ -582,7 +601,9 @@ def harmonic_field(
     """
     from ._lattice import solve_harmonic
     from ._memory import check_field
+    from ._solvers import check_method
 
+    check_method(solver)
     if not isinstance(cage, Cage):
         cage = Cage(cage)
     level = check_level(level, cage.dim)

@@ -921,20 +921,37 @@ def check_isosurfaces(value: Any) -> int | list[float]:
     return setting
 
 
+#: Most isolines drawn (a count, or a list of values): each is a contour pass.
+MAX_ISOLINES = 1000
+
+
 def check_isolines(value: Any) -> int | list[float]:
     """Return a valid ``isolines`` setting: an int >= 0, or a list of finite floats."""
     if isinstance(value, (bool, np.bool_)):
         raise HcvisInputError(f"isolines must be a count or a list of values, got {value!r}")
     if isinstance(value, (int, np.integer)):
-        if not 0 <= int(value) <= 1000:
-            raise HcvisInputError(f"the number of isolines must be 0 to 1000, got {value}")
+        if not 0 <= int(value) <= MAX_ISOLINES:
+            raise HcvisInputError(
+                f"the number of isolines must be 0 to {MAX_ISOLINES}, got {value}"
+            )
         return int(value)
+    if hasattr(value, "__len__") and len(value) > MAX_ISOLINES:
+        raise HcvisInputError(
+            f"at most {MAX_ISOLINES} isoline values, got {len(value)}"
+        )
     try:
         values = [float(v) for v in value]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise HcvisInputError(
-            f"isolines must be a count or a list of values, got {value!r}"
+            f"isolines must be a count or a list of values, got {_short(value)}"
         ) from None
+    if len(values) > MAX_ISOLINES:
+        raise HcvisInputError(f"at most {MAX_ISOLINES} isoline values, got {len(values)}")
     if not all(np.isfinite(values)):
-        raise HcvisInputError(f"isoline values must be finite numbers, got {values}")
+        raise HcvisInputError(f"isoline values must be finite numbers, got {_short(values)}")
     return values
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -101,10 +101,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _signals_raise(enabled=args.command not in _WINDOW_COMMANDS):
             return int(args.func(args) or EXIT_OK)
     except HcvisInputError as exc:
-        print(f"hcvis {args.command}: error: {exc}", file=sys.stderr)
+        print(f"hcvis {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except (OSError, MemoryError) as exc:
-        print(f"hcvis {args.command}: error: {os_error_text(exc)}", file=sys.stderr)
+        print(f"hcvis {args.command}: error: {one_line(os_error_text(exc))}", file=sys.stderr)
         return EXIT_USAGE
     except Cancelled:
         print(f"hcvis {args.command}: cancelled", file=sys.stderr)
@@ -165,6 +165,11 @@ def _signals_raise(*, enabled: bool = True):
     finally:
         for name, old in previous.items():
             signal.signal(getattr(signal, name), old)
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line: line breaks and tabs (a VTK message's, say) become spaces."""
+    return " ".join(text.split())
 
 
 def os_error_text(exc: BaseException) -> str:

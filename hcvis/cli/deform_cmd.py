@@ -47,8 +47,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="use a field saved by 'hcvis compute' (it must be CAGE's)",
     )
     parser.add_argument(
-        "--family", choices=FAMILIES, default="harmonic",
-        help="coordinate family when computing (default harmonic)",
+        "--family", choices=FAMILIES, default=None,
+        help="coordinate family when computing (default harmonic); with --field it "
+        "must be the field's own",
     )
     parser.add_argument(
         "-o", "--output", default=None, metavar="OUT",
@@ -82,6 +83,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.field is not None:
         field = CoordinateField.load(args.field)
+        if args.family is not None and args.family != field.family:
+            raise HcvisInputError(
+                f"--family {args.family}: {args.field} holds {field.family} coordinates; "
+                f"compute a {args.family} field ('hcvis compute --family {args.family}') "
+                "or drop --field"
+            )
         if field.cage != cage:
             raise HcvisInputError(
                 f"{args.field}: this field was computed for another cage "
@@ -91,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         level = 8 if args.level is None else args.level
         field = coordinate_field(
-            cage, family=args.family, level=level, progress=progress_printer(args)
+            cage, family=args.family or "harmonic", level=level, progress=progress_printer(args)
         )
 
     with warnings.catch_warnings(record=True) as caught:
@@ -102,6 +109,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"hcvis deform: warning: {warning.message}", file=sys.stderr)
 
     posed = deformer.deformed_mesh(moved)
+    points = np.asarray(posed.points if hasattr(posed, "points") else posed)
+    if not np.isfinite(points).all():
+        raise HcvisInputError(
+            f"{args.moved}: the deformed mesh has non-finite coordinates; nothing written"
+        )
     write_mesh(posed, output)
     say(
         args,

@@ -45,7 +45,6 @@ def describe(path: str) -> list[tuple[str, str]]:
     from ..field import CoordinateField
     from ..io import (
         JSON_EXTENSIONS, TEXT_EXTENSIONS, is_scene_file, read_cage, read_mesh, read_points,
-        read_scene,
     )
 
     ext = os.path.splitext(path)[1].lower()
@@ -65,22 +64,24 @@ def describe(path: str) -> list[tuple[str, str]]:
             ("coordinate range", f"{diag.min_coordinate:.6g} to {diag.max_coordinate:.6g}"),
         ]
     if is_scene_file(path):
-        scene = read_scene(path)
+        from .render_cmd import scene_model
+
+        model = scene_model(path)  # the settings checked as render checks them
         lines = [
             ("kind", "scene"),
-            ("cage", f"{scene.cage.dim}D, {scene.cage.n_vertices} vertices, valid"),
-            ("bounding box", _bounds(np.asarray(scene.cage.vertices))),
-            ("moved cage", "yes" if scene.moved_vertices is not None else "no (at rest)"),
+            ("cage", f"{model.cage.dim}D, {model.cage.n_vertices} vertices, valid"),
+            ("bounding box", _bounds(np.asarray(model.cage.vertices))),
+            ("moved cage", "yes" if model.is_moved else "no (at rest)"),
         ]
-        if scene.mesh is not None:
-            where = scene.mesh_path if scene.mesh_path else "inline"
-            lines.append(("mesh", f"{scene.mesh.n_points} points, {scene.mesh.n_cells} cells ({where})"))
+        if model.mesh is not None:
+            where = model.mesh_path if model.mesh_path else "inline"
+            lines.append(("mesh", f"{model.mesh.n_points} points, {model.mesh.n_cells} cells ({where})"))
         else:
             lines.append(("mesh", "none"))
         lines += [
-            ("level", str(scene.level)),
-            ("family", scene.family),
-            ("selected vertex", str(scene.selected_vertex)),
+            ("level", str(model.level)),
+            ("family", model.family),
+            ("selected vertex", str(model.view.selected_vertex)),
         ]
         return lines
 

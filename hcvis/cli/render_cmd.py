@@ -121,7 +121,7 @@ def load_model(source: str):
             model.set_field(field)
             return model
         if io.is_scene_file(source):
-            return Model.from_scene_file(io.read_scene(source))
+            return scene_model(source)
         return Model(io.read_cage(source))
     from .. import examples
 
@@ -129,6 +129,28 @@ def load_model(source: str):
         example = examples.load(source)
         return Model(example.cage, example.mesh)
     raise HcvisInputError(f"{source}: no such file, nor an example name ({', '.join(examples.names())})")
+
+
+def scene_model(path: str):
+    """The :class:`hcvis.model.Model` of a scene file, every setting checked.
+
+    The one validation of a scene's settings (level, family, isolines, selected
+    vertex, colour map, ...) for ``render``, ``info`` and the window: the model's own.
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        Naming ``path`` and the setting.
+    """
+    from .. import io
+    from ..model import Model
+
+    scene = io.read_scene(path)
+    try:
+        return Model.from_scene_file(scene)
+    except HcvisInputError as exc:
+        message = str(exc)
+        raise type(exc)(message if message.startswith(f"{path}:") else f"{path}: {message}") from None
 
 
 def run(args: argparse.Namespace) -> int:
