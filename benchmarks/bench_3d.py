@@ -316,8 +316,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         kind, *rest = args.child
         if kind == "hcvis":
-            result = _child_hcvis(rest[0], int(rest[1]), rest[2].strip("-"), float(rest[3]),
-                                  rest[4].strip("-"), rest[5])
+            result = _child_hcvis(rest[0], int(rest[1]), rest[2].lstrip("@"), float(rest[3]),
+                                  rest[4].lstrip("@"), rest[5])
         elif kind == "load":
             result = _child_load(rest[0])
         elif kind == "baseline":
@@ -363,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(("hcvis", name, int(level), None))
     for kind, name, level, tree in rows:
         child_args = (name, level) if kind == "baseline" else (
-            name, level, f"-{args.precision}", args.memory, f"-{args.save}", workdir)
+            name, level, f"@{args.precision}", args.memory, f"@{args.save}", workdir)
         results = [_run_child(kind, *child_args, timeout=args.timeout, tree=tree)
                    for _ in range(args.repeat)]
         good = [r for r in results if "error" not in r]

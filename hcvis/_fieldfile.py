@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import FileFormatError, HcvisInputError
+from .errors import FileFormatError
 
 if TYPE_CHECKING:  # pragma: no cover
     from ._store import NodeStore
@@ -46,10 +46,8 @@ _CZ, _CY, _CX = SLAB_PLANES, 16, 16
 
 
 def _h5py():
-    try:
-        import h5py
-    except ImportError:  # pragma: no cover - a dependency
-        raise HcvisInputError("fields as .vtkhdf need h5py (pip install h5py)") from None
+    import h5py  # a dependency, imported when a .vtkhdf file is written or read
+
     return h5py
 
 

@@ -209,6 +209,7 @@ def solve_harmonic(
     progress: ProgressCallback | None = None,
     dtype=np.float64,
     block: int | None = None,
+    column_solver=None,
 ) -> "Lattice":
     """Compute harmonic coordinates on ``grid`` into a lean store.
 
@@ -216,6 +217,9 @@ def solve_harmonic(
     :class:`hcvis._store.NodeStore` of ``dtype`` holding the nodes inside the cage and
     on it (the solver writes each block of right-hand sides straight into it). Returns
     the :class:`Lattice` that reads them at nodes and arbitrary points.
+
+    ``column_solver(A, B, out=, out_rows=, block=, progress=)``, when given, solves
+    instead of the in-process 3D solver (:func:`hcvis._dask.dask_column_solver`).
     """
     from ._solvers import solve_spd
     from ._store import NodeStore
@@ -230,7 +234,10 @@ def solve_harmonic(
     node_ids = np.union1d(unknown, on)  # disjoint: on the cage is not strictly inside
     store = NodeStore.empty(dims, origin, spacing, cage.vertices, node_ids, dtype=dtype)
     rows_unknown = np.searchsorted(node_ids, unknown)
-    if cage.dim == 3 and solver == "auto":
+    if column_solver is not None:
+        column_solver(A, B, out=store.values, out_rows=rows_unknown, block=block,
+                      progress=progress)
+    elif cage.dim == 3 and solver == "auto":
         from ._solvers3d import solve_spd_3d
 
         solve_spd_3d(A, B, progress=progress, out=store.values, out_rows=rows_unknown, block=block)

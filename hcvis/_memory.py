@@ -40,6 +40,8 @@ USABLE_FRACTION = 0.9
 BASELINE_BYTES = 150_000_000
 #: Right-hand sides per solver block at most (larger blocks gain nothing measurable).
 MAX_BLOCK = 16
+#: The same for the direct solver (CHOLMOD gains from wide blocks; see _solvers3d).
+DIRECT_BLOCK = 96
 
 
 def _meminfo_available() -> int | None:
@@ -139,9 +141,10 @@ PER_UNKNOWN_ASSEMBLY = 260
 #: Per unknown held by the multigrid solver (float64 and float32 matrices, red-black
 #: splits, hierarchy), fitted to level 6 and 7 peaks.
 PER_UNKNOWN_AMG = 420
-#: Per unknown and right-hand side in flight: float32 block (CG vectors, V-cycle
+#: Per unknown and right-hand side in flight (level 7: 1.3 GB for 2 x 16 columns of 1.06 M
+#: unknowns, i.e. 40 B in float32): float32 block (CG vectors, V-cycle
 #: temporaries, a float64 right-hand side and residual).
-PER_UNKNOWN_COLUMN = {4: 64, 8: 96}
+PER_UNKNOWN_COLUMN = {4: 48, 8: 80}
 #: The direct solver's dense right-hand-side block and its solution (float64, twice).
 DIRECT_PER_COLUMN = 32
 
@@ -245,7 +248,7 @@ def plan_field(
             threads = 1
         fixed = PER_POINT * n_points + store + solver
         if method != "amg":
-            block = min(n, 96)
+            block = min(n, DIRECT_BLOCK)
         elif available is None:
             block = MAX_BLOCK
         else:
@@ -293,18 +296,22 @@ def check_field(
     is available. The error names the estimate, what is available and the largest
     level that fits.
     """
-    have = available_bytes()
-    if memory_limit is not None:
-        have = memory_limit if have is None else min(have, int(memory_limit))
-    plan = plan_field(cage, level, itemsize=itemsize, output=output, available=have,
+    system = available_bytes()
+    have = None if system is None else int(USABLE_FRACTION * system)  # a margin
+    if memory_limit is not None:  # what the user allows is used whole
+        have = int(memory_limit) if have is None else min(have, int(memory_limit))
+    shown = None if have is None else (
+        have if system is None or have < int(USABLE_FRACTION * system) else system)
+    plan = plan_field(cage, level, itemsize=itemsize, output=output,
+                      available=None if have is None else int(have / USABLE_FRACTION),
                       family=family)
-    if have is None or plan.peak <= USABLE_FRACTION * have:
+    if have is None or plan.peak <= have:
         return plan
     fits = level - 1
     while fits >= 1:
-        smaller = plan_field(cage, fits, itemsize=itemsize, output=output, available=have,
-                             family=family)
-        if smaller.peak <= USABLE_FRACTION * have:
+        smaller = plan_field(cage, fits, itemsize=itemsize, output=output,
+                             available=int(have / USABLE_FRACTION), family=family)
+        if smaller.peak <= have:
             break
         fits -= 1
     advice = (f"use level {fits} or lower" if fits >= 1
@@ -313,5 +320,5 @@ def check_field(
     raise ResourceError(
         f"level {level} needs about {plan.peak / 1e9:.1f} GB of memory for "
         f"{plan.n_points:,} grid nodes and {cage.n_vertices} coordinates{where} "
-        f"({plan.describe()}), but only {have / 1e9:.1f} GB are available: {advice}"
+        f"({plan.describe()}), but only {shown / 1e9:.1f} GB are available: {advice}"
     )

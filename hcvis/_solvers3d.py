@@ -655,3 +655,45 @@ def _solve_amg(A, B, rtol: float, report, out, out_rows, block: int, first: int,
                 fut.cancel()
             raise
     report(1.0, "solved")
+
+
+class BlockSolver:
+    """The matrix's factor or multigrid hierarchy, set up once, solving column ranges.
+
+    What a Dask worker keeps between blocks (:mod:`hcvis._dask`); the arithmetic of a
+    block is the in-process solver's (:func:`solve_spd_3d` with the same blocks gives
+    the same bits).
+
+    Parameters
+    ----------
+    A : (n, n) sparse SPD
+    method : {"auto", "cholmod", "superlu", "amg"}, keyword-only
+    """
+
+    def __init__(self, A: sp.spmatrix, *, method: str = "auto") -> None:
+        n = A.shape[0]
+        self.method = choose_method(n) if method == "auto" else method
+        if self.method in ("cholmod", "superlu"):
+            self._solve = direct_factor(A, self.method)
+            self.vcycle = None
+        else:
+            self.vcycle = BlockVCycle(A)
+
+    def solve(self, B, start: int, stop: int, *, dtype=np.float64,
+              rtol: float | None = None) -> NDArray:
+        """(n, stop - start) of ``dtype``: columns ``start:stop`` of ``A^-1 B``."""
+        dtype = np.dtype(dtype)
+        if rtol is None:
+            rtol = RTOL32 if dtype == np.float32 else RTOL
+        if self.vcycle is None:
+            X = np.asarray(self._solve(np.asfortranarray(_dense_columns(B, start, stop))))
+            return X.astype(dtype, copy=False)
+        perm = self.vcycle.perm
+        b = _dense_columns(B, start, stop)[perm]
+        if dtype == np.float32:
+            x = _float32_block(self.vcycle, b, rtol)
+        else:
+            x = _refined_block(self.vcycle, b, rtol)
+        out = np.empty((len(perm), stop - start), dtype=dtype)
+        out[perm] = x
+        return out

@@ -565,6 +565,7 @@ def harmonic_field(
     precision: str | None = None,
     memory_limit: float | None = None,
     output: str | None = None,
+    client=None,
     progress: ProgressCallback | None = None,
 ) -> HarmonicField:
     """Compute harmonic coordinates of ``cage`` on a grid.
@@ -585,6 +586,10 @@ def harmonic_field(
         and the address-space limit leave); the solver's blocks are sized to fit.
     output : str, keyword-only
         The file the field will be saved to, so that the memory check counts the write.
+    client : dask.distributed.Client, keyword-only
+        Solve the column blocks on this cluster's workers (3D; each worker rebuilds the
+        matrix from the cage and level, see :mod:`hcvis._dask`). The result equals the
+        in-process solve. Default: in-process, no Dask needed.
     progress : callable, keyword-only
         ``progress(fraction, stage)`` is called between stages; it may raise
         :class:`hcvis.Cancelled` to stop.
@@ -615,8 +620,16 @@ def harmonic_field(
     plan = check_field(cage, level, itemsize=np.dtype(dtype).itemsize, output=output,
                        memory_limit=None if memory_limit is None else int(memory_limit))
     grid = make_grid(cage, level)
+    column_solver = None
+    if client is not None:
+        if cage.dim != 3:
+            raise HcvisInputError("a Dask client solves 3D fields; 2D fields solve in-process")
+        from ._dask import dask_column_solver
+
+        column_solver = dask_column_solver(client, cage, level)
     lattice = solve_harmonic(cage, grid, solver=solver, progress=progress, dtype=dtype,
-                             block=plan.block if cage.dim == 3 else None)
+                             block=plan.block if cage.dim == 3 else None,
+                             column_solver=column_solver)
     return HarmonicField(cage, grid, level, _lattice=lattice)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
 
@@ -46,8 +47,47 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--memory", type=float, default=None, metavar="GB",
         help="use at most this much memory (default: what is available)",
     )
+    cluster = parser.add_mutually_exclusive_group()
+    cluster.add_argument(
+        "--workers", type=int, default=None, metavar="N",
+        help="solve the column blocks on a local Dask cluster of N worker processes "
+        "(3D; needs pip install 'hcvis[dask]')",
+    )
+    cluster.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="solve the column blocks on the Dask cluster at ADDRESS (tcp://host:port)",
+    )
     add_common_options(parser)
     parser.set_defaults(func=run)
+
+
+@contextlib.contextmanager
+def _dask_client(args: argparse.Namespace, cage):
+    """The Dask client --workers / --scheduler ask for (None: solve in-process)."""
+    if args.workers is None and args.scheduler is None:
+        yield None
+        return
+    if cage.dim != 3:
+        raise HcvisInputError("--workers and --scheduler solve 3D cages; 2D solves in-process")
+    from .._dask import _require_distributed, local_client
+
+    distributed = _require_distributed()
+    if args.workers is not None:
+        if args.workers < 1:
+            raise HcvisInputError(f"--workers must be at least 1, got {args.workers}")
+        client = local_client(args.workers)
+    else:
+        try:
+            client = distributed.Client(args.scheduler, timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise HcvisInputError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
+    try:
+        yield client
+    finally:
+        cluster = client.cluster if args.workers is not None else None
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,11 +103,12 @@ def run(args: argparse.Namespace) -> int:
     if args.family == "harmonic":
         from ..field import harmonic_field
 
-        field = harmonic_field(
-            cage, level=args.level, precision=args.precision, output=args.output,
-            memory_limit=None if args.memory is None else args.memory * 1e9,
-            progress=progress,
-        )
+        with _dask_client(args, cage) as client:
+            field = harmonic_field(
+                cage, level=args.level, precision=args.precision, output=args.output,
+                memory_limit=None if args.memory is None else args.memory * 1e9,
+                client=client, progress=progress,
+            )
     else:
         field = coordinate_field(cage, family=args.family, level=args.level, progress=progress)
     seconds = time.perf_counter() - start
