@@ -136,6 +136,6 @@ def local_client(n_workers: int):
     distributed = _require_distributed()
     cluster = distributed.LocalCluster(
         n_workers=int(n_workers), threads_per_worker=1, processes=True,
-        dashboard_address=None, memory_limit=0,
+        dashboard_address=":0", memory_limit=0,  # any free port: never a clash
     )
     return distributed.Client(cluster)

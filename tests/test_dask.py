@@ -24,7 +24,7 @@ def icosphere(nsub: int = 1) -> Cage:
 @pytest.fixture(scope="module")
 def client():
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, memory_limit=0)
+                                       dashboard_address=":0", memory_limit=0)
     with distributed.Client(cluster) as c:
         yield c
     cluster.close()
