@@ -55,5 +55,14 @@ def test_the_airplane_follows_its_cage():
     assert posed[tip, 2] - rest[tip, 2] > 0.1
     middle = np.argmin(np.linalg.norm(rest, axis=1))
     assert np.linalg.norm(posed[middle] - rest[middle]) < 0.02
-    # at rest the mesh stays where it is (linear reproduction)
-    np.testing.assert_allclose(deformer.deform(scene.cage.vertices), rest, atol=1e-9)
+    # linear reproduction: an affine map of the cage moves the mesh by the same map, to
+    # the README's 1e-14 of the size (the cage moves, so this is arithmetic, not the
+    # deformer's rest-cage shortcut)
+    c, s = np.cos(0.3), np.sin(0.3)
+    linear = 1.2 * np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) + [[0, 0, 0.1], [0, 0, 0], [0, 0, 0]]
+    shift = np.array([0.5, -0.2, 0.3])
+    expected = rest @ linear.T + shift
+    size = float(np.ptp(expected, axis=0).max())
+    moved = deformer.deform(scene.cage.vertices @ linear.T + shift)
+    np.testing.assert_allclose(moved, expected, rtol=0, atol=1e-14 * max(size, 1.0))
+    np.testing.assert_array_equal(deformer.deform(scene.cage.vertices), rest)  # and at rest

@@ -1,4 +1,4 @@
-"""Deformer: bind once, deform by moving the cage; identities to 1e-9."""
+"""Deformer: bind once, deform by moving the cage; identities to 1e-14 of the cage's size."""
 
 from __future__ import annotations
 
@@ -13,6 +13,19 @@ import hcvis.examples
 from hcvis.deform import Deformer
 
 LEVEL = 6
+#: The README: the identities (an affine map of the cage moves every point by it; one
+#: vertex moved by v moves p by h_i(p) v; the dense product) hold to about 1e-14 times
+#: the cage's size. Tested at that figure, in units of the moved cage's size (and never
+#: less than 1e-14 absolute); measured at most 5e-16 of the size (4.4e-15 for a cage 8.5
+#: across), a margin of 20.
+IDENTITY_TOL = 1e-14
+
+
+def assert_identity(got, expected):
+    """``got`` equals ``expected`` to IDENTITY_TOL times the size of ``expected``."""
+    expected = np.asarray(expected)
+    size = max(1.0, float(np.ptp(expected, axis=0).max())) if len(expected) else 1.0
+    np.testing.assert_allclose(got, expected, rtol=0, atol=IDENTITY_TOL * size)
 
 
 @pytest.fixture(scope="module")
@@ -66,15 +79,13 @@ def test_similarity_of_the_cage_moves_every_point_by_it(bound, figure, angle, sc
     linear, translation = _similarity(angle, scale, shift)
     moved = figure.cage.vertices @ linear.T + translation
     expected = bound.points @ linear.T + translation
-    np.testing.assert_allclose(bound.deform(moved), expected, rtol=0, atol=1e-9)
+    assert_identity(bound.deform(moved), expected)
 
 
 def test_general_affine_map_is_reproduced(bound, figure):
     linear = np.array([[1.3, 0.4], [-0.2, 0.7]])
     moved = figure.cage.vertices @ linear.T + [0.1, 0.2]
-    np.testing.assert_allclose(
-        bound.deform(moved), bound.points @ linear.T + [0.1, 0.2], rtol=0, atol=1e-9
-    )
+    assert_identity(bound.deform(moved), bound.points @ linear.T + [0.1, 0.2])
 
 
 @pytest.mark.parametrize("vertex", [0, 5, 17, 33])
@@ -84,14 +95,14 @@ def test_moving_one_vertex_moves_each_point_by_its_coordinate(bound, figure, fig
     moved[vertex] += v
     h = figure_field.weights(bound.points)[:, vertex]
     expected = bound.points + h[:, None] * v
-    np.testing.assert_allclose(bound.deform(moved), expected, rtol=0, atol=1e-9)
+    assert_identity(bound.deform(moved), expected)
 
 
 def test_deform_equals_the_dense_weight_product(bound, figure, figure_field):
     rng = np.random.default_rng(3)
     moved = figure.cage.vertices + rng.normal(scale=0.2, size=figure.cage.vertices.shape)
     dense = figure_field.weights(bound.points) @ moved
-    np.testing.assert_allclose(bound.deform(moved), dense, rtol=0, atol=1e-9)
+    assert_identity(bound.deform(moved), dense)
     np.testing.assert_allclose(bound.weights(), figure_field.weights(bound.points), atol=1e-12)
 
 
@@ -100,7 +111,7 @@ def test_cage_vertices_follow_their_handles(bound, figure):
     rng = np.random.default_rng(5)
     moved = figure.cage.vertices + rng.normal(scale=0.3, size=(n, 2))
     # the cage vertices were bound last
-    np.testing.assert_allclose(bound.deform(moved)[-n:], moved, atol=1e-9)
+    assert_identity(bound.deform(moved)[-n:], moved)
 
 
 def test_weight_store_is_compact(figure, figure_field):
@@ -136,7 +147,7 @@ def test_outside_points_stay_put_and_one_warning_says_how_many(figure_field, fig
     moved = figure.cage.vertices * 2.0
     out = d.deform(moved)
     np.testing.assert_array_equal(out[d.outside], points[d.outside])
-    np.testing.assert_allclose(out[d.inside], points[d.inside] * 2.0, atol=1e-9)
+    assert_identity(out[d.inside], points[d.inside] * 2.0)
 
 
 def test_no_warning_when_every_point_is_inside(figure_field, figure):
@@ -157,7 +168,7 @@ def test_pyvista_mesh_in_deformed_mesh_out(figure_field, figure):
     assert out.points.shape == (mesh.n_points, 3)
     np.testing.assert_array_equal(out.faces, mesh.faces)
     np.testing.assert_array_equal(out.lines, mesh.lines)
-    np.testing.assert_allclose(out.points[:, :2], np.asarray(mesh.points)[:, :2] @ linear.T + shift, atol=1e-9)
+    assert_identity(out.points[:, :2], np.asarray(mesh.points)[:, :2] @ linear.T + shift)
     np.testing.assert_array_equal(out.points[:, 2], 0.0)
     # the input mesh is untouched
     np.testing.assert_array_equal(mesh.points, figure.mesh.points)
@@ -206,13 +217,11 @@ def test_mean_value_field_deforms_with_the_same_identities(figure):
     field = hcvis.coordinate_field(figure.cage, family="mean-value", level=5)
     d = Deformer(field, figure.mesh)
     linear, shift = _similarity(1.1, 0.8, (0.5, 0.5))
-    np.testing.assert_allclose(
-        d.deform(figure.cage.vertices @ linear.T + shift), d.points @ linear.T + shift, atol=1e-9
-    )
+    assert_identity(d.deform(figure.cage.vertices @ linear.T + shift), d.points @ linear.T + shift)
     moved = np.array(figure.cage.vertices)
     moved[4] += [0.2, 0.1]
     h = field.weights(d.points)[:, 4]
-    np.testing.assert_allclose(d.deform(moved), d.points + h[:, None] * [0.2, 0.1], atol=1e-9)
+    assert_identity(d.deform(moved), d.points + h[:, None] * [0.2, 0.1])
 
 
 def _tetrahedron_field():
@@ -229,7 +238,7 @@ def test_tetrahedron_cage_deforms_barycentrically():
     points = bary @ cage.vertices
     d = Deformer(field, points)
     moved = cage.vertices + rng.normal(scale=0.3, size=(4, 3))
-    np.testing.assert_allclose(d.deform(moved), bary @ moved, atol=1e-9)
+    assert_identity(d.deform(moved), bary @ moved)
 
 
 def test_few_points_on_a_fine_grid_store_one_row_each(figure):
@@ -238,9 +247,7 @@ def test_few_points_on_a_fine_grid_store_one_row_each(figure):
     d = Deformer(field, points)
     assert d.n_grid_nodes == 0 and d.n_stored_rows == len(points)
     linear, shift = _similarity(0.3, 1.2, (0.5, 0.0))
-    np.testing.assert_allclose(
-        d.deform(figure.cage.vertices @ linear.T + shift), points @ linear.T + shift, atol=1e-9
-    )
+    assert_identity(d.deform(figure.cage.vertices @ linear.T + shift), points @ linear.T + shift)
     np.testing.assert_allclose(d.weights(), field.weights(points), atol=1e-12)
 
 
@@ -298,7 +305,7 @@ def test_an_image_grid_mesh_becomes_a_structured_grid(figure_field, figure):
     moved = figure.cage.vertices * 1.5 + [0.2, 0.0]
     out = d.deformed_mesh(moved)
     assert isinstance(out, pv.StructuredGrid) and out.dimensions == image.dimensions
-    np.testing.assert_allclose(out.points[:, :2], np.asarray(image.points)[:, :2] * 1.5 + [0.2, 0.0], atol=1e-9)
+    assert_identity(out.points[:, :2], np.asarray(image.points)[:, :2] * 1.5 + [0.2, 0.0])
 
 
 def test_whole_cells_are_bound_without_evaluating_their_weights(figure_field, figure_points, monkeypatch):
@@ -347,3 +354,29 @@ def test_deform_writes_into_a_given_array_and_checks_it(bound, figure):
     frozen.setflags(write=False)
     with pytest.raises(hcvis.HcvisInputError, match="writable"):
         bound.deform(moved, out=frozen)
+
+
+def test_identities_hold_whatever_the_fields_solver_tolerance(figure, figure_points, monkeypatch):
+    """A field 1e-9 off (as an iterative solve to a loose tolerance would leave it): the
+    deformer corrects its rows, so the identities still hold to IDENTITY_TOL."""
+    field = hcvis.harmonic_field(figure.cage, level=LEVEL)
+    node_values, weights = field.node_values, field.weights
+    monkeypatch.setattr(field, "node_values", lambda ids: node_values(ids) * (1 + 1e-9))
+    monkeypatch.setattr(field, "weights", lambda points: weights(points) * (1 + 1e-9))
+    assert abs(field.weights(figure_points[:1]).sum() - 1) > 5e-10  # the field is off
+    d = Deformer(field, figure_points)
+    for angle, scale, shift in ((0.0, 1.0, (0.7, -1.3)), (-2.2, 0.4, (3.0, 5.0))):
+        linear, translation = _similarity(angle, scale, shift)
+        assert_identity(d.deform(figure.cage.vertices @ linear.T + translation),
+                        d.points @ linear.T + translation)
+    small = Deformer(field, figure_points[::200])  # one dense row a point
+    assert small.n_grid_nodes == 0
+    assert_identity(small.deform(figure.cage.vertices * 1.5), small.points * 1.5)
+
+
+def test_a_handle_dragged_back_to_rest_gives_back_the_rest_mesh_bit_for_bit(bound, figure):
+    moved = np.array(figure.cage.vertices)
+    for step in (0.013, -0.021, 0.008):
+        moved[3] += step
+        bound.deform(moved)  # drag steps update the last result in place
+    np.testing.assert_array_equal(bound.deform(figure.cage.vertices), bound.points)
