@@ -23,6 +23,7 @@ __all__ = [
     "MENUS",
     "CMAPS",
     "VIEW_MODES",
+    "MESH_COLOURING_CHOICES",
     "MOUSE_HELP",
     "key_help",
 ]
@@ -34,6 +35,13 @@ VIEW_MODES = (
     ("coordinate", "Selected vertex's coordinate"),
     ("dominant", "Dominant vertex"),
     ("pou-error", "Partition-of-unity error"),
+)
+#: View > Colour mesh by: (ViewSettings.mesh_colouring, title).
+MESH_COLOURING_CHOICES = (
+    ("none", "Its own colour"),
+    ("displacement", "Displacement"),
+    ("area_ratio", "Face area ratio"),
+    ("angle_distortion", "Angle change"),
 )
 #: The last row of Help > Keys: what the mouse does.
 MOUSE_HELP = ("Mouse", "left: draw, drag a handle or pan; middle: pan; wheel or right: zoom")
@@ -79,8 +87,8 @@ class Action:
     toggles : str or None
         The :class:`hcvis.model.ViewSettings` field whose value the check mark shows.
     group : str or None
-        An exclusive group (one checked at a time): ``"mode"``, ``"cmap"``, ``"view_mode"``
-        or ``"family"``.
+        An exclusive group (one checked at a time): ``"mode"``, ``"cmap"``, ``"view_mode"``,
+        ``"mesh_colouring"`` or ``"family"``.
     """
 
     id: str
@@ -113,6 +121,7 @@ MENUS: tuple[tuple[str, str, int], ...] = (
     ("View/Layers", "&Layers", 0),
     ("View/Colour by", "Colour &by", 0),
     ("View/Colour map", "Colour &map", 0),
+    ("View/Colour mesh by", "Colour mes&h by", 0),
     ("Compute", "&Compute", 0),
     ("Compute/Family", "Coordinate &family", 1),
     ("Help", "&Help", 0),
@@ -177,6 +186,12 @@ ACTIONS: tuple[Action, ...] = (
         Action(f"cmap_{cmap}", cmap, "set_view_choice", ("cmap", cmap),
                menus=_in("View/Colour map"), group="cmap")
         for cmap in CMAPS
+    ),
+    *(
+        Action(f"mesh_colouring_{kind}", title, "set_view_choice", ("mesh_colouring", kind),
+               tip="Colour the mesh by what the moved cage did to it",
+               menus=_in("View/Colour mesh by"), group="mesh_colouring")
+        for kind, title in MESH_COLOURING_CHOICES
     ),
     Action("isolines", "&Isolines...", "ask_isolines", menus=_in("View")),
     Action("previous_vertex", "&Previous vertex", "step_vertex", (-1,), shortcut="[",

@@ -315,6 +315,7 @@ class MainWindow(QtWidgets.QMainWindow):
             for action in self.action_groups["cmap"].actions():
                 _set_checked(action, False)
         _set_checked(named[f"view_{view.mode}"], True)
+        _set_checked(named[f"mesh_colouring_{view.mesh_colouring}"], True)
         _set_checked(named[f"family_{model.family}"], True)
         _set_checked(named[f"mode_{self.tools.mode}"], True)
         title = "hcvis"

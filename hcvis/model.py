@@ -60,7 +60,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .io import SceneFile
 
-__all__ = ["EVENTS", "MODES", "Model", "ModelEvent", "ViewSettings"]
+__all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSettings"]
 
 #: Names of the events a :class:`Model` emits.
 EVENTS = ("cage", "mesh", "field", "moved", "view")
@@ -71,6 +71,9 @@ MODES = ("coordinate", "dominant", "pou-error")
 DEFAULT_LEVEL = 7
 #: The up axes a 3D model may have (``ViewSettings.up``).
 UP_AXES = ("x", "y", "z")
+#: What the mesh may be coloured by (``ViewSettings.mesh_colouring``): nothing, or one
+#: of the figures of :mod:`hcvis.distortion`.
+MESH_COLOURINGS = ("none", "displacement", "area_ratio", "angle_distortion")
 
 
 @dataclass
@@ -106,6 +109,10 @@ class ViewSettings:
         3D: ``n`` isosurfaces of the selected coordinate spread evenly over its colour
         range, or their values (strictly between 0 and 1), shown instead of the slices;
         0 or ``[]`` for the slices.
+    mesh_colouring : str
+        One of :data:`MESH_COLOURINGS`: colour the mesh by how far each point moved, or
+        by each face's area ratio or angle change (:mod:`hcvis.mesh_colouring`);
+        ``"none"`` for its plain colour.
     """
 
     selected_vertex: int = 0
@@ -121,6 +128,7 @@ class ViewSettings:
     show_vertex_numbers: bool = False
     up: str = "y"
     isosurfaces: int | list[float] = 0
+    mesh_colouring: str = "none"
 
     def isoline_values(self) -> NDArray[np.float64]:
         """(K,) float: the isoline values this setting stands for."""
@@ -167,7 +175,7 @@ _UNSAVED_VIEW_FIELDS = ("selected_vertex",)
 # view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
 _EXTRA_VIEW_FIELDS = (
     "mode", "show_mesh", "show_cage", "show_field", "deform_field", "show_vertex_numbers",
-    "up", "isosurfaces",
+    "up", "isosurfaces", "mesh_colouring",
 )
 _BOOL_VIEW_FIELDS = (
     "show_edges", "show_labels", "show_mesh", "show_cage", "show_field", "deform_field",
@@ -627,6 +635,12 @@ class Model:
         if name == "up":
             if value not in UP_AXES:
                 raise HcvisInputError(f"the up axis is one of x, y, z, got {value!r}")
+            return value
+        if name == "mesh_colouring":
+            if value not in MESH_COLOURINGS:
+                raise HcvisInputError(
+                    f"unknown mesh colouring {value!r}: choose one of {', '.join(MESH_COLOURINGS)}"
+                )
             return value
         if name == "mode":
             if value not in MODES:

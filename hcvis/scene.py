@@ -44,6 +44,7 @@ import os
 from typing import TYPE_CHECKING, Any
 
 from .errors import HcvisInputError
+from .mesh_colouring import MeshColouring
 from .model import Model, ModelEvent
 from .painter import COLORS, LABEL_COLORS
 from .scene2d import Painter2D
@@ -111,6 +112,7 @@ class Scene:
         self.plotter = plotter
         self.model = model
         self.painter: Any = None
+        self.mesh_colouring: MeshColouring | None = None
         plotter.set_background(COLORS["background"])
         if multi_samples is not None and plotter.render_window is not None:
             # 4x MSAA costs about 25 ms a frame on a software renderer (llvmpipe) and
@@ -125,8 +127,11 @@ class Scene:
         dim = self.model.dim
         if dim is None:
             self.painter = None
+            self.mesh_colouring = None
         else:
             self.painter = PAINTERS[dim](self.plotter, self.model)
+            # after the painter, so it recolours the mesh the painter has just drawn
+            self.mesh_colouring = MeshColouring(self.plotter, self.model, self.painter)
         self._painter_dim = dim
 
     def _on_cage(self, event: ModelEvent) -> None:
@@ -137,6 +142,9 @@ class Scene:
     def _drop_painter(self) -> None:
         painter = self.painter
         self.painter = None
+        if self.mesh_colouring is not None:
+            self.mesh_colouring.detach()
+            self.mesh_colouring = None
         if painter is not None:
             detach = getattr(painter, "detach", None)
             if detach is not None:

@@ -468,14 +468,21 @@ class Painter2D(Painter):
 
     def _style_mesh(self) -> None:
         """A filled mesh: its edges as an opaque light wireframe, or (edges hidden) a
-        translucent veil. Lines-only meshes: coloured lines.
+        translucent veil; filled and opaque when coloured by a deformation figure.
+        Lines-only meshes: coloured lines.
 
         Translucency costs a whole extra pass on a software renderer (measured: 20-25 ms
         a frame at 1024 x 768), so the default (edges shown) draws nothing translucent.
         """
         prop = self.actors["mesh"].prop
+        prop.show_edges = False
         if not self._mesh_has_polys:
             prop.style, prop.opacity, prop.color = "surface", 1.0, COLORS["mesh_lines"]
+        elif self.model.view.mesh_colouring != "none":
+            # coloured by a deformation figure (hcvis.mesh_colouring): filled, opaque
+            prop.style, prop.opacity = "surface", 1.0
+            prop.show_edges = bool(self.model.view.show_edges)
+            prop.edge_color = COLORS["mesh_edges"]
         elif self.model.view.show_edges:
             prop.style, prop.opacity, prop.color = "wireframe", 1.0, COLORS["mesh_edges"]
         else:

@@ -416,7 +416,7 @@ def test_file_open_restores_every_saved_setting(make_window, qtbot, tmp_path):
         "selected_vertex": 3, "cmap": "plasma", "isolines": [0.25, 0.5], "show_edges": False,
         "show_labels": True, "show_mesh": False, "mode": "dominant", "show_cage": False,
         "show_field": False, "deform_field": False, "show_vertex_numbers": True,
-        "up": "z", "isosurfaces": [0.3],
+        "up": "z", "isosurfaces": [0.3], "mesh_colouring": "area_ratio",
     }
     fields = {f.name for f in dataclasses.fields(ViewSettings)}
     assert set(not_default) == fields  # a new view setting must be added here

@@ -241,3 +241,14 @@ def test_bad_output_fails_before_any_work(capsys, tmp_path, output, message):
 def test_demo_into_a_missing_folder(capsys, tmp_path):
     status, out, err = run(capsys, "demo", "--no-window", "-o", str(tmp_path / "nope"))
     assert status == 2 and "no such folder" in err
+
+
+def test_render_colours_the_mesh_by_a_deformation_figure(capsys, tmp_path):
+    plain, coloured = tmp_path / "plain.png", tmp_path / "area.png"
+    common = ["--level", "4", "--size", "320x240", "--moved", data("figure_moved.csv")]
+    assert run(capsys, "render", "figure", *common, "-o", str(plain))[0] == 0
+    status, out, err = run(capsys, "render", "figure", *common, "--mesh-colouring",
+                           "area_ratio", "-o", str(coloured))
+    assert status == 0, err
+    changed = np.abs(picture(plain) - picture(coloured)).sum(axis=2) > 30
+    assert changed.mean() > 0.01  # the mesh and the left colour bar

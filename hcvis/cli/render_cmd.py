@@ -14,7 +14,7 @@ import os
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
-from ..model import MODES
+from ..model import MESH_COLOURINGS, MODES
 from . import add_common_options, check_output, parse_size, progress_printer, say
 
 
@@ -66,6 +66,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--mode", choices=MODES,
                         help="what the colours show: one coordinate (default), the dominant "
                         "vertex, or the partition-of-unity error")
+    parser.add_argument("--mesh-colouring", choices=MESH_COLOURINGS,
+                        help="colour the mesh by what the moved cage did to it: how far "
+                        "each point moved, each face's area ratio or its angle change "
+                        "(default none)")
     parser.add_argument("--labels", action="store_true",
                         help="draw the grid nodes coloured by label")
     parser.add_argument("--no-edges", action="store_true", help="hide the mesh's edges")
@@ -186,6 +190,8 @@ def run(args: argparse.Namespace) -> int:
         view["up"] = args.up
     if args.mode is not None:
         view["mode"] = args.mode
+    if args.mesh_colouring is not None:
+        view["mesh_colouring"] = args.mesh_colouring
     if args.labels:
         view["show_labels"] = True
     if args.no_edges:
