@@ -13,6 +13,7 @@ the scene (:mod:`hcvis.scene`) and the window (:mod:`hcvis.app`) import lazily.
 
 from __future__ import annotations
 
+from .autocage import CageQuality, CageTooSmallError, cage_quality, make_cage
 from .cage import Cage
 from .deform import Deformer
 from .errors import Cancelled, CageError, FileFormatError, HcvisInputError, ResourceError
@@ -32,6 +33,8 @@ __version__ = "0.1.0"
 __all__ = [
     "Cage",
     "CageError",
+    "CageQuality",
+    "CageTooSmallError",
     "Cancelled",
     "CoordinateField",
     "Deformer",
@@ -43,8 +46,10 @@ __all__ = [
     "LABEL_INSIDE",
     "LABEL_OUTSIDE",
     "ResourceError",
+    "cage_quality",
     "coordinate_field",
     "harmonic_field",
+    "make_cage",
     "__version__",
 ]
 
