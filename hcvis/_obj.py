@@ -126,20 +126,23 @@ def _select(clean: bytes, starts, ends, skip: int) -> bytes:
     """The bytes of the selected lines, their keyword (``skip`` bytes) blanked, one a line.
 
     Records of one kind usually come in long runs of consecutive lines: each run is one
-    slice of the file, so this costs a copy of the selected bytes and nothing more.
+    slice of the file, so this costs two copies of the selected bytes (join, replace).
     """
     if len(starts) == 0:
         return b""
     # a run breaks where a line does not start right after the previous one's newline
     breaks = np.flatnonzero(starts[1:] != ends[:-1] + 1) + 1
-    run_first = np.concatenate([[0], breaks])
-    run_last = np.concatenate([breaks - 1, [len(starts) - 1]])
-    pieces = [clean[int(starts[a]) : int(ends[b])] for a, b in zip(run_first.tolist(), run_last.tolist())]
-    chunk = np.frombuffer(b"\n".join(pieces) + b"\n", dtype=np.uint8).copy()
-    line_start = np.concatenate([[0], np.flatnonzero(chunk[:-1] == 10) + 1])
-    for k in range(skip):
-        chunk[line_start + k] = 32
-    return chunk.tobytes()
+    run_first = np.concatenate([[0], breaks]).tolist()
+    run_last = np.concatenate([breaks - 1, [len(starts) - 1]]).tolist()
+    starts_l, ends_l = starts.tolist() if len(run_first) < 64 else starts, ends
+    pieces = [clean[int(starts_l[a]) : int(ends_l[b])] for a, b in zip(run_first, run_last)]
+    chunk = b"\n" + b"\n".join(pieces) + b"\n"
+    keyword = clean[int(starts[0]) : int(starts[0]) + skip]
+    blank = b" " * skip
+    for sep in (b" ", b"\t", b"\n", b"\r", b"\f", b"\v"):  # what may follow a keyword
+        if sep == b" " or sep in chunk:
+            chunk = chunk.replace(b"\n" + keyword + sep, b"\n" + blank + sep)
+    return chunk[1:]
 
 
 def _tokens_per_line(chunk: bytes, n_lines: int) -> NDArray[np.int64]:
@@ -156,12 +159,24 @@ def _tokens_per_line(chunk: bytes, n_lines: int) -> NDArray[np.int64]:
 
 def _strip_comments(data: bytes) -> bytes:
     """Every ``#`` to the end of its line removed; lines stay where they were."""
-    parts = data.split(b"#")
-    out = [parts[0]]
-    for part in parts[1:]:
-        cut = part.find(b"\n")
-        out.append(part[cut:] if cut >= 0 else b"")
-    return b"".join(out)
+    if data.count(b"#") > 10000:  # many comments: split and join
+        parts = data.split(b"#")
+        out = [parts[0]]
+        for part in parts[1:]:
+            cut = part.find(b"\n")
+            out.append(part[cut:] if cut >= 0 else b"")
+        return b"".join(out)
+    pieces, at = [], 0
+    while True:
+        hash_at = data.find(b"#", at)
+        if hash_at < 0:
+            pieces.append(data[at:])
+            return b"".join(pieces)
+        pieces.append(data[at:hash_at])
+        newline = data.find(b"\n", hash_at)
+        if newline < 0:
+            return b"".join(pieces)
+        at = newline
 
 
 def _numbers(chunk: bytes, count: int, path: str, what: str, line_numbers, tokens, dtype=np.float64):
@@ -222,6 +237,19 @@ def _float_records(
     return np.ascontiguousarray(rows, dtype=np.float64), tokens
 
 
+def _normalised(data: bytes) -> bytes:
+    """Comments removed, CR made a space, lines' leading white space removed: the same
+    lines in the same order, so line numbers and record order are kept."""
+    if b"#" in data:
+        data = _strip_comments(data)
+    if b"\r" in data:
+        data = data.replace(b"\r", b" ")
+    buf = np.frombuffer(data, dtype=np.uint8)
+    if len(buf) and (buf[0] in (32, 9) or np.any(np.isin(buf[np.flatnonzero(buf[:-1] == 10) + 1], (32, 9)))):
+        data = _LEADING_SPACE.sub(b"", data)
+    return data
+
+
 def parse_obj(path: str, data: bytes) -> ObjRecords:
     """Parse the bytes of an OBJ file (see the module's docstring).
 
@@ -234,17 +262,12 @@ def parse_obj(path: str, data: bytes) -> ObjRecords:
     if b"\x00" in data:
         raise FileFormatError(f"{path}: not an OBJ file (it holds binary data)")
     clean = data
-    if b"\\\r\n" in clean or b"\\\n" in clean:
+    if b"\\" in clean and (b"\\\r\n" in clean or b"\\\n" in clean):
         raise FileFormatError(
             f"{path}: line continuations (a line ending in '\\') are not supported; join "
             f"those lines"
         )
-    if b"#" in clean:
-        clean = _strip_comments(clean)
-    if b"\r" in clean:
-        clean = clean.replace(b"\r", b" ")
-    if clean[:1] in (b" ", b"\t") or b"\n " in clean or b"\n\t" in clean:
-        clean = _LEADING_SPACE.sub(b"", clean)  # same lines, same order, same count
+    clean = _normalised(clean)
     kinds, starts, ends = _line_kinds(clean)
     line_numbers = np.arange(1, len(kinds) + 1)
 
@@ -445,11 +468,7 @@ def obj_text(source: bytes, points: NDArray[np.float64], normals: NDArray[np.flo
     Every other byte (comments, ``vt``, ``f``, ``o``/``g``/``usemtl``, CRLF line ends,
     values after ``x y z`` on a ``v`` line) stays as it was.
     """
-    clean = _strip_comments(source) if b"#" in source else source
-    clean = clean.replace(b"\r", b" ")
-    if clean[:1] in (b" ", b"\t") or b"\n " in clean or b"\n\t" in clean:
-        clean = _LEADING_SPACE.sub(b"", clean)
-    kinds, _, _ = _line_kinds(clean)
+    kinds, _, _ = _line_kinds(_normalised(source))
     lines = source.split(b"\n")  # one more than kinds when the file ends with a newline
     v_at = np.flatnonzero(kinds == _V)
     vn_at = np.flatnonzero(kinds == _VN)
