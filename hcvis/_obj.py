@@ -101,8 +101,9 @@ class ObjRecords:
         return len(self.face_offsets) - 1
 
 
-def _line_kinds(clean: bytes) -> tuple[NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]:
-    """Kind of every line, and the start and end (exclusive, before ``\\n``) offsets."""
+def _line_kinds(clean: bytes):
+    """(kinds, starts, ends, text): the kind of every line of ``text`` and its start and
+    end (exclusive, before ``\\n``) offsets; ``text`` is ``clean`` unindented."""
     buf = np.frombuffer(clean, dtype=np.uint8)
     ends = np.flatnonzero(buf == 10)
     if len(buf) == 0 or buf[-1] != 10:
@@ -112,6 +113,8 @@ def _line_kinds(clean: bytes) -> tuple[NDArray[np.uint8], NDArray[np.int64], NDA
     c0, c1, c2 = padded[starts], padded[starts + 1], padded[starts + 2]
     # a keyword ends at white space, at the end of its line (bytes <= 32 either way)
     blank1, blank2 = c1 <= 32, c2 <= 32
+    if np.any((c0 == 32) | (c0 == 9)):  # indented lines: unindent, same lines, and again
+        return _line_kinds(_LEADING_SPACE.sub(b"", clean))  # same lines, same order
     kinds = np.zeros(len(starts), np.uint8)
     is_v = c0 == ord("v")
     kinds[is_v & blank1] = _V
@@ -119,7 +122,7 @@ def _line_kinds(clean: bytes) -> tuple[NDArray[np.uint8], NDArray[np.int64], NDA
     kinds[is_v & (c1 == ord("n")) & blank2] = _VN
     kinds[(c0 == ord("f")) & blank1] = _F
     kinds[(c0 == ord("l")) & blank1] = _L
-    return kinds, starts, ends.astype(np.int64)
+    return kinds, starts, ends.astype(np.int64), clean
 
 
 def _select(clean: bytes, starts, ends, skip: int) -> bytes:
@@ -134,9 +137,9 @@ def _select(clean: bytes, starts, ends, skip: int) -> bytes:
     breaks = np.flatnonzero(starts[1:] != ends[:-1] + 1) + 1
     run_first = np.concatenate([[0], breaks]).tolist()
     run_last = np.concatenate([breaks - 1, [len(starts) - 1]]).tolist()
-    starts_l, ends_l = starts.tolist() if len(run_first) < 64 else starts, ends
-    pieces = [clean[int(starts_l[a]) : int(ends_l[b])] for a, b in zip(run_first, run_last)]
-    chunk = b"\n" + b"\n".join(pieces) + b"\n"
+    view = memoryview(clean)  # slices of a memoryview copy nothing
+    pieces = [view[int(starts[a]) : int(ends[b])] for a, b in zip(run_first, run_last)]
+    chunk = b"\n".join([b"", *pieces, b""])  # one copy, a newline before every line
     keyword = clean[int(starts[0]) : int(starts[0]) + skip]
     blank = b" " * skip
     for sep in (b" ", b"\t", b"\n", b"\r", b"\f", b"\v"):  # what may follow a keyword
@@ -159,20 +162,14 @@ def _tokens_per_line(chunk: bytes, n_lines: int) -> NDArray[np.int64]:
 
 def _strip_comments(data: bytes) -> bytes:
     """Every ``#`` to the end of its line removed; lines stay where they were."""
-    if data.count(b"#") > 10000:  # many comments: split and join
-        parts = data.split(b"#")
-        out = [parts[0]]
-        for part in parts[1:]:
-            cut = part.find(b"\n")
-            out.append(part[cut:] if cut >= 0 else b"")
-        return b"".join(out)
+    view = memoryview(data)  # slices copy nothing; the join makes the one copy
     pieces, at = [], 0
     while True:
         hash_at = data.find(b"#", at)
         if hash_at < 0:
-            pieces.append(data[at:])
+            pieces.append(view[at:])
             return b"".join(pieces)
-        pieces.append(data[at:hash_at])
+        pieces.append(view[at:hash_at])
         newline = data.find(b"\n", hash_at)
         if newline < 0:
             return b"".join(pieces)
@@ -244,9 +241,6 @@ def _normalised(data: bytes) -> bytes:
         data = _strip_comments(data)
     if b"\r" in data:
         data = data.replace(b"\r", b" ")
-    buf = np.frombuffer(data, dtype=np.uint8)
-    if len(buf) and (buf[0] in (32, 9) or np.any(np.isin(buf[np.flatnonzero(buf[:-1] == 10) + 1], (32, 9)))):
-        data = _LEADING_SPACE.sub(b"", data)
     return data
 
 
@@ -268,7 +262,7 @@ def parse_obj(path: str, data: bytes) -> ObjRecords:
             f"those lines"
         )
     clean = _normalised(clean)
-    kinds, starts, ends = _line_kinds(clean)
+    kinds, starts, ends, clean = _line_kinds(clean)
     line_numbers = np.arange(1, len(kinds) + 1)
 
     def records(kind):
@@ -289,41 +283,48 @@ def parse_obj(path: str, data: bytes) -> ObjRecords:
         normals, _ = _float_records(path, clean, ns, ne, nl, skip=2, what="'vn'", widths=(3,))
 
     # counts of v / vt / vn records before each line, for negative (relative) indices
-    before = {k: np.cumsum(kinds == k) - (kinds == k) for k in (_V, _VT, _VN)}
+    def before(kind):
+        return np.cumsum(kinds == kind) - (kinds == kind)
+
     fs, fe, fl = records(_F)
     offsets, corner_v, corner_vt, corner_vn = _faces(
         path, clean, fs, fe, fl, kinds, before,
         counts=(len(vertices), len(texcoords), len(normals)),
     )
-    lines = _polylines(path, clean, kinds, starts, ends, before[_V], len(vertices))
+    lines = _polylines(path, clean, kinds, starts, ends, before, len(vertices))
     return ObjRecords(vertices, texcoords, normals, offsets, corner_v, corner_vt, corner_vn, lines)
 
 
 def _resolve(path, raw, before, total, line_of, what):
-    """1-based or negative OBJ indices to 0-based ones, checked; raw: float corner values."""
-    huge = np.flatnonzero(np.abs(raw) >= _MAX_INDEX)
-    if huge.size:
-        k = int(huge[0])
+    """1-based or negative OBJ indices to 0-based ones, checked.
+
+    ``before()`` and ``line_of()`` give, per corner, the number of records of this kind
+    before its line and its line number: computed only for relative indices or errors.
+    """
+    if raw.size == 0:
+        return raw.astype(np.int64)
+    low, high = int(raw.min()), int(raw.max())
+    if low > 0 and high <= total:  # the common case: 1-based indices, all in range
+        return raw - 1
+    idx = np.asarray(raw, dtype=np.int64)
+    if max(abs(low), abs(high)) >= _MAX_INDEX:
+        k = int(np.flatnonzero(np.abs(idx) >= _MAX_INDEX)[0]) if abs(low) < 2**62 else int(np.argmin(idx))
         raise FileFormatError(
-            f"{path} line {int(line_of[k])}: a {what} index out of any sensible range"
+            f"{path} line {int(line_of()[k])}: a {what} index out of any sensible range"
         )
-    idx = raw.astype(np.int64)
-    if idx.size and idx.min() > 0:  # no relative indices: the common case, cheaper
-        out = idx - 1
-        bad = np.flatnonzero(out >= total) if out.max() >= total else out[:0]
-    else:
-        out = np.where(idx > 0, idx - 1, before + idx)
-        bad = np.flatnonzero((idx == 0) | (out < 0) | (out >= total))
+    counts = before()
+    out = np.where(idx > 0, idx - 1, counts + idx)
+    bad = np.flatnonzero((idx == 0) | (out < 0) | (out >= total))
     if bad.size:
         k = int(bad[0])
         raise FileFormatError(
-            f"{path} line {int(line_of[k])}: {what} index {int(idx[k])} refers to no record "
-            f"(there are {total}{'' if idx[k] > 0 else f', {int(before[k])} before this line'})"
+            f"{path} line {int(line_of()[k])}: {what} index {int(idx[k])} refers to no record "
+            f"(there are {total}{'' if idx[k] > 0 else f', {int(counts[k])} before this line'})"
         )
     return out
 
 
-def _faces(path, clean, fs, fe, fl, kinds, before, counts):
+def _faces(path, clean, fs, fe, fl, kinds, before_line, counts):
     n_v, n_vt, n_vn = counts
     empty = np.zeros(0, np.int64)
     if len(fs) == 0:
@@ -338,60 +339,67 @@ def _faces(path, clean, fs, fe, fl, kinds, before, counts):
     nslash, has_double = first[0].count(b"/"), b"//" in first[0]
     if nslash > 2:
         raise FileFormatError(f"{path} line {int(fl[0])}: a face corner has more than 3 parts")
+    corners = _tokens_per_line(chunk, len(fs))  # before the slashes become spaces
     n_slashes = chunk.count(b"/")
     if has_double:
         chunk = chunk.replace(b"//", b" 0 ")  # v//vn: 0 stands for the missing vt
     if nslash:
         chunk = chunk.replace(b"/", b" ")
     width = nslash + 1
-    numbers = _tokens_per_line(chunk, len(fs))
-    tokens = numbers // width
-    bad = np.flatnonzero((numbers != tokens * width) | (tokens < 3))
-    if bad.size == 0 and n_slashes != int(tokens.sum()) * nslash:
-        bad = np.flatnonzero(numbers != numbers)  # a mix of forms: found below
+    tokens = corners
+    if n_slashes != int(corners.sum()) * nslash:  # some corner of another form: which?
         per_line = [ln.count(b"/") for ln in _select(clean, fs, fe, 1).split(b"\n")]
-        bad = np.flatnonzero(np.array(per_line[: len(fs)]) != tokens * nslash)
-    if bad.size:
-        k = int(bad[0])
-        if tokens[k] < 3 and numbers[k] == tokens[k] * width:
-            raise FileFormatError(
-                f"{path} line {int(fl[k])}: a face needs at least 3 corners, found {int(tokens[k])}"
-            )
+        bad = np.flatnonzero(np.array(per_line[: len(fs)]) != corners * nslash)
+        k = int(bad[0]) if bad.size else 0
         raise FileFormatError(
             f"{path} line {int(fl[k])}: its face corners are not all of one form "
             f"(v, v/vt, v//vn or v/vt/vn) like the first face's"
+        )
+    if corners.min() < 3:
+        k = int(np.flatnonzero(corners < 3)[0])
+        raise FileFormatError(
+            f"{path} line {int(fl[k])}: a face needs at least 3 corners, found {int(corners[k])}"
         )
     total = int(tokens.sum())
     values = _numbers(chunk, total * width, path, "'f'", fl, tokens, dtype=np.int64)
     values = values.reshape(total, width)
     offsets = np.concatenate([[0], np.cumsum(tokens)]).astype(np.int64)
-    face_of_corner = np.repeat(np.arange(len(fs)), tokens)
-    line_of = fl[face_of_corner]
-    line_index = fl[face_of_corner] - 1
-    corner_v = _resolve(path, values[:, 0], before[_V][line_index], n_v, line_of, "vertex")
+
+    def line_of():
+        return np.repeat(fl, tokens)
+
+    def before(kind):
+        return lambda: np.repeat(before_line(kind)[fl - 1], tokens)
+
+    corner_v = _resolve(path, values[:, 0], before(_V), n_v, line_of, "vertex")
     corner_vt = np.full(total, -1, np.int64)
     corner_vn = np.full(total, -1, np.int64)
     if width >= 2 and not has_double:
-        corner_vt = _resolve(path, values[:, 1], before[_VT][line_index], n_vt, line_of, "texture")
+        corner_vt = _resolve(path, values[:, 1], before(_VT), n_vt, line_of, "texture")
     if width == 3 or has_double:
-        corner_vn = _resolve(path, values[:, -1], before[_VN][line_index], n_vn, line_of, "normal")
+        corner_vn = _resolve(path, values[:, -1], before(_VN), n_vn, line_of, "normal")
     return offsets, corner_v, corner_vt, corner_vn
 
 
 def _polylines(path, clean, kinds, starts, ends, v_before, n_v):
     out = []
-    for k in np.flatnonzero(kinds == _L):
+    at = np.flatnonzero(kinds == _L)
+    counts = v_before(_V) if len(at) else None
+    for k in at.tolist():
         raw = clean[int(starts[k]) + 1 : int(ends[k])].split()
         try:
-            values = np.array([float(t.split(b"/")[0]) for t in raw])
+            values = np.array([int(t.split(b"/")[0]) for t in raw], dtype=np.int64)
         except ValueError:
             raise FileFormatError(
                 f"{path} line {k + 1}: an 'l' record holds something that is not an index"
             ) from None
+        except OverflowError:
+            raise FileFormatError(f"{path} line {k + 1}: an 'l' index out of any sensible range") from None
         if len(values) < 2:
             raise FileFormatError(f"{path} line {k + 1}: a line needs at least 2 vertices")
         line_of = np.full(len(values), k + 1)
-        out.append(_resolve(path, values, np.full(len(values), v_before[k]), n_v, line_of, "vertex"))
+        count = int(counts[k])
+        out.append(_resolve(path, values, lambda: np.full(len(values), count), n_v, lambda: line_of, "vertex"))
     return out
 
 
@@ -468,18 +476,29 @@ def obj_text(source: bytes, points: NDArray[np.float64], normals: NDArray[np.flo
     Every other byte (comments, ``vt``, ``f``, ``o``/``g``/``usemtl``, CRLF line ends,
     values after ``x y z`` on a ``v`` line) stays as it was.
     """
-    kinds, _, _ = _line_kinds(_normalised(source))
+    clean = _normalised(source)
+    kinds, starts, ends, clean = _line_kinds(clean)
     lines = source.split(b"\n")  # one more than kinds when the file ends with a newline
-    v_at = np.flatnonzero(kinds == _V)
-    vn_at = np.flatnonzero(kinds == _VN)
-    if len(v_at) != len(points) or len(vn_at) != len(normals):
-        raise ValueError("the OBJ records do not match the mesh")
-    for at, new_lines, width in ((v_at, _format_rows(b"v", points), 3), (vn_at, _format_rows(b"vn", normals), 3)):
-        for k, i in enumerate(at.tolist()):
+    has_extras = b"#" in source or b"\r" in source
+    for kind, prefix, values in ((_V, b"v", points), (_VN, b"vn", normals)):
+        at = np.flatnonzero(kinds == kind)
+        if len(at) != len(values):
+            raise ValueError("the OBJ records do not match the mesh")
+        if len(at) == 0:
+            continue
+        new_lines = _format_rows(prefix, values)
+        # lines with more than the keyword and x y z, or with a comment or a CR, keep those
+        tokens = _tokens_per_line(_select(clean, starts[at], ends[at], len(prefix)), len(at))
+        plain = (tokens == 3) if not has_extras else np.zeros(len(at), bool)
+        at_list = at.tolist()
+        for k in np.flatnonzero(plain).tolist():
+            lines[at_list[k]] = new_lines[k]
+        for k in np.flatnonzero(~plain).tolist():
+            i = at_list[k]
             old = lines[i]
             line = new_lines[k]
             body = old.split(b"#", 1)
-            extra = body[0].split()[1 + width:]
+            extra = body[0].split()[4:]
             if extra:
                 line += b" " + b" ".join(extra)
             if len(body) > 1:

@@ -293,3 +293,42 @@ def test_deformed_mesh_recomputes_point_normals(tmp_path):
     assert abs(normals[far, 0]) > 0.9
     side = np.argmax(np.abs(sphere.points[:, 0]) * (np.abs(sphere.points[:, 1]) > 0.2))
     assert abs(normals[side, 0]) < abs(sphere.point_data["Normals"][side, 0])
+
+
+def test_vertex_colours_after_xyz_are_kept_when_writing(tmp_path):
+    text = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n"
+    mesh = io.read_mesh(_write(tmp_path / "c.obj", text))
+    moved = mesh.copy(deep=True)
+    moved.points = mesh.points + [0.5, 0, 0]
+    io.write_mesh(moved, tmp_path / "out.obj")
+    assert (tmp_path / "out.obj").read_text().splitlines()[:3] == [
+        "v 0.5 0.0 0.0 1 0 0", "v 1.5 0.0 0.0 0 1 0", "v 0.5 1.0 0.0 0 0 1"]
+
+
+def test_a_mesh_whose_faces_changed_is_written_as_it_now_is(tmp_path):
+    mesh = io.read_mesh(_write(tmp_path / "cube.obj", BLENDER_CUBE))
+    triangles = mesh.triangulate()
+    io.write_mesh(triangles, tmp_path / "tri.obj")
+    back = io.read_mesh(tmp_path / "tri.obj")
+    assert back.n_points == 8 and back.n_cells == 12
+    assert "usemtl" not in (tmp_path / "tri.obj").read_text()  # not the old file's records
+
+
+def test_obj_polyline_is_a_2d_cage_in_its_order(tmp_path):
+    text = "v 0 0 0\nv 2 0 0\nv 2 1 0\nv 0 1 0\nl 1 2 3 4 1\n"
+    cage = io.read_cage(_write(tmp_path / "square.obj", text))
+    np.testing.assert_array_equal(cage.vertices, [[0, 0], [2, 0], [2, 1], [0, 1]])
+    rel = "v 0 0 0\nv 2 0 0\nv 2 1 0\nv 0 1 0\nl -4 -3 -2 -1 -4\n"
+    np.testing.assert_array_equal(io.read_cage(_write(tmp_path / "rel.obj", rel)).vertices, cage.vertices)
+
+
+def test_indented_records_and_tabs_read_and_write_back(tmp_path):
+    text = "  v 0 0 0\n\tv 1 0 0\nv\t0 1 0\n   f 1 2 3\n"
+    mesh = io.read_mesh(_write(tmp_path / "ind.obj", text))
+    np.testing.assert_array_equal(mesh.points, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    assert _faces(mesh) == [[0, 1, 2]]
+    moved = mesh.copy(deep=True)
+    moved.points = mesh.points * 2
+    io.write_mesh(moved, tmp_path / "out.obj")
+    assert (tmp_path / "out.obj").read_text().splitlines()[3] == "   f 1 2 3"
+    np.testing.assert_array_equal(io.read_mesh(tmp_path / "out.obj").points, mesh.points * 2)
