@@ -124,6 +124,14 @@ def _cases(tmp_path) -> list[dict]:
     for k, m in enumerate(_mutants((d / "cube.stl").read_bytes(), 6, seed=7, header=84)):
         compute(f"stl mutant {k}", f"m{k}.stl", m)
     compute("off claiming 4e9 vertices", "huge.off", "OFF\n4000000000 1 0\n0 0 0\n")
+    off = "OFF\n8 6 12\n" + "".join(f"{x} {y} {z}\n" for x, y, z in pv.Cube().clean().points)
+    off += "".join("4 " + " ".join(map(str, f)) + "\n" for f in pv.Cube().clean().faces.reshape(-1, 5)[:, 1:])
+    for k, m in enumerate(_mutants(off.encode(), 6, seed=8, header=40)):
+        compute(f"off mutant {k}", f"m{k}.off", m)
+    grid = pv.UnstructuredGrid({pv.CellType.TRIANGLE: cube.faces.reshape(-1, 4)[:, 1:]}, cube.points)
+    grid.save(str(d / "cube.vtu"))
+    for k, m in enumerate(_mutants((d / "cube.vtu").read_bytes(), 8, seed=9, header=600)):
+        compute(f"vtu mutant {k}", f"m{k}.vtu", m)
     # -- JSON (#11.6) -------------------------------------------------------------------
     compute("json 400-digit integer", "int400.json", '{"vertices": [[0, 0], [1, 0], [0, %s]]}' % ("9" * 400))
     compute("json 5000-digit integer", "int5000.json", '{"vertices": [[0, 0], [1, 0], [0, %s]]}' % ("9" * 5000))
