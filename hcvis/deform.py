@@ -82,6 +82,8 @@ _PRODUCT_BLOCK = 4096
 _INCREMENTAL_VERTICES = 4
 #: ... and after this many such updates a full product is made again.
 _REFRESH_STEPS = 64
+#: Cut cells whose corner values are read from the field at once while binding.
+_COMBINE_CHUNK = 512
 #: A point's weights count as multilinear in its cell when they agree to this much.
 _MULTILINEAR_TOLERANCE = 1e-12
 
@@ -559,35 +561,44 @@ class _CellGeometry:
         unique, first = np.unique(flat[order], return_index=True)
         bounds = np.append(first, len(order))
         pad = 1e-9 * self.spacing
-        for k in range(len(unique)):
-            sel = order[bounds[k] : bounds[k + 1]]
-            c = cells[sel[0]]
-            nodes = c @ self.strides + self.corners @ self.strides
-            corner_values = node_values(nodes)
-            known = np.isfinite(corner_values[:, 0])
-            nodes, corner_values = nodes[known], corner_values[known]
-            box_lo = self.origin + c * self.spacing - pad
+        identity = np.eye(self.n_vertices)
+        offsets = self.corners @ self.strides
+        # a chunk of cells at a time: their corner values in one read of the field's
+        # store, and which cage elements meet each cell in one box test
+        for lo in range(0, len(unique), _COMBINE_CHUNK):
+            ks = np.arange(lo, min(lo + _COMBINE_CHUNK, len(unique)))
+            chunk_cells = cells[order[first[ks]]]  # (C, dim)
+            chunk_nodes = (chunk_cells @ self.strides)[:, None] + offsets  # (C, 2**dim)
+            chunk_values = node_values(chunk_nodes.ravel()).reshape(*chunk_nodes.shape, -1)
+            box_lo = self.origin + chunk_cells * self.spacing - pad
             box_hi = box_lo + self.spacing + 2 * pad
-            meets = np.all((self.lower <= box_hi) & (self.upper >= box_lo), axis=1)
-            vertices = np.unique(self.elements[meets])
-            basis = np.vstack([corner_values, np.eye(self.n_vertices)[vertices]])  # (k, N)
-            if len(basis) == 0:
-                continue
-            target = weights[sel]  # (m, N)
-            coef, *_ = np.linalg.lstsq(basis.T, target.T, rcond=None)  # (k, m)
-            error = np.abs(coef.T @ basis - target).max(axis=1)
-            good = error <= 10 * _MULTILINEAR_TOLERANCE
-            if not good.any():
-                continue
-            coef = coef[:, good].T  # (m_good, k)
-            kn = len(nodes)
-            yield (
-                sel[good],
-                np.broadcast_to(nodes, (len(coef), kn)),
-                coef[:, :kn],
-                np.broadcast_to(vertices, (len(coef), len(vertices))),
-                coef[:, kn:],
-            )
+            meets = np.all(
+                (self.lower[None] <= box_hi[:, None]) & (self.upper[None] >= box_lo[:, None]),
+                axis=2,
+            )  # (C, F)
+            for j, k in enumerate(ks):
+                sel = order[bounds[k] : bounds[k + 1]]
+                known = np.isfinite(chunk_values[j, :, 0])
+                nodes, corner_values = chunk_nodes[j][known], chunk_values[j][known]
+                vertices = np.unique(self.elements[meets[j]])
+                basis = np.vstack([corner_values, identity[vertices]])  # (k, N)
+                if len(basis) == 0:
+                    continue
+                target = weights[sel]  # (m, N)
+                coef, *_ = np.linalg.lstsq(basis.T, target.T, rcond=None)  # (k, m)
+                error = np.abs(coef.T @ basis - target).max(axis=1)
+                good = error <= 10 * _MULTILINEAR_TOLERANCE
+                if not good.any():
+                    continue
+                coef = coef[:, good].T  # (m_good, k)
+                kn = len(nodes)
+                yield (
+                    sel[good],
+                    np.broadcast_to(nodes, (len(coef), kn)),
+                    coef[:, :kn],
+                    np.broadcast_to(vertices, (len(coef), len(vertices))),
+                    coef[:, kn:],
+                )
 
 
 def _mesh_points(mesh: "pv.DataSet | ArrayLike") -> tuple["pv.DataSet | None", NDArray[np.float64]]:
