@@ -117,6 +117,7 @@ def _in(menu: str, section: int = 0) -> tuple[MenuPlace, ...]:
 MENUS: tuple[tuple[str, str, int], ...] = (
     ("File", "&File", 0),
     ("Edit", "&Edit", 0),
+    ("Cage", "C&age", 0),
     ("View", "&View", 0),
     ("View/Layers", "&Layers", 0),
     ("View/Colour by", "Colour &by", 0),
@@ -166,6 +167,10 @@ ACTIONS: tuple[Action, ...] = (
            tip="Drag handles",
            help="drag cage handles: pressing one shows its vertex's coordinate",
            menus=_in("Edit", 2), toolbar=(1, "3 Handles"), group="mode"),
+    # -- Cage
+    Action("make_cage", "&Make cage around mesh...", "ask_make_cage",
+           tip="Make a cage around the mesh: choose its vertex count and see it first",
+           menus=_in("Cage")),
     # -- View
     Action("show_field", "&Field", menus=_in("View/Layers"), toggles="show_field"),
     Action("show_mesh", "&Mesh", menus=_in("View/Layers"), toggles="show_mesh"),

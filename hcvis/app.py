@@ -607,6 +607,29 @@ class MainWindow(QtWidgets.QMainWindow):
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot open the cage", _reason(exc, path))
             return False
+        self.use_cage(cage, compute=compute,
+                      message=f"opened cage {os.path.basename(path)} ({cage.n_vertices} vertices)")
+        return True
+
+    def ask_make_cage(self) -> None:
+        """Cage > Make cage around mesh...: the dialog (hcvis/cage_dialog.py)."""
+        from .cage_dialog import MakeCageDialog
+
+        if self.model.mesh is None:
+            self.error_dialog("No mesh", "Open a mesh first (File > Open mesh...)")
+            return
+        try:
+            self.cage_dialog = MakeCageDialog(self, self.model.mesh)
+        except HcvisInputError as exc:
+            self.error_dialog("Cannot make a cage", str(exc))
+            return
+        self.cage_dialog.accepted.connect(lambda: self.use_cage(self.cage_dialog.cage))
+        self.cage_dialog.open()
+
+    def use_cage(self, cage, *, compute: bool = True, message: str | None = None) -> None:
+        """Make ``cage`` the rest cage (one undo step), show vertex 0 and compute."""
+        if cage is None:
+            return
         self.cancel_compute()
         self.tools.drawing.discard()
         self.tools.set_mode("handles")
@@ -615,10 +638,9 @@ class MainWindow(QtWidgets.QMainWindow):
         with warnings_to_messages(self.show_message):
             self.model.set_cage(cage)
         self.reset_view()
-        self.show_message(f"opened cage {os.path.basename(path)} ({cage.n_vertices} vertices)")
+        self.show_message(message or f"made a cage of {cage.n_vertices} vertices around the mesh")
         if compute:
             self._compute_soon()
-        return True
 
     def open_mesh(self, path: str) -> bool:
         """Read a mesh file and deform it; a bad file shows a dialog and changes nothing."""
