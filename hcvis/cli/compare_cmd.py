@@ -116,8 +116,9 @@ def run(args: argparse.Namespace) -> int:
         size=size, progress=progress_printer(args),
     )
     fields = comparison.fields
-    harmonic_min = float(_nanmin(fields["harmonic"].coordinate(vertex)))
-    mean_value_min = float(_nanmin(fields["mean-value"].coordinate(vertex)))
+    # rounded as printed, and + 0.0 so that a rounding-level -5e-18 is not "-0.0000"
+    harmonic_min = round(float(_nanmin(fields["harmonic"].coordinate(vertex))), 4) + 0.0
+    mean_value_min = round(float(_nanmin(fields["mean-value"].coordinate(vertex))), 4) + 0.0
     say(args, f"wrote {output}: vertex {vertex}, level {level}; smallest coordinate "
               f"harmonic {harmonic_min:.4f}, mean value {mean_value_min:.4f} "
               f"(negative on {100 * comparison.negative_fraction():.1f}% of the inside nodes)")
