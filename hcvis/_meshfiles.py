@@ -408,6 +408,11 @@ def _read_ply(path: str, data: bytes) -> "pv.PolyData":
         _check_indices(path, corners, len(points))
         offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     poly = _polydata(points, offsets, corners)
+    if offsets is not None:
+        face = ply["face"].data
+        for k in face.dtype.names or ():
+            if k not in ("vertex_indices", "vertex_index") and face[k].dtype.kind in "biuf":
+                poly.cell_data[k] = np.asarray(face[k])
     used = {"x", "y", "z"}
     for group, name in ((("nx", "ny", "nz"), "Normals"), (("u", "v"), "Texture Coordinates"),
                         (("s", "t"), "Texture Coordinates"), (("texture_u", "texture_v"), "Texture Coordinates"),
@@ -426,3 +431,66 @@ def _read_ply(path: str, data: bytes) -> "pv.PolyData":
 def _short(exc: BaseException) -> str:
     text = str(exc).strip().splitlines()
     return text[0] if text else type(exc).__name__
+
+
+def ply_bytes(mesh: "pv.PolyData") -> bytes:
+    """A binary PLY of ``mesh`` with its point and polygon arrays (plyfile).
+
+    Vertices and faces in the mesh's order; ``x y z`` as doubles (exact); ``Normals``
+    as ``nx ny nz``, texture coordinates as ``s t``, ``RGB`` as ``red green blue``;
+    every other numeric point array as a vertex property (``name`` or ``name_k`` per
+    component) and every numeric cell array of a polygon-only mesh as a face property.
+    """
+    import io
+
+    from plyfile import PlyData, PlyElement
+
+    points = np.asarray(mesh.points, dtype=np.float64)
+    columns: list[tuple[str, np.ndarray]] = [("x", points[:, 0]), ("y", points[:, 1]), ("z", points[:, 2])]
+    pd = mesh.point_data
+    tname = pd.active_texture_coordinates_name
+    for name in pd.keys():
+        values = np.asarray(pd[name])
+        if values.dtype.kind not in "biuf" or len(values) != len(points):
+            continue
+        if name == "Normals" and values.shape[1:] == (3,):
+            columns += [(k, values[:, i]) for i, k in enumerate(("nx", "ny", "nz"))]
+        elif name == tname and values.ndim == 2 and values.shape[1] >= 2:
+            columns += [("s", values[:, 0]), ("t", values[:, 1])]
+        elif name == "RGB" and values.shape[1:] == (3,):
+            columns += [(k, values[:, i].astype(np.uint8)) for i, k in enumerate(("red", "green", "blue"))]
+        elif values.ndim == 1:
+            columns.append((name, values))
+        else:
+            flat = values.reshape(len(values), -1)
+            columns += [(f"{name}_{i}", flat[:, i]) for i in range(flat.shape[1])]
+    safe = [(_ply_name(n), v) for n, v in columns]
+    vertex = np.empty(len(points), dtype=[(n, v.dtype if v.dtype != bool else np.uint8) for n, v in safe])
+    for n, v in safe:
+        vertex[n] = v
+    elements = [PlyElement.describe(vertex, "vertex")]
+    offsets, corners = polygon_cells(mesh)
+    if len(offsets) > 1:
+        sizes = np.diff(offsets)
+        face_fields = [("vertex_indices", object)]
+        extra = []
+        if mesh.n_cells == len(sizes):  # polygons only: the cell arrays are the faces'
+            for name in mesh.cell_data.keys():
+                values = np.asarray(mesh.cell_data[name])
+                if values.dtype.kind in "biuf" and values.ndim == 1:
+                    extra.append((_ply_name(name), values))
+        face = np.empty(len(sizes), dtype=face_fields + [(n, v.dtype) for n, v in extra])
+        face["vertex_indices"] = np.split(corners.astype(np.int32), offsets[1:-1])
+        for n, v in extra:
+            face[n] = v
+        elements.append(PlyElement.describe(
+            face, "face", val_types={"vertex_indices": "i4"}, len_types={"vertex_indices": "u1" if sizes.max() < 256 else "u4"}
+        ))
+    out = io.BytesIO()
+    PlyData(elements, text=False, byte_order="<").write(out)
+    return out.getvalue()
+
+
+def _ply_name(name: str) -> str:
+    """A PLY property name: no white space."""
+    return re.sub(r"\s+", "_", str(name)) or "unnamed"

@@ -32,7 +32,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _obj
 from ._atomic import atomic_write_bytes, atomic_write_text, atomic_write_vtk
-from ._meshfiles import READ_NOTE_KEY, SURFACE_EXTENSIONS, fan_triangles, polygon_cells, read_surface
+from ._meshfiles import (
+    READ_NOTE_KEY, SURFACE_EXTENSIONS, fan_triangles, ply_bytes, polygon_cells, read_surface,
+)
 from ._text import check_regular_file, quote, read_capped, shown_path, shown_value
 from ._vtkguard import read_vtk_file
 from .cage import Cage
@@ -778,8 +780,9 @@ def write_mesh(mesh: "pv.DataSet", path: str | os.PathLike[str]) -> None:
     ----------
     mesh : pyvista.DataSet
     path : str or path-like
-        ``.vtp .vtk .vtu .ply .stl`` through pyvista, ``.obj`` (faithfully, see
-        above, or through pyvista for a mesh read from elsewhere), ``.off``, or
+        ``.vtp .vtk .vtu .stl`` through pyvista, ``.obj`` (faithfully, see above, or
+        plainly for a mesh read from elsewhere), ``.ply`` (with the point and polygon
+        arrays, :func:`hcvis._meshfiles.ply_bytes`), ``.off``, or
         ``.csv .txt .json`` for a polygon (its points in order; ``z`` is dropped when it
         is zero everywhere).
     """
@@ -802,6 +805,9 @@ def write_mesh(mesh: "pv.DataSet", path: str | os.PathLike[str]) -> None:
         return
     if ext == ".obj":
         atomic_write_bytes(path, _plain_obj(mesh))
+        return
+    if ext == ".ply":
+        atomic_write_bytes(path, ply_bytes(mesh))
         return
     if ext in VTK_EXTENSIONS:
         atomic_write_vtk(mesh, path)

@@ -332,3 +332,16 @@ def test_indented_records_and_tabs_read_and_write_back(tmp_path):
     io.write_mesh(moved, tmp_path / "out.obj")
     assert (tmp_path / "out.obj").read_text().splitlines()[3] == "   f 1 2 3"
     np.testing.assert_array_equal(io.read_mesh(tmp_path / "out.obj").points, mesh.points * 2)
+
+
+def test_ply_written_carries_point_and_face_arrays_and_exact_positions(tmp_path):
+    mesh = io.read_mesh(_write(tmp_path / "cube.obj", BLENDER_CUBE))
+    mesh.points = CUBE_POINTS + 1e-13 * np.arange(24).reshape(8, 3)
+    mesh.point_data["displacement"] = np.linspace(0, 1, 8)
+    mesh.cell_data["area_ratio"] = np.linspace(1, 2, 6)
+    io.write_mesh(mesh, tmp_path / "out.ply")
+    back = io.read_mesh(tmp_path / "out.ply")
+    np.testing.assert_array_equal(back.points, mesh.points)
+    assert _faces(back) == CUBE_FACES
+    np.testing.assert_array_equal(back.point_data["displacement"], np.linspace(0, 1, 8))
+    np.testing.assert_array_equal(back.cell_data["area_ratio"], np.linspace(1, 2, 6))
