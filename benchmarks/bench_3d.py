@@ -190,6 +190,42 @@ def _child_hcvis(name: str, level: int, precision: str, memory: float, save: str
     return result
 
 
+def _child_dask(name: str, level: int, workers: int) -> dict:
+    """harmonic_field on a LocalCluster of ``workers`` processes (start-up not counted)."""
+    import numpy as np
+
+    import hcvis
+    from hcvis._dask import local_client
+
+    cage = make_cage(name)
+    client = local_client(workers)
+    try:
+        client.run(lambda: __import__("hcvis._lattice"))  # imports are start-up too
+        blocks: list[float] = []
+        start = time.perf_counter()
+
+        def progress(fraction: float, stage: str) -> None:
+            if "(Dask)" in stage:
+                blocks.append(time.perf_counter() - start)
+
+        field = hcvis.harmonic_field(cage, level=level, client=client, progress=progress)
+        seconds = time.perf_counter() - start
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    local = hcvis.harmonic_field(cage, level=level)
+    n_blocks = len(blocks)
+    return {
+        "cage": name, "level": level, "workers": workers, "seconds": seconds,
+        "blocks": n_blocks, "first_block": blocks[0] if blocks else None,
+        "bytes_per_block": int(field.store.n_stored * field.store.values.itemsize
+                               * -(-cage.n_vertices // max(n_blocks, 1))),
+        "max_difference": float(np.abs(field.store.values.astype(float)
+                                       - local.store.values).max()),
+    }
+
+
 def _child_load(path: str) -> dict:
     import resource
 
@@ -311,6 +347,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=1, help="runs per case (median)")
     parser.add_argument("--timeout", type=float, default=1800.0)
     parser.add_argument("--convergence", action="store_true")
+    parser.add_argument("--dask", nargs="*", type=int, default=None, metavar="N",
+                        help="run the cases on local Dask clusters of N workers each")
     args = parser.parse_args(argv)
 
     if args.child:
@@ -320,6 +358,8 @@ def main(argv: list[str] | None = None) -> int:
                                   rest[4].lstrip("@"), rest[5])
         elif kind == "load":
             result = _child_load(rest[0])
+        elif kind == "dask":
+            result = _child_dask(rest[0], int(rest[1]), int(rest[2]))
         elif kind == "baseline":
             result = _child_baseline(rest[0], int(rest[1]))
         else:
@@ -346,6 +386,25 @@ def main(argv: list[str] | None = None) -> int:
 
     import statistics
     import tempfile
+
+    if args.dask:
+        print(f"Dask, {time.strftime('%Y-%m-%d %H:%M')}, load average "
+              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+        print("| cage | level | workers | time | blocks | first block done | bytes per block "
+              "returned | max difference to in-process |")
+        print("|---|---|---|---|---|---|---|---|")
+        for case in args.cases:
+            name, level = case.split(":")
+            for workers in args.dask:
+                r = _run_child("dask", name, level, workers, timeout=args.timeout)
+                if "error" in r:
+                    print(f"| {name} | {level} | {workers} | {r['error']} | | | | |", flush=True)
+                    continue
+                print(f"| {name} | {level} | {workers} | {r['seconds']:.1f} s | {r['blocks']} | "
+                      f"{r['first_block']:.1f} s | {r['bytes_per_block'] / 1e6:.0f} MB | "
+                      f"{r['max_difference']:.0e} |", flush=True)
+        print(f"(load average {os.getloadavg()[0]:.1f} at the end)")
+        return 0
 
     workdir = args.workdir or tempfile.gettempdir()
     print(f"3D binding, {time.strftime('%Y-%m-%d %H:%M')}, load average "

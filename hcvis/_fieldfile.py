@@ -42,6 +42,8 @@ FORMAT = "hcvis-field-1"
 #: Grid planes (z) per chunk and per slab written or read at once (a slab at level 8,
 #: 261 x 261 nodes a plane, 162 vertices, float32: 0.35 GB); y and x chunk sides.
 SLAB_PLANES = 8
+#: h5py filters of the coordinates dataset (chosen by measurement, docs/3d.md "Files").
+COMPRESSION: dict = {}
 _CZ, _CY, _CX = SLAB_PLANES, 16, 16
 
 
@@ -89,7 +91,7 @@ def write_field(path: str, store: "NodeStore", label: np.ndarray, *, family: str
             chunks = (min(_CZ, nz), min(_CY, ny), min(_CX, nx), n)
             coords = points.create_dataset(
                 "coordinates", shape=(nz, ny, nx, n), dtype=dtype, chunks=chunks,
-                fillvalue=np.nan,
+                fillvalue=np.nan, **COMPRESSION,
             )
             fields = root.create_group("FieldData")
             fields.create_dataset("cage_vertices", data=vertices3)

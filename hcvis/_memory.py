@@ -136,6 +136,8 @@ def solver_threads() -> int:
 # ----------------------------------------------------------------------------------
 #: Per grid node while labelling and assembling (masks, index maps, cut cells), bytes.
 PER_POINT = 48
+#: Per grid node still held while solving (the cage's cut masks, the labels).
+PER_POINT_SOLVING = 8
 #: Per unknown while assembling (COO triplets of about 7 entries, the CSC matrix).
 PER_UNKNOWN_ASSEMBLY = 260
 #: Per unknown held by the multigrid solver (float64 and float32 matrices, red-black
@@ -246,7 +248,7 @@ def plan_field(
             nnz_l = 5.2 * float(n_unknowns) ** 1.37
             solver = int(2 * 12 * nnz_l * (3 if method == "superlu" else 1))
             threads = 1
-        fixed = PER_POINT * n_points + store + solver
+        fixed = PER_POINT_SOLVING * n_points + store + solver
         if method != "amg":
             block = min(n, DIRECT_BLOCK)
         elif available is None:
@@ -259,7 +261,7 @@ def plan_field(
     write = _write_bytes(output, tuple(int(d) for d in grid.dimensions), n, itemsize)
     assembly = PER_POINT * n_points + (PER_UNKNOWN_ASSEMBLY * n_unknowns
                                        if family == "harmonic" else 0)
-    solving = PER_POINT * n_points + store + solver + blocks
+    solving = PER_POINT_SOLVING * n_points + store + solver + blocks
     writing = PER_POINT * n_points + store + write
     peak = int(max(assembly, solving, writing))
     return FieldPlan(level, n_points, n_unknowns, n, int(store), int(solver), int(blocks),

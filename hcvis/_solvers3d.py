@@ -357,6 +357,23 @@ def _smoothed_aggregation(
     return matrices, prolongators
 
 
+class _RedBlackMatrix:
+    """A red-first bipartite matrix [[D_r, A_rb], [A_br, D_b]] from its parts (``@`` a block)."""
+
+    def __init__(self, diagonal: NDArray, a_rb: sp.csr_matrix, a_br: sp.csr_matrix) -> None:
+        self.diagonal, self.a_rb, self.a_br = diagonal, a_rb, a_br
+        self.n_red = a_rb.shape[0]
+        n = self.n_red + a_br.shape[0]
+        self.shape = (n, n)
+
+    def __matmul__(self, p: NDArray) -> NDArray:
+        nr = self.n_red
+        out = np.multiply(self.diagonal, p)
+        out[:nr] += self.a_rb @ p[nr:]
+        out[nr:] += self.a_br @ p[:nr]
+        return out
+
+
 class BlockVCycle:
     """A symmetric multigrid V-cycle applied to (n, k) float32 blocks.
 
@@ -428,13 +445,21 @@ class BlockVCycle:
             self._a_br = a32[nr:, :nr].tocsr()
             self._r_red = fine.R[:, :nr].tocsr()
             self._dinv = (1.0 / matrices[0].diagonal()).astype(dtype)[:, None]
+            # the cycle reads only the splits on the fine level: the CG's products use
+            # them too (_RedBlackMatrix), so the whole float32 fine matrix and R go
+            # (level 8: 0.6 GB less)
+            self._fine32 = _RedBlackMatrix(a32.diagonal()[:, None], self._a_rb, self._a_br)
+            fine.A = None
+            fine.R = None
         self.coarse = sla.cho_factor(matrices[-1].toarray())
         self.n_levels = len(matrices)
         self.operator_complexity = float(sum(m.nnz for m in matrices) / matrices[0].nnz)
 
     @property
-    def fine_matrix32(self) -> sp.csr_matrix:
-        """The (reordered) fine matrix in the cycle's precision."""
+    def fine_matrix32(self):
+        """The (reordered) fine matrix in the cycle's precision (``@`` a block)."""
+        if self.n_red and self.levels:
+            return self._fine32
         return self.levels[0].A if self.levels else self.A.astype(self.dtype)
 
     def __call__(self, b: NDArray) -> NDArray:
