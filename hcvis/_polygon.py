@@ -278,7 +278,7 @@ def first_crossing(
             r = q[si] - ps
             w = -rel
             denom = r[:, 0] * ee[:, 1] - r[:, 1] * ee[:, 0]
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 t = (w[:, 0] * ee[:, 1] - w[:, 1] * ee[:, 0]) / denom
                 s = (w[:, 0] * r[:, 1] - w[:, 1] * r[:, 0]) / denom
             ok = (denom != 0) & (t >= 0) & (t <= 1) & (s >= -1e-14) & (s <= 1 + 1e-14)
@@ -322,7 +322,7 @@ def contains(
         px, py = p[:, None, 0], p[:, None, 1]
         ax, ay, bx, by = a[None, :, 0], a[None, :, 1], b[None, :, 0], b[None, :, 1]
         straddle = (ay <= py) != (by <= py)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             x = ax + (py - ay) * (bx - ax) / (by - ay)
         crossings = np.count_nonzero(straddle & (x > px), axis=1)
         inside = (crossings & 1).astype(bool)

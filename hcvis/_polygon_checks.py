@@ -85,7 +85,7 @@ def _crossings(
         denom = ad[..., 0] * bd[..., 1] - ad[..., 1] * bd[..., 0]
         cross_r_bd = r[..., 0] * bd[..., 1] - r[..., 1] * bd[..., 0]
         cross_r_ad = r[..., 0] * ad[..., 1] - r[..., 1] * ad[..., 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t = cross_r_bd / denom
             u = cross_r_ad / denom
         ib = np.arange(n)[None, :]
@@ -112,7 +112,7 @@ def _crossings(
         collinear = parallel & (np.abs(cross_r_ad) <= eps * lena)
         if collinear.any():
             # project b's end points onto a
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 s0 = (r[..., 0] * ad[..., 0] + r[..., 1] * ad[..., 1]) / (lena**2)
                 s1 = s0 + (bd[..., 0] * ad[..., 0] + bd[..., 1] * ad[..., 1]) / (lena**2)
             lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)

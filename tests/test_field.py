@@ -12,6 +12,7 @@ from hcvis._polygon import contains
 from hcvis._solvers import cholmod_available
 
 from reference import dense_solution
+from polygons import simple_polygons
 from shapes import horseshoe, points_near_edges, star, trefoil
 
 #: The README: partition of unity and linear reproduction hold to rounding, about 1e-13,
@@ -71,27 +72,12 @@ def test_axis_aligned_rectangle_gives_bilinear_coordinates(level):
 
 
 # -- properties on random polygons ------------------------------------------------------
-@st.composite
-def star_shaped_polygons(draw):
-    n = draw(st.integers(3, 12))
-    gaps = np.array(draw(st.lists(st.floats(0.2, 1.0), min_size=n, max_size=n)))
-    angle = np.cumsum(gaps) / gaps.sum() * 2 * np.pi
-    radius = np.array(draw(st.lists(st.floats(0.25, 1.0), min_size=n, max_size=n)))
-    if n == 3 and np.ptp(angle) < 0.5:
-        radius = np.ones(3)
-    vertices = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
-    if draw(st.booleans()):
-        vertices = vertices[::-1]  # clockwise
-    try:
-        return hcvis.Cage(vertices)
-    except hcvis.CageError:
-        # a spike thinner than rounding: not what this test is about
-        return hcvis.Cage([[0, 0], [1, 0], [0, 1]])
-
-
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(cage=star_shaped_polygons(), seed=st.integers(0, 2**16))
-def test_coordinates_have_the_properties_on_random_polygons(cage, seed):
+@given(vertices=simple_polygons(), seed=st.integers(0, 2**16))
+def test_coordinates_have_the_properties_on_random_polygons(vertices, seed):
+    """Any simple polygon (most of them not star-shaped: untangled random walks, combs);
+    every one is robustly simple, so a refusal by Cage fails the test."""
+    cage = hcvis.Cage(vertices)
     rng = np.random.default_rng(seed)
     field = hcvis.harmonic_field(cage, level=5)
     p = sample_inside_and_near(cage, field, 200, rng)
@@ -298,3 +284,14 @@ def test_non_finite_points_are_refused_with_their_index():
     field = hcvis.harmonic_field([[0, 0], [1, 0], [0, 1]], level=3)
     with pytest.raises(hcvis.HcvisInputError, match="point 1 has a non-finite coordinate"):
         field.weights([[0.2, 0.2], [np.nan, 0.1]])
+
+
+def test_a_vertex_a_subnormal_away_from_a_grid_line_gives_no_numeric_warning():
+    # found by the random-polygon test: an edge of slope 2e-313 overflowed a division
+    # in the 2D geometry (a RuntimeWarning, an error under this suite's filterwarnings)
+    cage = hcvis.Cage([[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 2.2250738585e-313]])
+    field = hcvis.harmonic_field(cage, level=4)
+    p = np.array([[0.5, 0.5], [0.999, 0.001], [0.25, 1e-300]])
+    u, v = p[:, 0], p[:, 1]
+    bilinear = np.column_stack([(1 - u) * (1 - v), (1 - u) * v, u * v, u * (1 - v)])
+    np.testing.assert_allclose(field.weights(p), bilinear, rtol=0, atol=TOL)

@@ -12,7 +12,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import hcvis
+from hcvis._polygon import contains
 from hcvis.mean_value import MeanValueField, mean_value_coordinates, mean_value_field
+
+from polygons import simple_polygons
+
+#: hcvis.mean_value: partition of unity and linear reproduction hold to rounding, about
+#: 1e-13 of the cage's size (these cages are about 2 across); measured about 1e-15.
+TOL = 1e-13
+#: Points within 1e-12 of the cage's size of it take the boundary values (docs/families.md),
+#: so there linear reproduction is off by up to that distance: tested at 4e-12 (2e-12
+#: of a cage 2 across; these are 1-2.6 across); measured at most 1.7e-12.
+NEAR_CAGE_TOL = 4e-12
 
 # A horseshoe (U open at the top): strongly concave, two reflex vertices (4 and 5).
 HORSESHOE = np.array(
@@ -111,8 +122,8 @@ def test_partition_of_unity_and_linear_reproduction_inside(vertices):
     cage = hcvis.Cage(vertices)
     pts = random_inside(cage, 500)
     w = mean_value_coordinates(cage, pts)
-    assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
-    assert np.abs(w @ vertices - pts).max() <= 1e-9
+    assert np.abs(w.sum(axis=1) - 1).max() <= TOL
+    assert np.abs(w @ vertices - pts).max() <= TOL
 
 
 @pytest.mark.parametrize("vertices", [HORSESHOE, STAR], ids=["horseshoe", "star"])
@@ -121,8 +132,8 @@ def test_partition_of_unity_and_linear_reproduction_close_to_the_cage(vertices):
     pts = near_cage_points(vertices, [1e-6, 1e-9, 1e-12, 1e-14, 0.0])
     w = mean_value_coordinates(cage, pts)
     assert np.isfinite(w).all()
-    assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
-    assert np.abs(w @ vertices - pts).max() <= 1e-9
+    assert np.abs(w.sum(axis=1) - 1).max() <= NEAR_CAGE_TOL
+    assert np.abs(w @ vertices - pts).max() <= NEAR_CAGE_TOL
 
 
 def test_points_on_the_cage_get_the_boundary_values():
@@ -138,25 +149,18 @@ def test_points_on_the_cage_get_the_boundary_values():
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    radii=st.lists(st.floats(0.3, 2.0), min_size=3, max_size=12),
-    seed=st.integers(0, 2**16),
-)
-def test_random_star_shaped_polygons_reproduce_linear_functions(radii, seed):
-    n = len(radii)
-    angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    vertices = np.c_[np.cos(angles), np.sin(angles)] * np.asarray(radii)[:, None]
+@given(vertices=simple_polygons(), seed=st.integers(0, 2**16))
+def test_random_simple_polygons_reproduce_linear_functions(vertices, seed):
+    """Any simple polygon (most not star-shaped); a refusal by Cage fails the test."""
     cage = hcvis.Cage(vertices)
-    # star-shaped around 0: points on segments from 0 to the boundary are inside
     rng = np.random.default_rng(seed)
-    i = rng.integers(n, size=50)
-    t = rng.random((50, 1))
-    u = rng.random((50, 1))
-    edge_points = vertices[i] + u * (vertices[(i + 1) % n] - vertices[i])
-    pts = t * edge_points
+    lower, upper = cage.bounds
+    pts = rng.uniform(lower, upper, size=(200, 2))
+    pts = pts[contains(cage, pts)]
+    assert len(pts) > 0
     w = mean_value_coordinates(cage, pts)
-    assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
-    assert np.abs(w @ vertices - pts).max() <= 1e-9
+    assert np.abs(w.sum(axis=1) - 1).max() <= TOL
+    assert np.abs(w @ cage.vertices - pts).max() <= TOL
 
 
 def test_bad_points_are_refused_with_a_clear_message():
@@ -344,8 +348,8 @@ def test_3d_partition_of_unity_and_linear_reproduction(shape):
     pts = np.r_[(rng.random((300, 3)) - 0.5) * 0.8, _near_faces(cage, [1e-3, 1e-6, 1e-9, 1e-13, 0])]
     w = mean_value_coordinates(cage, pts)
     assert np.isfinite(w).all()
-    assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
-    assert np.abs(w @ cage.vertices - pts).max() <= 1e-9
+    assert np.abs(w.sum(axis=1) - 1).max() <= NEAR_CAGE_TOL
+    assert np.abs(w @ cage.vertices - pts).max() <= NEAR_CAGE_TOL
     # convex cage: mean value coordinates are non-negative inside (Floater et al. 2005)
     assert w.min() >= -1e-12
 
@@ -445,8 +449,8 @@ def test_3d_concave_cage_has_negative_values_and_stays_exact_near_faces():
     # vertices reach below them
     pts = np.r_[_near_faces(cage, [1e-3, 1e-6, 1e-9, 1e-11, 0]), beside_the_dent]
     w = mean_value_coordinates(cage, pts)
-    assert np.abs(w.sum(axis=1) - 1).max() <= 1e-9
-    assert np.abs(w @ cage.vertices - pts).max() <= 1e-9
+    assert np.abs(w.sum(axis=1) - 1).max() <= NEAR_CAGE_TOL
+    assert np.abs(w @ cage.vertices - pts).max() <= NEAR_CAGE_TOL
     mvc = mean_value_coordinates(cage, beside_the_dent)
     assert (mvc.min(axis=1) < -1e-3).all()  # mean value coordinates go negative in 3D too
     harmonic = hcvis.harmonic_field(cage, level=4).weights(beside_the_dent)
