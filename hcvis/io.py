@@ -86,10 +86,6 @@ def _ext(path: str) -> str:
     return os.path.splitext(path)[1].lower()
 
 
-def _known_formats() -> str:
-    return ", ".join(TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS)
-
-
 def _check_readable(path: str) -> None:
     """Raise FileFormatError unless ``path`` is an existing, readable, non-empty regular
     file (a folder, a FIFO or a device is named as such)."""
