@@ -914,6 +914,7 @@ def run(
     screenshot: str | os.PathLike[str] | None = None,
     scene_path: str | None = None,
     size: tuple[int, int] = (1200, 800),
+    make_cage: bool = False,
 ) -> int:
     """Open the window on ``model`` (the built-in "figure" example when ``None``).
 
@@ -928,6 +929,8 @@ def run(
         The scene file ``model`` was read from (File > Save writes there).
     size : (width, height), keyword-only
         Window size in pixels.
+    make_cage : bool, keyword-only
+        Open Cage > Make cage around mesh... as soon as the window shows.
 
     Returns
     -------
@@ -950,6 +953,8 @@ def run(
     window.show()
     if model.cage is not None and model.field_stale:
         window.compute()
+    if make_cage:
+        QtCore.QTimer.singleShot(0, window.ask_make_cage)
     if screenshot is None:
         return int(app.exec())
     status: dict[str, Any] = {"code": 0, "error": None}

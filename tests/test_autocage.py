@@ -383,3 +383,20 @@ def test_cli_cage_too_few_vertices_names_the_smallest_that_works(tmp_path, capsy
     assert status == 2
     assert "the smallest vertex count that worked is" in err and "--vertices" in err
     assert not out_path.exists()
+
+
+def test_demo_auto_cage_off_screen_poses_the_made_cage(tmp_path, capsys):
+    from hcvis.cli.demo_cmd import auto_cage_model
+
+    status, out, err = _run(capsys, "demo", "--no-window", "--auto-cage", "-o", str(tmp_path),
+                            "--level", "5", "--size", "400x300")
+    assert status == 0, err
+    assert "made by hcvis cage" in out
+    picture = pv.read(str(tmp_path / "hcvis-demo.png"))
+    pixels = np.asarray(picture.point_data[picture.point_data.keys()[0]])
+    assert len(np.unique(pixels.reshape(len(pixels), -1), axis=0)) > 50  # not blank
+    model = auto_cage_model(level=4)
+    moved = np.linalg.norm(model.moved_vertices - model.cage.vertices, axis=1) > 1e-9
+    assert 0 < moved.sum() < model.cage.n_vertices // 2  # the right arm's vertices only
+    assert (model.cage.vertices[moved, 0] > 0.9).all()
+    assert auto_cage_model(level=4, cage=False).cage is None  # the window's start

@@ -41,6 +41,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="render off screen even when a display is available")
     parser.add_argument("--level", type=int, default=8, metavar="S",
                         help="grid level (default 8)")
+    parser.add_argument("--auto-cage", action="store_true",
+                        help="start from the mesh alone and make its cage (hcvis cage): the "
+                        "window opens Cage > Make cage around mesh...; off screen, the "
+                        "picture shows the made cage with the figure's right arm raised")
     parser.add_argument("--size", default="1200x900", metavar="WxH",
                         help="picture size of the off-screen demo (default 1200x900)")
     add_common_options(parser)
@@ -59,6 +63,33 @@ def demo_model(*, level: int = 8, posed: bool = True):
     vertex = DEMO_VERTEX if DEMO_VERTEX < example.cage.n_vertices else 0
     model.set_view(selected_vertex=vertex)
     model._undo.clear()  # the pose is where the demo starts, not an edit to undo
+    model.mark_saved()
+    return model
+
+
+def auto_cage_model(*, level: int = 8, cage: bool = True, n_vertices: int = 40):
+    """The figure's mesh alone (``cage=False``), or with a cage made around it by
+    :func:`hcvis.make_cage` and the right arm raised by 35 degrees about the shoulder."""
+    import numpy as np
+
+    from .. import examples
+    from ..autocage import make_cage
+    from ..model import Model
+
+    mesh = examples.load(DEMO_EXAMPLE).mesh
+    if not cage:
+        return Model(None, mesh, level=level)
+    made = make_cage(mesh, n_vertices=n_vertices)
+    model = Model(made, mesh, level=level)
+    vertices = np.array(made.vertices)
+    shoulder = np.array([0.6, 1.9])
+    arm = (vertices[:, 0] > shoulder[0] + 0.3) & (vertices[:, 1] > 1.2)
+    angle = np.radians(35.0)
+    turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    vertices[arm] = (vertices[arm] - shoulder) @ turn.T + shoulder
+    model.set_moved(vertices)
+    model.set_view(selected_vertex=int(np.flatnonzero(arm)[0]))
+    model.clear_history()
     model.mark_saved()
     return model
 
@@ -83,6 +114,8 @@ def run(args: argparse.Namespace) -> int:
         raise HcvisInputError(f"-o {folder}: no such folder")
     app = None if args.no_window else _window_module()
     if app is not None:
+        if args.auto_cage:
+            return int(app.run(auto_cage_model(level=args.level, cage=False), make_cage=True) or 0)
         model = demo_model(level=args.level, posed=False)
         return int(app.run(model) or 0)
 
@@ -90,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     from ..scene import render_png
 
     level = check_level(args.level, 2)
-    model = demo_model(level=level)
+    model = auto_cage_model(level=level) if args.auto_cage else demo_model(level=level)
     model.compute(progress=progress_printer(args))
     picture = os.path.join(folder, PICTURE_NAME)
     field_path = os.path.join(folder, FIELD_NAME)
@@ -98,8 +131,9 @@ def run(args: argparse.Namespace) -> int:
     model.field.save(field_path)
     render_png(model, picture, size=size)
     diagnostics = model.field.diagnostics()
-    say(args, f"wrote {os.path.abspath(picture)}: the figure example ({model.cage.n_vertices}-vertex cage) in a "
-              f"sample pose, coordinate of vertex {model.view.selected_vertex}")
+    made = "made by hcvis cage" if args.auto_cage else "drawn by hand"
+    say(args, f"wrote {os.path.abspath(picture)}: the figure example ({model.cage.n_vertices}-vertex cage, "
+              f"{made}) in a sample pose, coordinate of vertex {model.view.selected_vertex}")
     say(args, f"wrote {os.path.abspath(field_path)}: its harmonic coordinates at level "
               f"{level} (partition of unity within "
               f"{diagnostics.partition_of_unity_error:.1e}); open it with "
