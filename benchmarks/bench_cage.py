@@ -16,8 +16,8 @@ Times are wall-clock medians (and the median CPU time of the process, which leav
 waiting for a core on a loaded machine) of several calls, with the load average
 printed beside them. The baseline, in the same run, is each 3D simplifier the module
 can use, on the same offset surface and the same checks (``simplifiers=(name,)``):
-whether it gives a valid enclosing cage of 180-220 vertices, its smallest angle,
-its tightness, and its time. That table is what chose ACVD first and VTK's quadric
+whether one attempt at 200 vertices gives a valid enclosing cage, its smallest
+angle, its tightness, and its time. That table is what chose ACVD first and VTK's quadric
 decimation second (hcvis.autocage.SIMPLIFIERS).
 """
 
@@ -122,12 +122,11 @@ def main() -> int:
     for name in ("acvd", "quadric", "fast", "pro"):
         start = time.perf_counter()
         try:
-            cage = make_cage(mesh, n_vertices=200, simplifiers=(name,))
+            cage = make_cage(mesh, n_vertices=200, simplifiers=(name,), find_smallest=False)
         except hcvis.CageError as exc:
             seconds = time.perf_counter() - start
-            text = str(exc)
-            smallest = getattr(exc, "smallest", None)
-            print(f"   {name:10s} {'no valid cage at 200' + (f'; {smallest} worked' if smallest else ''):>30s} {seconds:7.2f}")
+            why = str(exc).split("(", 1)[-1].split(":", 1)[-1].strip()[:60]
+            print(f"   {name:10s} {'no valid cage':>30s} {seconds:7.2f}   ({why})")
             continue
         seconds = time.perf_counter() - start
         q = cage_quality(cage, mesh)

@@ -252,7 +252,7 @@ def _offset_field(
     origin = lower - pad
     shape = tuple(int(s) for s in np.ceil((upper + pad - origin) / spacing).astype(int) + 1)
     n_cells = math.prod(shape)
-    if n_cells > 60_000_000:
+    if n_cells > 20_000_000:  # the distance transforms need about 40 bytes a cell
         raise HcvisInputError(
             f"the voxel grid would have {n_cells:,} cells: use a lower --level or a larger --offset"
         )
@@ -839,6 +839,7 @@ def make_cage(
     closing: float | None = None,
     progress: Progress | None = None,
     simplifiers: tuple[str, ...] | None = None,
+    find_smallest: bool = True,
 ) -> Cage:
     """An enclosing cage around a mesh or point set, in 2D or 3D.
 
@@ -861,6 +862,9 @@ def make_cage(
     progress : callable(fraction, stage), optional, keyword-only
     simplifiers : tuple of str, optional, keyword-only
         3D simplifiers to try in order (default :data:`SIMPLIFIERS`).
+    find_smallest : bool, keyword-only
+        When no valid cage has ``n_vertices``, try larger counts to name the smallest
+        that works in the error (default True; False fails at once).
 
     Returns
     -------
@@ -911,11 +915,14 @@ def make_cage(
     if isinstance(result, Cage):
         report(1.0, "done")
         return result
-    smallest = _smallest_working(contour, targets, n_vertices, offset, methods, report)
+    smallest = None
+    if find_smallest:
+        smallest = _smallest_working(contour, targets, n_vertices, offset, methods, report)
     if smallest is None:
         raise CageTooSmallError(
-            f"no valid cage with {n_vertices} or more vertices encloses the mesh with offset "
-            f"{offset:.4g} ({result}): try a larger --offset or a higher --level",
+            f"no valid cage with {n_vertices}{' or more' if find_smallest else ''} vertices "
+            f"encloses the mesh with offset {offset:.4g} ({result}): try "
+            f"{'' if find_smallest else 'more vertices, '}a larger --offset or a higher --level",
             requested=n_vertices,
             smallest=None,
         )

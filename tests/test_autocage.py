@@ -286,6 +286,8 @@ def test_pieces_too_far_apart_for_one_cage_are_refused_with_the_offset_that_join
         ([[0, 0], [1, 0], [0, 1]], {"n_vertices": 2}, "at least 3 vertices"),
         ([[0, 0], [1, 0], [0, 1]], {"level": 30}, "--level"),
         ("text", {}, "array of numbers"),
+        # 512**3 cells: refused before anything is allocated
+        (np.random.default_rng(0).random((50, 3)), {"level": 9}, "voxel grid would have"),
     ],
 )
 def test_bad_input_is_refused_with_a_clear_message(points, kwargs, match):
