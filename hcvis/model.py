@@ -42,8 +42,7 @@ family, view settings except the selected vertex) with the state of the last
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass, field as dataclass_field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
@@ -54,6 +53,21 @@ from .cage import Cage
 from .deform import Deformer
 from .errors import CageError, HcvisInputError
 from .field import FAMILIES, CoordinateField, check_level
+from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model's API too)
+    EXTRA_VIEW_FIELDS,
+    MAX_ISOLINES,
+    MESH_COLOURINGS,
+    MODES,
+    UNSAVED_VIEW_FIELDS,
+    UP_AXES,
+    VIEW_FIELDS,
+    ViewSettings,
+    check_cmap,
+    check_isolines,
+    check_isosurfaces,
+    check_view_setting,
+    same_setting,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -64,78 +78,8 @@ __all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSet
 
 #: Names of the events a :class:`Model` emits.
 EVENTS = ("cage", "mesh", "field", "moved", "view")
-#: What the colour map shows: one coordinate, the dominant vertex, or the
-#: partition-of-unity error |sum_i h_i - 1|.
-MODES = ("coordinate", "dominant", "pou-error")
 #: Default grid level of a new model (2**level cells along the cage's longest side).
 DEFAULT_LEVEL = 7
-#: The up axes a 3D model may have (``ViewSettings.up``).
-UP_AXES = ("x", "y", "z")
-#: What the mesh may be coloured by (``ViewSettings.mesh_colouring``): nothing, or one
-#: of the figures of :mod:`hcvis.distortion`.
-MESH_COLOURINGS = ("none", "displacement", "area_ratio", "angle_distortion")
-
-
-@dataclass
-class ViewSettings:
-    """How the scene draws the model.
-
-    Attributes
-    ----------
-    selected_vertex : int
-        The cage vertex whose coordinate field is shown (and whose handle is highlighted).
-    cmap : str
-        A colour map name known to matplotlib (``"viridis"``, ``"coolwarm"``, ...).
-    isolines : int or list of float
-        ``n`` evenly spaced isoline values strictly between 0 and 1
-        (``k / (n + 1)``), or the values themselves; 0 or ``[]`` for none.
-    show_edges : bool
-        Draw the mesh's edges (and its cells' outlines).
-    show_labels : bool
-        Draw the grid nodes coloured by label (outside / boundary / inside).
-    show_mesh, show_cage, show_field : bool
-        Layers that can be hidden.
-    mode : str
-        One of :data:`MODES`.
-    deform_field : bool
-        When the cage has moved, draw the field (colour map and isolines) carried
-        along by it, as the mesh is; False draws it on the rest cage.
-    show_vertex_numbers : bool
-        Write each cage vertex's index beside it.
-    up : str
-        3D: the model's up axis, one of :data:`UP_AXES` (``"y"``, the OBJ/glTF
-        convention, by default): the camera looks from the front with it pointing up.
-    isosurfaces : int or list of float
-        3D: ``n`` isosurfaces of the selected coordinate spread evenly over its colour
-        range, or their values (strictly between 0 and 1), shown instead of the slices;
-        0 or ``[]`` for the slices.
-    mesh_colouring : str
-        One of :data:`MESH_COLOURINGS`: colour the mesh by how far each point moved, or
-        by each face's area ratio or angle change (:mod:`hcvis.mesh_colouring`);
-        ``"none"`` for its plain colour.
-    """
-
-    selected_vertex: int = 0
-    cmap: str = "viridis"
-    isolines: int | list[float] = 10
-    show_edges: bool = True
-    show_labels: bool = False
-    show_mesh: bool = True
-    mode: str = "coordinate"
-    show_cage: bool = True
-    show_field: bool = True
-    deform_field: bool = True
-    show_vertex_numbers: bool = False
-    up: str = "y"
-    isosurfaces: int | list[float] = 0
-    mesh_colouring: str = "none"
-
-    def isoline_values(self) -> NDArray[np.float64]:
-        """(K,) float: the isoline values this setting stands for."""
-        if isinstance(self.isolines, (int, np.integer)):
-            n = int(self.isolines)
-            return np.arange(1, n + 1, dtype=np.float64) / (n + 1)
-        return np.asarray(self.isolines, dtype=np.float64).reshape(-1)
 
 
 @dataclass(frozen=True)
@@ -167,20 +111,6 @@ class _State:
     moved: NDArray[np.float64] | None
     mesh: Any
     mesh_path: str | None
-
-
-_VIEW_FIELDS = tuple(f.name for f in dataclasses.fields(ViewSettings))
-# view settings that do not make a model dirty (what is looked at, not what is made)
-_UNSAVED_VIEW_FIELDS = ("selected_vertex",)
-# view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
-_EXTRA_VIEW_FIELDS = (
-    "mode", "show_mesh", "show_cage", "show_field", "deform_field", "show_vertex_numbers",
-    "up", "isosurfaces", "mesh_colouring",
-)
-_BOOL_VIEW_FIELDS = (
-    "show_edges", "show_labels", "show_mesh", "show_cage", "show_field", "deform_field",
-    "show_vertex_numbers",
-)
 
 
 class Model:
@@ -613,44 +543,16 @@ class Model:
         checked = {name: self._check_view(name, value) for name, value in changes.items()}
         changed = []
         for name, value in checked.items():
-            if not _equal(getattr(self.view, name), value):
+            if not same_setting(getattr(self.view, name), value):
                 setattr(self.view, name, value)
                 changed.append(name)
         if changed:
             self._emit("view", changed=changed)
 
     def _check_view(self, name: str, value: Any) -> Any:
-        if name not in _VIEW_FIELDS:
-            raise HcvisInputError(
-                f"unknown view setting {name!r}: choose from {', '.join(_VIEW_FIELDS)}"
-            )
         if name == "selected_vertex":
             return self._check_vertex(value)
-        if name == "cmap":
-            return check_cmap(value)
-        if name == "isolines":
-            return check_isolines(value)
-        if name == "isosurfaces":
-            return check_isosurfaces(value)
-        if name == "up":
-            if value not in UP_AXES:
-                raise HcvisInputError(f"the up axis is one of x, y, z, got {value!r}")
-            return value
-        if name == "mesh_colouring":
-            if value not in MESH_COLOURINGS:
-                raise HcvisInputError(
-                    f"unknown mesh colouring {value!r}: choose one of {', '.join(MESH_COLOURINGS)}"
-                )
-            return value
-        if name == "mode":
-            if value not in MODES:
-                raise HcvisInputError(f"unknown view mode {value!r}: choose one of {', '.join(MODES)}")
-            return value
-        if name in _BOOL_VIEW_FIELDS:
-            if not isinstance(value, (bool, np.bool_)):
-                raise HcvisInputError(f"view setting {name} must be True or False, got {value!r}")
-            return bool(value)
-        return value  # pragma: no cover - every field is handled above
+        return check_view_setting(name, value)
 
     def _check_vertex(self, index: Any) -> int:
         cage = self._require_cage()
@@ -733,7 +635,7 @@ class Model:
         if moved is not None and self.cage is not None and np.array_equal(moved, self.cage.vertices):
             moved = None  # every handle at rest: the same scene
         view = tuple(
-            getattr(self.view, name) for name in _VIEW_FIELDS if name not in _UNSAVED_VIEW_FIELDS
+            getattr(self.view, name) for name in VIEW_FIELDS if name not in UNSAVED_VIEW_FIELDS
         )
         return (self.cage, moved, _Same(self.mesh), self.mesh_path, self._level, self._family,
                 view)
@@ -757,7 +659,7 @@ class Model:
             else self.view.isolines,
             show_edges=self.view.show_edges,
             show_labels=self.view.show_labels,
-            extra={"view": {name: getattr(self.view, name) for name in _EXTRA_VIEW_FIELDS}},
+            extra={"view": {name: getattr(self.view, name) for name in EXTRA_VIEW_FIELDS}},
         )
 
     @classmethod
@@ -793,7 +695,7 @@ class Model:
         }
         extra_view = getattr(scene, "extra", {}).get("view")
         if isinstance(extra_view, dict):
-            view.update({k: v for k, v in extra_view.items() if k in _EXTRA_VIEW_FIELDS})
+            view.update({k: v for k, v in extra_view.items() if k in EXTRA_VIEW_FIELDS})
         for name, value in view.items():
             if name != "selected_vertex":
                 self._check_view(name, value)
@@ -872,7 +774,7 @@ def _same_key(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
         elif isinstance(x, _Same) or isinstance(y, _Same):
             if x != y:
                 return False
-        elif x is not y and not _equal(x, y):
+        elif x is not y and not same_setting(x, y):
             return False
     return True
 
@@ -881,12 +783,6 @@ def _same_positions(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None
     if a is None or b is None:
         return a is None and b is None
     return np.array_equal(a, b)
-
-
-def _equal(a: Any, b: Any) -> bool:
-    if isinstance(a, list) or isinstance(b, list):
-        return isinstance(a, list) and isinstance(b, list) and a == b
-    return bool(a == b) and type(a) is type(b)
 
 
 def _check_level_any(level: int, dim: int | None) -> int:
@@ -899,73 +795,3 @@ def _check_family(family: str) -> str:
             f"unknown coordinate family {family!r}: choose one of {', '.join(FAMILIES)}"
         )
     return family
-
-
-def check_cmap(name: Any) -> str:
-    """Return ``name`` if it is a colour map matplotlib knows, else raise.
-
-    Raises
-    ------
-    hcvis.HcvisInputError
-        Naming a few valid choices.
-    """
-    import matplotlib
-
-    if not isinstance(name, str) or name not in matplotlib.colormaps:
-        raise HcvisInputError(
-            f"unknown colour map {name!r}: try viridis, plasma, magma, coolwarm, "
-            f"turbo, gray (any matplotlib colour map name)"
-        )
-    return name
-
-
-def check_isosurfaces(value: Any) -> int | list[float]:
-    """Return a valid ``isosurfaces`` setting: a count 0 to 100, or values in (0, 1)."""
-    if isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_)):
-        if not 0 <= int(value) <= 100:
-            raise HcvisInputError(f"the number of isosurfaces must be 0 to 100, got {value}")
-        return int(value)
-    try:
-        setting = check_isolines(value)
-    except HcvisInputError:
-        raise HcvisInputError(f"isosurfaces are a count or a list of values, got {value!r}") from None
-    bad = [v for v in setting if not 0.0 < v < 1.0]  # type: ignore[union-attr]
-    if bad:
-        raise HcvisInputError(f"an isosurface value lies strictly between 0 and 1, got {bad[0]:g}")
-    return setting
-
-
-#: Most isolines drawn (a count, or a list of values): each is a contour pass.
-MAX_ISOLINES = 1000
-
-
-def check_isolines(value: Any) -> int | list[float]:
-    """Return a valid ``isolines`` setting: an int >= 0, or a list of finite floats."""
-    if isinstance(value, (bool, np.bool_)):
-        raise HcvisInputError(f"isolines must be a count or a list of values, got {value!r}")
-    if isinstance(value, (int, np.integer)):
-        if not 0 <= int(value) <= MAX_ISOLINES:
-            raise HcvisInputError(
-                f"the number of isolines must be 0 to {MAX_ISOLINES}, got {value}"
-            )
-        return int(value)
-    if hasattr(value, "__len__") and len(value) > MAX_ISOLINES:
-        raise HcvisInputError(
-            f"at most {MAX_ISOLINES} isoline values, got {len(value)}"
-        )
-    try:
-        values = [float(v) for v in value]
-    except (TypeError, ValueError, OverflowError):
-        raise HcvisInputError(
-            f"isolines must be a count or a list of values, got {_short(value)}"
-        ) from None
-    if len(values) > MAX_ISOLINES:
-        raise HcvisInputError(f"at most {MAX_ISOLINES} isoline values, got {len(values)}")
-    if not all(np.isfinite(values)):
-        raise HcvisInputError(f"isoline values must be finite numbers, got {_short(values)}")
-    return values
-
-
-def _short(value: Any, limit: int = 80) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."

@@ -300,7 +300,7 @@ def test_view_setting_names_match_the_scene_file_round_trip():
     import dataclasses
 
     from hcvis.io import SceneFile
-    from hcvis.model import _EXTRA_VIEW_FIELDS
+    from hcvis.model import EXTRA_VIEW_FIELDS as _EXTRA_VIEW_FIELDS
 
     own = {f.name for f in dataclasses.fields(SceneFile)}
     for name in (f.name for f in dataclasses.fields(ViewSettings)):
