@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Make a character-like test mesh with separated limbs: ``data/3d/character.obj``.
+"""Make a character-like test mesh with separated limbs: ``data/3d/limbs_character.obj``.
 
 The character is the smooth union of capsules and spheres (head, neck, torso, two arms
 with hands, two legs with feet), standing upright along +y in an A-pose: the arms
@@ -15,7 +15,7 @@ benchmarks may reuse :func:`character_mesh` (``benchmarks/bench_cage.py`` makes 
 
 Usage::
 
-    python scripts/make_character.py [--out data/3d/character.obj] [--triangles 12000]
+    python scripts/make_character.py [--out data/3d/limbs_character.obj] [--triangles 12000]
 """
 
 from __future__ import annotations
@@ -122,7 +122,7 @@ def _triangles_only(surface):
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", default=os.path.join("data", "3d", "character.obj"))
+    parser.add_argument("--out", default=os.path.join("data", "3d", "limbs_character.obj"))
     parser.add_argument("--triangles", type=int, default=12_000)
     args = parser.parse_args(argv)
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -69,7 +69,7 @@ def three_d() -> None:
     import hcvis
     from make_character import LEFT_HAND, RIGHT_HAND
 
-    mesh = pv.read(os.path.join(ROOT, "data", "3d", "character.obj"))
+    mesh = pv.read(os.path.join(ROOT, "data", "3d", "limbs_character.obj"))
     cage = hcvis.make_cage(mesh, n_vertices=200)
     quality = hcvis.cage_quality(cage, mesh)
     print("character:", quality.summary())
@@ -77,7 +77,7 @@ def three_d() -> None:
     pl = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1600, 700), border=False)
     pl.subplot(0, 0)
     pl.add_mesh(mesh, color="tan", smooth_shading=True)
-    pl.add_text(f"character.obj: {mesh.n_points} vertices", font_size=11, color="black")
+    pl.add_text(f"limbs_character.obj: {mesh.n_points} vertices", font_size=11, color="black")
     pl.camera_position = camera
     pl.subplot(0, 1)
     pl.add_mesh(mesh, color="tan", smooth_shading=True)
@@ -109,8 +109,9 @@ def three_d() -> None:
     moved_cage.points = moved
     pl.add_mesh(moved_cage, color="red", style="wireframe", line_width=1.0, opacity=0.5)
     pl.add_points(moved[tip][None], color="red", point_size=16, render_points_as_spheres=True)
-    pl.camera_position = [(2.6, 1.6, 2.6), (0.8, 1.1, 0.0), (0.0, 1.0, 0.0)]
-    pl.add_text("one cage vertex at the right hand dragged up 0.3", font_size=11, color="black")
+    pl.camera_position = [(3.0, 1.7, 3.4), (0.6, 1.0, 0.0), (0.0, 1.0, 0.0)]
+    pl.add_text("one cage vertex at the right hand dragged up 0.3", font_size=11, color="black",
+                position="lower_left")
     pl.screenshot(os.path.join(IMAGES, "autocage_hand.png"))
     pl.close()
 
@@ -124,7 +125,7 @@ def dialog() -> None:
     from hcvis.model import Model
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
-    mesh = pv.read(os.path.join(ROOT, "data", "3d", "character.obj"))
+    mesh = pv.read(os.path.join(ROOT, "data", "3d", "limbs_character.obj"))
     window = MainWindow(Model(None, mesh, level=5))
     window.resize(900, 700)
     window.show()

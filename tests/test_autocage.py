@@ -143,7 +143,7 @@ def test_a_polyline_in_z_0_is_2d():
 # ---------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def character():
-    mesh = pv.read(os.path.join(DATA, "3d", "character.obj"))
+    mesh = pv.read(os.path.join(DATA, "3d", "limbs_character.obj"))
     return mesh, make_cage(mesh, n_vertices=200)
 
 
@@ -319,14 +319,14 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
 def test_cli_cage_on_the_character_then_compute(tmp_path, capsys):
     cage_path = str(tmp_path / "cage.obj")
     status, out, err = _run(
-        capsys, "cage", os.path.join(DATA, "3d", "character.obj"), "-o", cage_path,
+        capsys, "cage", os.path.join(DATA, "3d", "limbs_character.obj"), "-o", cage_path,
         "--vertices", "200",
     )
     assert status == 0, err
     assert "every mesh point inside" in out and "smallest angle" in out
     cage = hcvis.io.read_cage(cage_path)
     assert 180 <= cage.n_vertices <= 220
-    points = np.asarray(pv.read(os.path.join(DATA, "3d", "character.obj")).points, dtype=float)
+    points = np.asarray(pv.read(os.path.join(DATA, "3d", "limbs_character.obj")).points, dtype=float)
     assert _surface.contains(cage, points, tol=0.0).all()
     field_path = str(tmp_path / "f.vti")
     status, out, err = _run(capsys, "compute", cage_path, "--level", "6", "-o", field_path)
@@ -369,6 +369,9 @@ def test_cli_cage_bad_files_exit_2(tmp_path, capsys):
     assert status == 2 and "Traceback" not in err
     status, _, err = _run(capsys, "cage", os.path.join(DATA, "figure_mesh.vtp"), "-o", str(tmp_path / "c.vti"))
     assert status == 2 and ".vti" in err
+    # a 3D mesh cannot have a point-list cage: refused before any work
+    status, _, err = _run(capsys, "cage", os.path.join(DATA, "3d", "airplane_mesh.vtp"), "-o", str(tmp_path / "c.csv"))
+    assert status == 2 and "a 3D cage" in err, err
     garbage = tmp_path / "bad.obj"
     garbage.write_text("v 1 2\nf 1 2 9\nnonsense\n")
     status, _, err = _run(capsys, "cage", str(garbage), "-o", str(tmp_path / "c.obj"))

@@ -85,7 +85,7 @@ def test_the_dialog_previews_a_cage_for_the_slider_and_the_window_takes_it(make_
 
 
 def test_3d_make_cage_around_the_character_then_compute(make_window, qtbot):
-    mesh = pv.read(os.path.join(DATA, "3d", "character.obj"))
+    mesh = pv.read(os.path.join(DATA, "3d", "limbs_character.obj"))
     window = make_window(Model(None, mesh, level=5))
     dialog = _open_dialog(window)
     assert dialog.slider.value() == 200

@@ -11,6 +11,8 @@ from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
 from . import add_common_options, progress_printer, say
 from .compute_cmd import check_output
 
+_SURFACE_EXTENSIONS = tuple(e for e in VTK_EXTENSIONS if e in (".obj", ".ply", ".stl", ".vtp", ".vtk"))
+
 
 def _positive_float(text: str) -> float:
     try:
@@ -31,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "non-self-intersecting triangle surface (3D) that encloses every mesh point "
             "by at least the offset and follows the mesh's limbs. Prints its quality "
             "(distance to the mesh, smallest angle). Example: "
-            "hcvis cage data/3d/character.obj -o cage.obj --vertices 200"
+            "hcvis cage data/3d/limbs_character.obj -o cage.obj --vertices 200"
         ),
     )
     parser.add_argument(
@@ -59,21 +61,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..autocage import cage_quality, make_cage
+    from ..autocage import cage_quality, make_cage, mesh_points
     from ..io import read_mesh, write_cage
 
     check_output(args.output, TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS, "a cage")
     if args.vertices is not None and args.vertices < 3:
         raise HcvisInputError(f"--vertices must be at least 3, got {args.vertices}")
     mesh = read_mesh(args.mesh)
+    if mesh_points(mesh)[2] == 3:
+        check_output(args.output, JSON_EXTENSIONS + _SURFACE_EXTENSIONS, "a 3D cage")
     start = time.perf_counter()
     cage = make_cage(
         mesh, n_vertices=args.vertices, offset=args.offset, level=args.level,
         progress=progress_printer(args),
     )
     seconds = time.perf_counter() - start
-    if cage.dim == 3 and args.output.lower().endswith(TEXT_EXTENSIONS):
-        raise HcvisInputError(f"{args.output}: a 3D cage is written as .obj .ply .stl .vtp .vtk or .json")
     write_cage(cage, args.output)
     quality = cage_quality(cage, mesh)
     kind = "polygon" if cage.dim == 2 else f"surface of {len(cage.faces)} triangles"
