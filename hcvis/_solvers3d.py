@@ -67,22 +67,11 @@ def available_bytes() -> int | None:
     return _memory.available_bytes()
 
 
-def _pyamg_available() -> bool:
-    try:
-        import pyamg  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def choose_method(n_unknowns: int) -> str:
-    """``"cholmod"`` (or ``"superlu"`` without scikit-sparse) for small systems, else ``"amg"``.
-
-    Without pyamg (a dependency, but an installation may lack it) large systems go to
-    the direct solver too, whose memory estimate then refuses what cannot fit.
-    """
+    """``"cholmod"`` (or ``"superlu"`` without scikit-sparse) for small systems, else ``"amg"``
+    (pyamg is a dependency: a missing one is a packaging error and shows as one)."""
     direct = "cholmod" if cholmod_available() else "superlu"
-    if n_unknowns <= DIRECT_MAX_UNKNOWNS or not _pyamg_available():
+    if n_unknowns <= DIRECT_MAX_UNKNOWNS:
         return direct
     return "amg"
 
@@ -201,8 +190,6 @@ def solve_spd_3d(
     if method in ("cholmod", "superlu"):
         _solve_direct(A, B, method, report, out, out_rows, block, first, last)
     else:
-        if not _pyamg_available():
-            raise ValueError("the 3D multigrid solver needs pyamg (pip install pyamg)")
         _solve_amg(A, B, rtol, report, out, out_rows, block or BLOCK, first, last)
     return out
 

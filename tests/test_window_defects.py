@@ -22,6 +22,9 @@ from hcvis.widgets import world_to_display
 
 from test_3d_scene import l_prism
 from test_app import (  # noqa: F401 (make_window is a fixture)
+    QtCore,
+    QtGui,
+    QtWidgets,
     CAGE,
     LEVEL,
     _click,
@@ -35,9 +38,6 @@ from test_app import (  # noqa: F401 (make_window is a fixture)
 
 pytestmark = pytest.mark.gui
 
-QtCore = pytest.importorskip("qtpy.QtCore")
-QtWidgets = pytest.importorskip("qtpy.QtWidgets")
-QtGui = pytest.importorskip("qtpy.QtGui")
 Qt = QtCore.Qt
 CTRL = Qt.KeyboardModifier.ControlModifier
 
