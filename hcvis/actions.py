@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .field import FAMILIES
+from .view import UP_AXES
 
 __all__ = [
     "Action",
@@ -88,7 +89,7 @@ class Action:
         The :class:`hcvis.model.ViewSettings` field whose value the check mark shows.
     group : str or None
         An exclusive group (one checked at a time): ``"mode"``, ``"cmap"``, ``"view_mode"``,
-        ``"mesh_colouring"`` or ``"family"``.
+        ``"mesh_colouring"``, ``"up"`` or ``"family"``.
     """
 
     id: str
@@ -123,6 +124,7 @@ MENUS: tuple[tuple[str, str, int], ...] = (
     ("View/Colour by", "Colour &by", 0),
     ("View/Colour map", "Colour &map", 0),
     ("View/Colour mesh by", "Colour mes&h by", 0),
+    ("View/Up axis", "&Up axis (3D)", 0),
     ("Compute", "&Compute", 0),
     ("Compute/Family", "Coordinate &family", 1),
     ("Help", "&Help", 0),
@@ -199,6 +201,15 @@ ACTIONS: tuple[Action, ...] = (
         for kind, title in MESH_COLOURING_CHOICES
     ),
     Action("isolines", "&Isolines...", "ask_isolines", menus=_in("View")),
+    Action("isosurfaces", "Iso&surfaces (3D)...", "ask_isosurfaces",
+           tip="Isosurfaces of the selected coordinate instead of the slices",
+           menus=_in("View")),
+    *(
+        Action(f"up_{axis}", f"+{axis.upper()} up", "set_view_choice", ("up", axis),
+               tip=f"The model's up axis is +{axis.upper()}: look from the front with it up",
+               menus=_in("View/Up axis"), group="up")
+        for axis in UP_AXES
+    ),
     Action("previous_vertex", "&Previous vertex", "step_vertex", (-1,), shortcut="[",
            help="previous cage vertex", menus=_in("View", 1)),
     Action("next_vertex", "&Next vertex", "step_vertex", (1,), shortcut="]",

@@ -29,6 +29,7 @@ from .errors import HcvisInputError  # noqa: E402
 from .comparison_window import ComparisonWindow  # noqa: E402
 from .compute_worker import ComputeWorker  # noqa: E402
 from .model import Model  # noqa: E402
+from .view import parse_levels  # noqa: E402
 from .actions import ACTIONS, MENUS, Action, key_help  # noqa: E402
 from .widgets import MODES, Tools, warnings_to_messages  # noqa: E402
 
@@ -316,6 +317,9 @@ class MainWindow(QtWidgets.QMainWindow):
                 _set_checked(action, False)
         _set_checked(named[f"view_{view.mode}"], True)
         _set_checked(named[f"mesh_colouring_{view.mesh_colouring}"], True)
+        _set_checked(named[f"up_{view.up}"], True)
+        for name in ("isosurfaces", "up_x", "up_y", "up_z"):
+            named[name].setEnabled(model.dim == 3)
         _set_checked(named[f"family_{model.family}"], True)
         _set_checked(named[f"mode_{self.tools.mode}"], True)
         title = "hcvis"
@@ -535,6 +539,27 @@ class MainWindow(QtWidgets.QMainWindow):
             return
         self.show_message(f"{family} coordinates: press 5 to compute")
         self._sync_actions()
+
+    def ask_isosurfaces(self) -> None:
+        """View > Isosurfaces: a count or values of the selected coordinate (3D)."""
+        current = self.model.view.isosurfaces
+        text, ok = QtWidgets.QInputDialog.getText(
+            self, "Isosurfaces",
+            "Isosurfaces instead of the slices: a count (spread over the colour range),\n"
+            "values between 0 and 1 (0.05, 0.1, 0.2), or 0 for the slices:",
+            text=str(current) if isinstance(current, int) else ", ".join(f"{v:g}" for v in current),
+        )
+        if not ok:
+            return
+        try:
+            setting = parse_levels(text, what="isosurfaces")
+            self.model.set_view(isosurfaces=setting)
+        except HcvisInputError as exc:
+            self.error_dialog("Isosurfaces", str(exc))
+            return
+        self.show_message("slices" if not setting else f"isosurfaces: {text.strip()}")
+        self._sync_actions()
+        self.plotter.render()
 
     def ask_isolines(self) -> None:
         current = self.model.view.isolines

@@ -29,6 +29,7 @@ __all__ = [
     "check_cmap",
     "check_isolines",
     "check_isosurfaces",
+    "parse_levels",
     "same_setting",
 ]
 
@@ -183,6 +184,22 @@ def check_cmap(name: Any) -> str:
             f"turbo, gray (any matplotlib colour map name)"
         )
     return name
+
+
+def parse_levels(text: str, *, what: str = "isolines") -> int | list[float]:
+    """``"10"`` -> 10, ``"0.2, 0.5"`` -> [0.2, 0.5] (a count or values, as typed)."""
+    text = str(text).strip()
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return [float(part) for part in text.replace(";", ",").split(",") if part.strip()]
+    except ValueError:
+        raise HcvisInputError(
+            f"{what} must be a count (10) or values separated by commas (0.1,0.5), "
+            f"got {text!r}"
+        ) from None
 
 
 def check_isosurfaces(value: Any) -> int | list[float]:

@@ -55,6 +55,22 @@ def plotter():
     pl.close()
 
 
+@pytest.fixture
+def draw(plotter):
+    """``draw(model)``: a Scene on ``plotter``, detached after the test (the module's
+    model must not keep calling painters of closed plotters)."""
+    scenes = []
+
+    def make(model: Model) -> Scene:
+        scene = Scene(plotter, model)
+        scenes.append(scene)
+        return scene
+
+    yield make
+    for scene in scenes:
+        scene.detach()
+
+
 def screen_points(renderer, points: np.ndarray) -> np.ndarray:
     """(M, 2) display coordinates (pixels, origin bottom left) of world ``points``."""
     coordinate = vtkCoordinate()
@@ -91,8 +107,8 @@ def test_the_conventions_are_the_usual_front_views():
         np.testing.assert_array_equal(np.cross(view_up, towards), [1.0, 0.0, 0.0])
 
 
-def test_the_character_is_seen_from_the_front_with_y_up(model, plotter):
-    Scene(plotter, model)
+def test_the_character_is_seen_from_the_front_with_y_up(model, plotter, draw):
+    draw(model)
     camera = plotter.renderer.camera
     np.testing.assert_allclose(camera.direction, [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(camera.up, [0.0, 1.0, 0.0], atol=1e-12)
@@ -103,10 +119,10 @@ def test_the_character_is_seen_from_the_front_with_y_up(model, plotter):
     assert camera.position[2] > points[:, 2].max()
 
 
-def test_the_up_setting_turns_the_camera_and_is_kept_in_scene_files(model, plotter, tmp_path):
+def test_the_up_setting_turns_the_camera_and_is_kept_in_scene_files(model, plotter, draw, tmp_path):
     from hcvis import io
 
-    Scene(plotter, model)
+    draw(model)
     model.set_view(up="z")  # the camera follows at once
     camera = plotter.renderer.camera
     np.testing.assert_allclose(camera.direction, [0.0, 1.0, 0.0], atol=1e-12)
@@ -121,10 +137,10 @@ def test_the_up_setting_turns_the_camera_and_is_kept_in_scene_files(model, plott
 
 
 @pytest.mark.parametrize("moved", [False, True])
-def test_the_model_fills_the_frame_beside_the_colour_bar(model, plotter, moved):
+def test_the_model_fills_the_frame_beside_the_colour_bar(model, plotter, draw, moved):
     if moved:
         model.set_moved(raised_arm(model.cage, 60.0))
-    scene = Scene(plotter, model)
+    scene = draw(model)
     scene.render()
     xy = screen_points(plotter.renderer, drawn_points(model))
     usable = (1.0 - COLOUR_BAR_SHARE) * WIDTH
@@ -140,8 +156,8 @@ def test_the_model_fills_the_frame_beside_the_colour_bar(model, plotter, moved):
     assert abs(middle[1] - HEIGHT / 2) < 0.05 * HEIGHT
 
 
-def test_the_mesh_is_opaque_and_smooth_shaded(model, plotter):
-    painter = Scene(plotter, model).painter
+def test_the_mesh_is_opaque_and_smooth_shaded(model, plotter, draw):
+    painter = draw(model).painter
     actor = painter.actors["mesh"]
     assert actor.prop.opacity == 1.0 and actor.visibility
     assert actor.prop.interpolation.name in ("PHONG", "GOURAUD")
@@ -162,8 +178,8 @@ def test_the_mesh_is_opaque_and_smooth_shaded(model, plotter):
     assert head.sum() > 100 and np.median(cosine) > 0.99
 
 
-def test_the_cage_is_thin_lines_and_hides_nothing(model, plotter):
-    painter = Scene(plotter, model).painter
+def test_the_cage_is_thin_lines_and_hides_nothing(model, plotter, draw):
+    painter = draw(model).painter
     cage = painter.actors["cage"]
     assert cage.prop.style == "Wireframe" and cage.prop.line_width <= 1.0
     assert cage.prop.opacity == 1.0
@@ -175,8 +191,8 @@ def test_the_cage_is_thin_lines_and_hides_nothing(model, plotter):
             assert actor.prop.style == "Wireframe"
 
 
-def test_slices_cross_in_the_selected_vertex_region_and_follow_it(model, plotter):
-    painter = Scene(plotter, model).painter
+def test_slices_cross_in_the_selected_vertex_region_and_follow_it(model, plotter, draw):
+    painter = draw(model).painter
     field = model.field
     dims = tuple(field.grid.dimensions)
     labels = np.asarray(field.grid.point_data["label"]).reshape(dims, order="F")
@@ -211,9 +227,9 @@ def colour_map_bins(pixels: np.ndarray, cmap: str, *, bins: int = 5, tolerance: 
     return counts
 
 
-def test_the_rendered_slices_span_the_colour_map_and_leave_the_mesh_visible(model, plotter, tmp_path):
+def test_the_rendered_slices_span_the_colour_map_and_leave_the_mesh_visible(model, plotter, draw, tmp_path):
     model.set_moved(raised_arm(model.cage))
-    painter = Scene(plotter, model).painter
+    painter = draw(model).painter
     low, top = painter.colour_range()
     assert low == 0.0 and top < 1.0  # a local coordinate: its largest value sets the range
     plotter.render()

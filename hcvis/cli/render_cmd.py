@@ -85,18 +85,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def parse_isolines(text: str, *, option: str = "--isolines") -> int | list[float]:
     """``"10"`` -> 10, ``"0.2,0.5"`` -> [0.2, 0.5]."""
-    text = text.strip()
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return [float(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise HcvisInputError(
-            f"{option} must be a count (10) or values separated by commas (0.1,0.5), "
-            f"got {text!r}"
-        ) from None
+    from ..view import parse_levels
+
+    return parse_levels(text, what=option)
 
 
 def check_png_output(path: str, inputs: dict[str, str | None] | None = None) -> None:

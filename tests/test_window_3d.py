@@ -1,0 +1,110 @@
+"""The window's 3D picture (pytest-qt under Xvfb): the front view with the up axis,
+View > Up axis, View > Isosurfaces, and the character seen as in ``hcvis render``."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+from character import character_cage, character_mesh, hand_vertex
+from hcvis.model import Model
+
+pytestmark = pytest.mark.gui
+os.environ.setdefault("QT_API", "pyqt6")
+
+from qtpy import QtWidgets  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def character() -> Model:
+    model = Model(character_cage(), level=4)
+    model.set_mesh(character_mesh())
+    model.compute()
+    return model
+
+
+@pytest.fixture
+def window(qtbot, character):
+    from hcvis.app import MainWindow
+
+    character.set_view(up="y", isosurfaces=0, selected_vertex=hand_vertex(character.cage))
+    character.dirty = False
+    win = MainWindow(character)
+
+    def before_close(w):
+        w.confirm_close = False
+
+    qtbot.addWidget(win, before_close_func=before_close)
+    win.resize(900, 700)
+    win.show()
+    qtbot.waitExposed(win)
+    win.reset_view()
+    yield win
+    win.shutdown()  # the shared model stops calling this window's painter
+
+
+def test_the_window_looks_from_the_front_and_the_up_menu_turns_it(window):
+    camera = window.plotter.renderer.camera
+    np.testing.assert_allclose(camera.direction, [0.0, 0.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(camera.up, [0.0, 1.0, 0.0], atol=1e-12)
+    assert window.actions_by_name["up_y"].isChecked()
+    window.actions_by_name["up_z"].trigger()
+    assert window.model.view.up == "z" and window.actions_by_name["up_z"].isChecked()
+    np.testing.assert_allclose(camera.direction, [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(camera.up, [0.0, 0.0, 1.0], atol=1e-12)
+    # the R key frames it the same way again
+    camera.zoom(3.0)
+    window.actions_by_name["reset_view"].trigger()
+    np.testing.assert_allclose(camera.up, [0.0, 0.0, 1.0], atol=1e-12)
+
+
+def test_the_isosurfaces_dialog_sets_them_and_refuses_bad_values(window, monkeypatch):
+    answers = iter([("0.05, 0.1", True), ("0.5, 2", True), ("0", True)])
+    monkeypatch.setattr(QtWidgets.QInputDialog, "getText",
+                        lambda *args, **kwargs: next(answers))
+    errors = []
+    monkeypatch.setattr(QtWidgets.QMessageBox, "critical",
+                        lambda parent, title, text: errors.append(text))
+    painter = window.scene.painter
+    window.actions_by_name["isosurfaces"].trigger()
+    assert window.model.view.isosurfaces == [0.05, 0.1]
+    assert painter.actors["isosurface"].visibility and not painter.actors["slices"].visibility
+    np.testing.assert_allclose(np.unique(painter.datasets["isosurface"].point_data["h"]), [0.05, 0.1])
+    window.actions_by_name["isosurfaces"].trigger()  # 2 is out of range: nothing changes
+    assert errors and "between 0 and 1" in errors[-1]
+    assert window.model.view.isosurfaces == [0.05, 0.1]
+    window.actions_by_name["isosurfaces"].trigger()
+    assert window.model.view.isosurfaces == 0 and painter.actors["slices"].visibility
+
+
+def test_3d_only_entries_are_off_for_a_2d_cage(qtbot):
+    import hcvis
+    from hcvis.app import MainWindow
+
+    model = Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=4)
+    win = MainWindow(model)
+    win.confirm_close = False
+    qtbot.addWidget(win)
+    for name in ("isosurfaces", "up_x", "up_y", "up_z"):
+        assert not win.actions_by_name[name].isEnabled()
+
+
+def test_the_window_shows_the_character_like_the_off_screen_picture(window):
+    from hcvis.scene import Scene
+
+    width, height = window.plotter.renderer.GetSize()
+    pl = pv.Plotter(off_screen=True, window_size=(width, height))
+    scene = Scene(pl, window.model)
+    try:
+        here, there = window.plotter.renderer.camera, pl.renderer.camera
+        np.testing.assert_allclose(here.position, there.position, atol=1e-9)
+        np.testing.assert_allclose(here.focal_point, there.focal_point, atol=1e-9)
+        np.testing.assert_allclose(here.GetWindowCenter(), there.GetWindowCenter(), atol=1e-12)
+        mesh = window.scene.painter.actors["mesh"]
+        assert mesh.prop.opacity == 1.0 and mesh.prop.interpolation.name == "PHONG"
+    finally:
+        scene.detach()
+        pl.close()
