@@ -65,7 +65,7 @@ def _worker_system(vertices, faces, level: int, method: str):
         from ._lattice import _rasterize, assemble
         from ._solvers3d import BlockSolver
         from .cage import Cage
-        from .field import make_grid
+        from .grid import make_grid
 
         cage = Cage(vertices, faces)
         grid = make_grid(cage, level)

@@ -64,7 +64,7 @@ def check_loaded_field(
         The stored node labels.
     """
     from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
-    from .field import make_grid
+    from .grid import make_grid
 
     try:
         expected = make_grid(cage, level)

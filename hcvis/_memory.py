@@ -220,7 +220,7 @@ def plan_field(
     family : {"harmonic", "mean-value"}, keyword-only
     """
     from ._solvers3d import choose_method
-    from .field import make_grid
+    from .grid import make_grid
 
     grid = make_grid(cage, level)
     n_points = int(grid.n_points)

@@ -46,7 +46,8 @@ from .cage import Cage
 from ._memory import check_field
 from .errors import HcvisInputError
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
-from .field import CoordinateField, check_level, make_grid
+from .field import CoordinateField
+from .grid import check_level, make_grid
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv

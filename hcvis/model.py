@@ -52,7 +52,8 @@ from ._typing import ProgressCallback
 from .cage import Cage
 from .deform import Deformer
 from .errors import CageError, HcvisInputError
-from .field import FAMILIES, CoordinateField, check_level
+from .field import FAMILIES, CoordinateField
+from .grid import check_level
 from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model's API too)
     EXTRA_VIEW_FIELDS,
     MAX_ISOLINES,

@@ -21,6 +21,17 @@ from typing import Sequence
 
 from .. import __version__
 from ..errors import Cancelled, HcvisInputError
+from ._common import (  # noqa: F401 (the sub-commands' helpers: hcvis.cli.parse_size, ...)
+    add_common_options,
+    check_not_input,
+    check_output,
+    import_window,
+    one_line,
+    os_error_text,
+    parse_size,
+    progress_printer,
+    say,
+)
 
 # Sub-commands, in the order --help lists them (module NAME_cmd of this package each).
 COMMANDS = ("gui", "demo", "compute", "deform", "render", "compare", "info", "cage")
@@ -55,35 +66,6 @@ def build_parser() -> argparse.ArgumentParser:
     for name in COMMANDS:
         modules[name].register(sub)
     return parser
-
-
-def import_window():
-    """The window module, :mod:`hcvis.app`.
-
-    Raises
-    ------
-    hcvis.HcvisInputError
-        When a package of the ``gui`` extra (PyQt6, pyvistaqt, qtpy) is missing, saying
-        how to install it. Any other import error is a packaging error and propagates.
-    """
-    try:
-        from .. import app
-    except ImportError as exc:
-        missing = (exc.name or "").split(".")[0]
-        if missing not in ("PyQt6", "pyvistaqt", "qtpy") and not type(exc).__module__.startswith("qtpy"):
-            raise
-        raise HcvisInputError(
-            f"the window needs PyQt6 and pyvistaqt ({exc}): pip install 'hcvis[gui]'"
-        ) from None
-    return app
-
-
-def add_common_options(parser: argparse.ArgumentParser) -> None:
-    """Options every sub-command takes (``hcvis compute --quiet ...``)."""
-    parser.add_argument(
-        "-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
-        help="print nothing but errors",
-    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -165,132 +147,6 @@ def _signals_raise(*, enabled: bool = True):
     finally:
         for name, old in previous.items():
             signal.signal(getattr(signal, name), old)
-
-
-def one_line(text: str) -> str:
-    """``text`` on one line: line breaks and tabs (a VTK message's, say) become spaces."""
-    return " ".join(text.split())
-
-
-def os_error_text(exc: BaseException) -> str:
-    """``"out.vti: No space left on device"``: an OSError as one line, naming the file."""
-    if isinstance(exc, OSError):
-        reason = exc.strerror or str(exc) or type(exc).__name__
-        if exc.filename:
-            return f"{exc.filename}: {reason}"
-        return reason
-    return str(exc) or type(exc).__name__
-
-
-def check_output(
-    path: str,
-    extensions: tuple[str, ...],
-    what: str,
-    *,
-    inputs: dict[str, str | None] | None = None,
-) -> None:
-    """Fail before any work if ``path`` cannot be written as ``what``.
-
-    Checks the extension (one of ``extensions``), that the folder exists, that ``path``
-    is not a folder, a read-only file or anything but a regular file
-    (:func:`hcvis._atomic.check_writable`), and that it is none of ``inputs``
-    (:func:`check_not_input`).
-
-    Raises
-    ------
-    hcvis.HcvisInputError
-    """
-    from .._atomic import check_writable
-
-    ext = os.path.splitext(path)[1].lower()
-    if ext not in extensions:
-        raise HcvisInputError(
-            f"{path}: {what} is written as {' or '.join(extensions)}, not {ext or 'no extension'}"
-        )
-    try:
-        check_writable(path)
-    except OSError as exc:
-        raise HcvisInputError(os_error_text(exc)) from None
-    check_not_input(path, inputs or {})
-
-
-def check_not_input(output: str | None, inputs: dict[str, str | None]) -> None:
-    """Refuse to write ``output`` over one of the command's input files.
-
-    Parameters
-    ----------
-    output : str or None
-        The file the command will write.
-    inputs : dict
-        What each input is called on the command line (``"CAGE"``, ``"--moved"``) to
-        its path (``None`` for an option not given).
-
-    Raises
-    ------
-    hcvis.HcvisInputError
-        If ``output`` is the same file as an input (same path after following links,
-        or the same file by device and inode, e.g. a hard link).
-    """
-    if output is None:
-        return
-    out_real = os.path.realpath(output)
-    for name, path in inputs.items():
-        if path is None or not os.path.exists(path):
-            continue
-        same = os.path.realpath(path) == out_real
-        if not same and os.path.exists(output):
-            with contextlib.suppress(OSError):
-                same = os.path.samefile(path, output)
-        if same:
-            raise HcvisInputError(
-                f"{output}: is the input {name} ({path}); refusing to write over an "
-                "input, choose another output name"
-            )
-
-
-def progress_printer(args: argparse.Namespace):
-    """A ``progress(fraction, stage)`` callback that draws on stderr if it is a terminal.
-
-    Returns ``None`` (no progress) with ``--quiet`` or when stderr is not a terminal.
-    """
-    if getattr(args, "quiet", False) or not sys.stderr.isatty():
-        return None
-
-    def show(fraction: float, stage: str) -> None:
-        width = 30
-        filled = int(round(width * max(0.0, min(1.0, fraction))))
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {stage:<40}")
-        if fraction >= 1.0:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    return show
-
-
-def parse_size(text: str, *, smallest: tuple[int, int] = (16, 16)) -> tuple[int, int]:
-    """``--size`` for pictures and windows: ``"1200x900"`` -> (1200, 900).
-
-    Raises
-    ------
-    hcvis.HcvisInputError
-        If ``text`` is not WIDTHxHEIGHT or is outside ``smallest`` .. 8192x8192.
-    """
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise HcvisInputError(f"--size must look like 1200x900, got {text!r}") from None
-    low_w, low_h = smallest
-    if not (low_w <= width <= 8192 and low_h <= height <= 8192):
-        raise HcvisInputError(
-            f"--size must be between {low_w}x{low_h} and 8192x8192, got {text}"
-        )
-    return width, height
-
-
-def say(args: argparse.Namespace, message: str) -> None:
-    """Print a line on stdout unless ``--quiet``."""
-    if not getattr(args, "quiet", False):
-        print(message)
 
 
 if __name__ == "__main__":  # pragma: no cover

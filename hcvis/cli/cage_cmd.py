@@ -8,7 +8,7 @@ import time
 
 from ..errors import HcvisInputError
 from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
-from . import add_common_options, progress_printer, say
+from ._common import add_common_options, progress_printer, say
 from .compute_cmd import check_output
 
 _SURFACE_EXTENSIONS = tuple(e for e in VTK_EXTENSIONS if e in (".obj", ".ply", ".stl", ".vtp", ".vtk"))

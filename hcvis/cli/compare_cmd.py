@@ -14,7 +14,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, check_output, parse_size, progress_printer, say
+from ._common import add_common_options, check_output, parse_size, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     cage, mesh, moved, vertex, level = _load(args)
     if cage.dim != 2:
         raise HcvisInputError(f"{args.cage}: compare draws 2D cages only (this one is 3D)")
-    from ..field import check_level
+    from ..grid import check_level
 
     level = check_level(level, cage.dim)
     if not os.environ.get("DISPLAY"):

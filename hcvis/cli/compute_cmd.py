@@ -9,7 +9,7 @@ import time
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
-from . import add_common_options, check_output, progress_printer, say
+from ._common import add_common_options, check_output, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

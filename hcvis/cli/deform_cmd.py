@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import CageError, HcvisInputError
 from ..field import FAMILIES
 from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
-from . import add_common_options, check_output, progress_printer, say
+from ._common import add_common_options, check_output, progress_printer, say
 
 _MESH_OUTPUTS = TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS
 

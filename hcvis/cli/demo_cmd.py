@@ -13,8 +13,8 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, import_window, progress_printer, say
-from . import parse_size
+from ._common import add_common_options, import_window, progress_printer, say
+from ._common import parse_size
 from .render_cmd import use_offscreen_rendering_without_display
 
 DEMO_EXAMPLE = "figure"
@@ -119,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
         model = demo_model(level=args.level, posed=False)
         return int(app.run(model) or 0)
 
-    from ..field import check_level
+    from ..grid import check_level
     from ..scene import render_png
 
     level = check_level(args.level, 2)

@@ -11,7 +11,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from . import add_common_options, check_output, import_window, parse_size, say
+from ._common import add_common_options, check_output, import_window, parse_size, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

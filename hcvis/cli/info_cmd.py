@@ -8,7 +8,7 @@ import os
 import numpy as np
 
 from ..errors import CageError, FileFormatError
-from . import add_common_options
+from ._common import add_common_options
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -15,7 +15,7 @@ import os
 from ..errors import HcvisInputError
 from ..field import FAMILIES
 from ..model import MESH_COLOURINGS, MODES
-from . import add_common_options, check_output, parse_size, progress_printer, say
+from ._common import add_common_options, check_output, parse_size, progress_printer, say
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
