@@ -40,3 +40,24 @@ def _free_render_windows_between_tests():
 
     if "vtkmodules.vtkRenderingCore" in sys.modules:
         gc.collect()
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Close every plotter and window while the X server is still there.
+
+    A render window or Qt window still open when the virtual X server goes away makes
+    Xlib end the process with status 1 ("XIO: fatal IO error"), after every test passed.
+    """
+    import gc
+    import sys
+
+    if "pyvista" in sys.modules:
+        import pyvista
+
+        pyvista.close_all()
+    widgets = sys.modules.get("PyQt6.QtWidgets")
+    if widgets is not None and widgets.QApplication.instance() is not None:
+        app = widgets.QApplication.instance()
+        app.closeAllWindows()
+        app.processEvents()
+    gc.collect()

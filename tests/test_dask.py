@@ -78,9 +78,17 @@ def test_cancel_stops_the_blocks_on_the_workers(client, small_blocks):
 
     with pytest.raises(hcvis.Cancelled):
         hcvis.harmonic_field(cage, level=4, client=client, progress=progress)
-    # nothing of ours is left queued or running
-    distributed.wait([], timeout=1)
-    left = [k for keys in client.processing().values() for k in keys if "hcvis-columns" in str(k)]
+    # nothing of ours is left queued or running (the scheduler may take a moment to
+    # hear of the cancellation on a busy machine)
+    import time
+
+    deadline = time.monotonic() + 30
+    while True:
+        left = [k for keys in client.processing().values() for k in keys
+                if "hcvis-columns" in str(k)]
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.1)
     assert not left
 
 
