@@ -109,8 +109,12 @@ def _line_kinds(clean: bytes):
     if len(buf) == 0 or buf[-1] != 10:
         ends = np.append(ends, len(buf))
     starts = np.concatenate([[0], ends[:-1] + 1]).astype(np.int64)
-    padded = np.concatenate([buf, np.zeros(3, np.uint8)])
-    c0, c1, c2 = padded[starts], padded[starts + 1], padded[starts + 2]
+    def at(offset):  # the byte ``offset`` after each line's start (0 past the end)
+        where = starts + offset
+        inside = where < len(buf)
+        return np.where(inside, buf[np.minimum(where, max(len(buf) - 1, 0))], 0) if len(buf) else where * 0
+
+    c0, c1, c2 = at(0), at(1), at(2)
     # a keyword ends at white space, at the end of its line (bytes <= 32 either way)
     blank1, blank2 = c1 <= 32, c2 <= 32
     if np.any((c0 == 32) | (c0 == 9)):  # indented lines: unindent, same lines, and again
@@ -142,8 +146,8 @@ def _select(clean: bytes, starts, ends, skip: int) -> bytes:
     chunk = b"\n".join([b"", *pieces, b""])  # one copy, a newline before every line
     keyword = clean[int(starts[0]) : int(starts[0]) + skip]
     blank = b" " * skip
-    for sep in (b" ", b"\t", b"\n", b"\r", b"\f", b"\v"):  # what may follow a keyword
-        if sep == b" " or sep in chunk:
+    for sep in (b" ", b"\t", b"\f", b"\v"):  # what may follow a keyword (CR is a space now)
+        if sep == b" " or sep in chunk:  # a one-byte search is fast, a replace copies
             chunk = chunk.replace(b"\n" + keyword + sep, b"\n" + blank + sep)
     return chunk[1:]
 
