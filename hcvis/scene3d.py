@@ -25,7 +25,9 @@ What it shows
   values): the surfaces where the selected coordinate has those values, cut to the
   cage, coloured by their value and translucent, carried along by a moved cage. While
   they are shown, the slices and their isolines are not.
-* ``"cage"`` (the cage's triangle edges as thin lines: no surface hides the mesh),
+* ``"cage"`` (the cage's edges as thin lines, without the diagonals its file's quads
+  and polygons got when they were triangulated: :func:`polygon_edges`; no surface hides
+  the mesh),
   ``"rest_cage"`` (the rest cage's edges once it has moved), ``"handles"`` (the cage
   vertices) and ``"selected"``.
 * ``"mesh"``: the mesh's surface, opaque and smooth-shaded (normals recomputed for the
@@ -63,7 +65,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .model import Model, ModelEvent
 
-__all__ = ["Scene3D", "FRONT_VIEWS", "front_view"]
+__all__ = ["Scene3D", "FRONT_VIEWS", "front_view", "polygon_edges"]
 
 #: The camera's view-up vector and the direction from the model towards the camera, by
 #: the model's up axis. "y" is the OBJ/glTF convention (the viewer on +Z, +X to the
@@ -208,7 +210,6 @@ class Scene3D(Painter):
             actor.prop.color = colour
             actor.prop.line_width = width
             actor.prop.lighting = False
-        self.actors["cage"].prop.style = "wireframe"
         self._add_handles((6.0, 12.0))
         self._add_scalar_bar()
         self._follow()
@@ -345,12 +346,11 @@ class Scene3D(Painter):
 
         cage = self.model.cage
         assert cage is not None and cage.dim == 3
-        faces = np.c_[np.full(len(cage.faces), 3), cage.faces].ravel()
-        surface = pv.PolyData(np.array(cage.vertices, dtype=np.float64), faces)
-        self.datasets["cage"].copy_from(surface)
         edges = pv.PolyData(np.array(cage.vertices, dtype=np.float64))
-        edges.lines = np.c_[np.full(len(cage.edges), 2), cage.edges].ravel()
+        drawn = polygon_edges(cage.faces, cage.vertices)
+        edges.lines = np.c_[np.full(len(drawn), 2), drawn].ravel()
         self.datasets["rest_cage"].copy_from(edges)
+        self.datasets["cage"].copy_from(edges.copy())
         self.datasets["handles"].copy_from(pv.PolyData(np.array(cage.vertices)))
         self._slice_field = None
         self._on_field(None)
@@ -770,6 +770,36 @@ def front_view(
     # the focal point appears at the centre of the part of the frame left free
     camera.SetWindowCenter(right_share, 0.0)
     renderer.ResetCameraClippingRange()
+
+
+def polygon_edges(faces: ArrayLike, vertices: ArrayLike) -> NDArray[np.int64]:
+    """(E, 2) int: the edges of a triangulated cage, less its polygons' diagonals.
+
+    A quad or polygon of a cage file becomes a fan of triangles (``hcvis._meshfiles.
+    fan_triangles``): consecutive triangles sharing their first vertex, in one plane.
+    An edge two such triangles share is a diagonal the file does not have, and is left
+    out; every other edge of ``faces`` (F, 3) is kept, sorted (i < j), once.
+    """
+    tri = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    v = np.asarray(vertices, dtype=np.float64)
+    all_edges = np.unique(np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    if len(tri) < 2:
+        return all_edges
+    normal = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    first, second = tri[:-1], tri[1:]
+    same_apex = first[:, 0] == second[:, 0]
+    coplanar = np.einsum("ij,ij->i", normal[:-1], normal[1:]) > 1.0 - 1e-9
+    # the vertex other than the apex that both triangles have (row by row)
+    second_in = (first[:, 1:2] == second[:, 1:]).any(axis=1)
+    third_in = (first[:, 2:3] == second[:, 1:]).any(axis=1)
+    other = np.where(second_in, first[:, 1], first[:, 2])
+    shares = same_apex & coplanar & (second_in ^ third_in)
+    diagonals = np.sort(np.c_[first[shares, 0], other[shares]], axis=1)
+    if not len(diagonals):
+        return all_edges
+    keep = ~(all_edges[:, None, :] == diagonals[None, :, :]).all(axis=2).any(axis=1)
+    return all_edges[keep]
 
 
 def _nice_ceiling(value: float) -> float:

@@ -181,14 +181,31 @@ def test_the_mesh_is_opaque_and_smooth_shaded(model, plotter, draw):
 def test_the_cage_is_thin_lines_and_hides_nothing(model, plotter, draw):
     painter = draw(model).painter
     cage = painter.actors["cage"]
-    assert cage.prop.style == "Wireframe" and cage.prop.line_width <= 1.0
-    assert cage.prop.opacity == 1.0
-    # no actor draws the cage as a surface
+    drawn = painter.datasets["cage"]
+    assert cage.prop.line_width <= 1.0 and cage.prop.opacity == 1.0
+    # lines only: no cage surface over the mesh, in any actor
+    assert drawn.n_lines > 0 and drawn.GetNumberOfPolys() == 0
     for name, actor in painter.actors.items():
-        if name in ("scalar_bar",):
-            continue
-        if actor.GetMapper().GetInput() is painter.datasets["cage"]:
-            assert actor.prop.style == "Wireframe"
+        dataset = painter.datasets.get(name)
+        if dataset is not None and dataset.n_points == model.cage.n_vertices:
+            assert dataset.GetNumberOfPolys() == 0, name
+
+
+def test_a_quad_cage_is_drawn_with_its_own_edges_not_the_diagonals(plotter, draw):
+    import os
+
+    from hcvis import io
+
+    path = os.path.join(os.path.dirname(__file__), "..", "data", "3d", "character_cage.obj")
+    cage = io.read_cage(path)
+    with open(path) as text:
+        quads = [line.split()[1:] for line in text if line.startswith("f ")]
+    file_edges = {tuple(sorted((int(a.split("/")[0]) - 1, int(b.split("/")[0]) - 1)))
+                  for face in quads for a, b in zip(face, face[1:] + face[:1])}
+    painter = draw(Model(cage)).painter
+    lines = np.asarray(painter.datasets["cage"].lines).reshape(-1, 3)[:, 1:]
+    assert {tuple(sorted(e)) for e in lines.tolist()} == file_edges
+    assert len(cage.edges) > len(file_edges)  # the triangulation's diagonals are not drawn
 
 
 def test_slices_cross_in_the_selected_vertex_region_and_follow_it(model, plotter, draw):
