@@ -688,7 +688,7 @@ def write_cage(cage: Cage, path: str | os.PathLike[str]) -> None:
         atomic_write_text(path, _points_json(cage.vertices, cage.faces))
         return
     faces = np.column_stack([np.full(len(cage.faces), 3), cage.faces]).ravel()
-    atomic_write_vtk(pv.PolyData(np.asarray(cage.vertices), faces=faces), path)
+    write_mesh(pv.PolyData(np.asarray(cage.vertices), faces=faces), path)
 
 
 def _faithful_obj(mesh: "pv.DataSet") -> bytes | None:

@@ -345,3 +345,18 @@ def test_ply_written_carries_point_and_face_arrays_and_exact_positions(tmp_path)
     assert _faces(back) == CUBE_FACES
     np.testing.assert_array_equal(back.point_data["displacement"], np.linspace(0, 1, 8))
     np.testing.assert_array_equal(back.cell_data["area_ratio"], np.linspace(1, 2, 6))
+
+
+@pytest.mark.parametrize("ext", [".obj", ".ply", ".stl", ".off", ".vtp", ".json"])
+def test_3d_cage_written_and_read_back_in_every_format(tmp_path, ext):
+    cage = io.read_cage(_write(tmp_path / "cube.obj", BLENDER_CUBE))
+    io.write_cage(cage, tmp_path / f"again{ext}")
+    again = io.read_cage(tmp_path / f"again{ext}")
+    if ext == ".stl":  # no shared vertices in STL: numbered by first corner, same triangles
+        def triangles(c):
+            return sorted(map(tuple, np.sort(c.vertices[c.faces].reshape(-1, 9), axis=1).tolist()))
+
+        assert again.n_vertices == cage.n_vertices and triangles(again) == triangles(cage)
+        return
+    np.testing.assert_array_equal(again.vertices, cage.vertices)
+    np.testing.assert_array_equal(again.faces, cage.faces)
