@@ -49,8 +49,8 @@ TARGETS = {  # (cage, level): (seconds, GB) from issues 6 and 14
 TODAY = {
     ("ico2", 6): "12.8 s (cpu 9 s), 0.97 GB",
     ("ico2", 7): "225 s (cpu 134 s), 4.75 GB; 75 s, 6.3 GB quiet",
-    ("ico2", 8): "refused (needs 31 GB)",
-    ("char", 8): "refused",
+    ("ico2", 8): "refused (its estimate: 69 GB)",
+    ("char", 8): "not run: its own estimate 16.3 GB, over a 12 GB share",
 }
 BLENDER = {  # measured on this machine (issue 6): seconds, GB
     ("ico2", 5): (4.0, None),
@@ -289,10 +289,15 @@ def _child_convergence(levels: list[int], reference: int) -> dict:
     rng = np.random.default_rng(7)
     d = rng.normal(size=(400, 3))
     pts = d / np.linalg.norm(d, axis=1, keepdims=True) * rng.uniform(0, 0.7, size=(400, 1))
-    ref = hcvis.harmonic_field(cage, level=reference).weights(pts)
+    import inspect
+
+    # at most 12 GB (the machine is shared) where the code can be told so
+    options = ({"memory_limit": 12e9}
+               if "memory_limit" in inspect.signature(hcvis.harmonic_field).parameters else {})
+    ref = hcvis.harmonic_field(cage, level=reference, **options).weights(pts)
     rows = []
     for level in levels:
-        w = hcvis.harmonic_field(cage, level=level).weights(pts)
+        w = hcvis.harmonic_field(cage, level=level, **options).weights(pts)
         rows.append({"level": level, "max_error": float(np.abs(w - ref).max()),
                      "rms_error": float(np.sqrt(np.mean((w - ref) ** 2)))})
     return {"reference": reference, "n_vertices": cage.n_vertices, "rows": rows}
@@ -346,7 +351,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workdir", default=None, help="where saved fields go (default: temp)")
     parser.add_argument("--repeat", type=int, default=1, help="runs per case (median)")
     parser.add_argument("--timeout", type=float, default=1800.0)
-    parser.add_argument("--convergence", action="store_true")
+    parser.add_argument("--convergence", nargs="*", type=int, default=None, metavar="LEVEL",
+                        help="the error table of docs/3d.md: reference level, then the "
+                        "levels compared (default 7 3 4 5 6)")
     parser.add_argument("--dask", nargs="*", type=int, default=None, metavar="N",
                         help="run the cases on local Dask clusters of N workers each")
     args = parser.parse_args(argv)
@@ -367,8 +374,9 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(result))
         return 0
 
-    if args.convergence:
-        res = _run_child("convergence", 7, 3, 4, 5, 6, timeout=args.timeout)
+    if args.convergence is not None:
+        levels = args.convergence or [7, 3, 4, 5, 6]
+        res = _run_child("convergence", *levels, timeout=args.timeout)
         if "error" in res:
             print("convergence:", res["error"])
             return 1
