@@ -14,9 +14,12 @@ from typing import Iterator
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._sweep import candidate_pairs
 from .errors import CageError
 
-__all__ = ["validate_polygon", "first_crossing_pair", "crossing_edges", "format_point"]
+__all__ = [
+    "validate_polygon", "first_crossing_pair", "crossing_edges", "format_point",
+]
 
 
 def format_point(p: NDArray[np.float64]) -> str:
@@ -60,15 +63,16 @@ def validate_polygon(v: NDArray[np.float64]) -> None:
 
 def _crossings(
     v: NDArray[np.float64],
-) -> Iterator[tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64]]]:
-    """The edge-crossing test, in blocks of edges: ``(rows, hit, t)`` for each block.
+) -> Iterator[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]]:
+    """The edge-crossing test, in blocks: ``(a, b, t)`` for each pair that meets.
 
-    Edge ``i`` joins vertex ``i`` and ``(i + 1) % N``. ``hit[r, j]`` is True when edge
-    ``rows[r]`` meets a later edge ``j > rows[r]``: non-adjacent edges that intersect or
-    touch, or (adjacent or not) collinear edges that overlap; two adjacent edges meeting
-    at their shared end point do not count. ``t`` is where along edge ``rows[r]`` (a
-    fraction of it) the meeting is. Tolerances are 1e-12 of the polygon's size.
-    Vectorised over all pairs in blocks: O(N^2) work, fine for cages (N <= a few 1000).
+    Edge ``i`` joins vertex ``i`` and ``(i + 1) % N``. A pair ``a < b`` is yielded when
+    the edges meet: non-adjacent edges that intersect or touch, or (adjacent or not)
+    collinear edges that overlap; two adjacent edges meeting at their shared end point
+    do not count. ``t`` is where along edge ``a`` (a fraction of it) they meet.
+    Tolerances are 1e-12 of the polygon's size. Only pairs whose boxes (widened by the
+    tolerance) overlap are tested (:func:`candidate_pairs`): O(N log N) for a cage's
+    short edges instead of all N^2 pairs.
     """
     n = len(v)
     p0 = v
@@ -76,54 +80,59 @@ def _crossings(
     d = p1 - p0
     scale = float(np.ptp(v, axis=0).max()) or 1.0
     eps = 1e-12 * scale
-    block = max(1, 2_000_000 // max(n, 1))
-    for start in range(0, n, block):
-        ia = np.arange(start, min(n, start + block))
-        a0, ad = p0[ia, None, :], d[ia, None, :]
-        b0, bd = p0[None, :, :], d[None, :, :]
-        r = b0 - a0
-        denom = ad[..., 0] * bd[..., 1] - ad[..., 1] * bd[..., 0]
-        cross_r_bd = r[..., 0] * bd[..., 1] - r[..., 1] * bd[..., 0]
-        cross_r_ad = r[..., 0] * ad[..., 1] - r[..., 1] * ad[..., 0]
+    lower = np.minimum(p0, p1) - eps
+    upper = np.maximum(p0, p1) + eps
+    for ia, ib in candidate_pairs(lower, upper):
+        hit, t = _pair_test(p0, d, ia, ib, n, eps)
+        if hit.any():
+            yield ia[hit], ib[hit], t[hit]
+
+
+def _pair_test(
+    p0: NDArray[np.float64], d: NDArray[np.float64], ia: NDArray[np.int64],
+    ib: NDArray[np.int64], n: int, eps: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """(hit, t) for edge pairs ``(ia[k], ib[k])``, ``ia < ib`` (see :func:`_crossings`)."""
+    a0, ad = p0[ia], d[ia]
+    b0, bd = p0[ib], d[ib]
+    r = b0 - a0
+    denom = ad[:, 0] * bd[:, 1] - ad[:, 1] * bd[:, 0]
+    cross_r_bd = r[:, 0] * bd[:, 1] - r[:, 1] * bd[:, 0]
+    cross_r_ad = r[:, 0] * ad[:, 1] - r[:, 1] * ad[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = cross_r_bd / denom
+        u = cross_r_ad / denom
+    adjacent_next = ib == (ia + 1) % n
+    adjacent_prev = ib == (ia - 1) % n
+    lena = np.hypot(ad[:, 0], ad[:, 1])
+    lenb = np.hypot(bd[:, 0], bd[:, 1])
+    tol_t = eps / np.maximum(lena, eps)
+    tol_u = eps / np.maximum(lenb, eps)
+    parallel = np.abs(denom) <= 1e-14 * lena * lenb
+    hit = (
+        ~parallel
+        & (t >= -tol_t) & (t <= 1 + tol_t)
+        & (u >= -tol_u) & (u <= 1 + tol_u)
+    )
+    # Adjacent edges share one end point: that is not a crossing.
+    shared_end = (adjacent_next & (t >= 1 - tol_t) & (u <= tol_u)) | (
+        adjacent_prev & (t <= tol_t) & (u >= 1 - tol_u)
+    )
+    hit &= ~shared_end
+    # Collinear overlapping edges (parallel and on one line) also cross.
+    collinear = parallel & (np.abs(cross_r_ad) <= eps * lena)
+    if collinear.any():
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            t = cross_r_bd / denom
-            u = cross_r_ad / denom
-        ib = np.arange(n)[None, :]
-        iaa = ia[:, None]
-        adjacent_next = ib == (iaa + 1) % n
-        adjacent_prev = ib == (iaa - 1) % n
-        later = ib > iaa
-        lena = np.hypot(ad[..., 0], ad[..., 1])
-        lenb = np.hypot(bd[..., 0], bd[..., 1])
-        tol_t = eps / np.maximum(lena, eps)
-        tol_u = eps / np.maximum(lenb, eps)
-        parallel = np.abs(denom) <= 1e-14 * lena * lenb
-        hit = (
-            ~parallel
-            & (t >= -tol_t) & (t <= 1 + tol_t)
-            & (u >= -tol_u) & (u <= 1 + tol_u)
-        )
-        # Adjacent edges share one end point: that is not a crossing.
-        shared_end = (adjacent_next & (t >= 1 - tol_t) & (u <= tol_u)) | (
-            adjacent_prev & (t <= tol_t) & (u >= 1 - tol_u)
-        )
-        hit &= ~shared_end
-        # Collinear overlapping edges (parallel and on one line) also cross.
-        collinear = parallel & (np.abs(cross_r_ad) <= eps * lena)
-        if collinear.any():
-            # project b's end points onto a
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                s0 = (r[..., 0] * ad[..., 0] + r[..., 1] * ad[..., 1]) / (lena**2)
-                s1 = s0 + (bd[..., 0] * ad[..., 0] + bd[..., 1] * ad[..., 1]) / (lena**2)
-            lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
-            overlap = np.minimum(hi, 1.0) - np.maximum(lo, 0.0)
-            ov_tol = np.where(adjacent_next | adjacent_prev, tol_t, -tol_t)
-            collinear_hit = collinear & (overlap > ov_tol)
-            hit |= collinear_hit
-            t = np.where(collinear_hit, np.clip(np.maximum(lo, 0.0), 0, 1), t)
-        hit &= later
-        hit &= ib != iaa
-        yield ia, hit, t
+            s0 = (r[:, 0] * ad[:, 0] + r[:, 1] * ad[:, 1]) / (lena**2)
+            s1 = s0 + (bd[:, 0] * ad[:, 0] + bd[:, 1] * ad[:, 1]) / (lena**2)
+        lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+        overlap = np.minimum(hi, 1.0) - np.maximum(lo, 0.0)
+        ov_tol = np.where(adjacent_next | adjacent_prev, tol_t, -tol_t)
+        collinear_hit = collinear & (overlap > ov_tol)
+        hit |= collinear_hit
+        t = np.where(collinear_hit, np.clip(np.maximum(lo, 0.0), 0, 1), t)
+    hit &= ia != ib
+    return hit, t
 
 
 def first_crossing_pair(
@@ -131,18 +140,21 @@ def first_crossing_pair(
 ) -> tuple[int, int, NDArray[np.float64]] | None:
     """Find two non-adjacent edges that intersect (or adjacent edges that overlap).
 
-    Returns ``(edge_a, edge_b, point)`` for the first such pair (``edge_a < edge_b``),
-    or ``None``.
+    Returns ``(edge_a, edge_b, point)`` for the first such pair (smallest ``edge_a``,
+    then smallest ``edge_b``; ``edge_a < edge_b``), or ``None``.
     """
     p0 = np.asarray(v, dtype=np.float64)
     d = np.roll(p0, -1, axis=0) - p0
-    for ia, hit, t in _crossings(p0):
-        if hit.any():
-            k = np.argwhere(hit)[0]
-            a, b = int(ia[k[0]]), int(k[1])
-            tt = float(np.clip(t[k[0], k[1]], 0.0, 1.0))
-            return a, b, p0[a] + tt * d[a]
-    return None
+    best = None
+    for ia, ib, t in _crossings(p0):
+        k = int(np.lexsort((ib, ia))[0])
+        pair = (int(ia[k]), int(ib[k]), float(t[k]))
+        if best is None or pair[:2] < best[:2]:
+            best = pair
+    if best is None:
+        return None
+    a, b, t = best
+    return a, b, p0[a] + float(np.clip(t, 0.0, 1.0)) * d[a]
 
 
 def crossing_edges(points: ArrayLike) -> NDArray[np.int64]:
@@ -163,7 +175,7 @@ def crossing_edges(points: ArrayLike) -> NDArray[np.int64]:
     if len(p) < 3:
         return np.zeros(0, dtype=np.int64)
     found = np.zeros(len(p), dtype=bool)
-    for ia, hit, _ in _crossings(p):
-        found[ia[hit.any(axis=1)]] = True
-        found |= hit.any(axis=0)
+    for ia, ib, _ in _crossings(p):
+        found[ia] = True
+        found[ib] = True
     return np.flatnonzero(found).astype(np.int64)

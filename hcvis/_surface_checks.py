@@ -14,11 +14,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._polygon_checks import format_point
+from ._sweep import candidate_pairs
 from .errors import CageError
 
 __all__ = ["validate_surface"]
 
-_CHUNK = 1 << 18  # edge-triangle pairs processed at once by the self-intersection test
 
 
 def _parse_faces(faces: ArrayLike, n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -291,7 +291,8 @@ def _self_intersection(
     ends lie on edges of one or the other, so testing every edge against every triangle
     sharing no vertex with it finds every crossing (faces overlapping in one plane
     excepted). Pairs whose bounding boxes are apart are skipped; the rest go through
-    Moeller-Trumbore, inclusively (an edge touching a face counts).
+    Moeller-Trumbore, inclusively (an edge touching a face counts). The pairs whose
+    boxes overlap come from one sort-and-sweep (:func:`hcvis._sweep.candidate_pairs`).
     """
     edges = np.unique(np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
     a, b = v[edges[:, 0]], v[edges[:, 1]]
@@ -302,15 +303,15 @@ def _self_intersection(
     f_lo = np.minimum(np.minimum(t0, t1), t2)
     f_hi = np.maximum(np.maximum(t0, t1), t2)
     e1, e2 = t1 - t0, t2 - t0
-    step = max(1, _CHUNK // max(len(tri), 1))
     eps = 1e-9
-    for lo in range(0, len(edges), step):
-        sl = slice(lo, lo + step)
-        near = np.ones((len(edges[sl]), len(tri)), dtype=bool)
-        for k in range(3):
-            near &= (e_lo[sl, None, k] <= f_hi[None, :, k]) & (e_hi[sl, None, k] >= f_lo[None, :, k])
-        ei, fi = np.nonzero(near)
-        ei = ei + lo
+    n_edges = len(edges)
+    best = None
+    # edges and faces in one sweep; the edge-face pairs whose boxes overlap are tested
+    lower = np.concatenate([e_lo, f_lo])
+    upper = np.concatenate([e_hi, f_hi])
+    for p, q in candidate_pairs(lower, upper):
+        mixed = (p < n_edges) & (q >= n_edges)
+        ei, fi = p[mixed], q[mixed] - n_edges
         shares = np.zeros(ei.size, dtype=bool)
         for k in range(3):
             shares |= (tri[fi, k] == edges[ei, 0]) | (tri[fi, k] == edges[ei, 1])
@@ -329,7 +330,13 @@ def _self_intersection(
             hit = (np.abs(det) > 1e-14 * scale**3) & (u >= -eps) & (w >= -eps)
             hit &= (u + w <= 1 + eps) & (t >= -eps) & (t <= 1 + eps)
         if hit.any():
-            k = int(np.flatnonzero(hit)[0])
-            point = a[ei[k]] + t[k] * d[k]
-            return (int(edges[ei[k], 0]), int(edges[ei[k], 1])), int(fi[k]), point
-    return None
+            # the first hit in (edge, face) order, as the block-by-block search found it
+            hits = np.flatnonzero(hit)
+            k = int(hits[np.lexsort((fi[hits], ei[hits]))[0]])
+            key = (int(ei[k]), int(fi[k]))
+            if best is None or key < best[0]:
+                best = (key, a[ei[k]] + t[k] * d[k])
+    if best is None:
+        return None
+    (edge, face), point = best
+    return (int(edges[edge, 0]), int(edges[edge, 1])), face, point

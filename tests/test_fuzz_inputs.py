@@ -254,3 +254,66 @@ def test_complex_points_are_refused_by_the_deformer():
     deformer = hcvis.Deformer(field, [[0.5, 0.5]])
     with pytest.raises(hcvis.HcvisInputError, match="complex"):
         deformer.deform(np.array(SQUARE) + 1j)
+
+
+# -- item 14: validation by sweep gives the all-pairs answer ---------------------------------
+def _all_pairs_crossings(v):
+    """The reference: the same pair test on every pair of edges (O(N^2))."""
+    from hcvis._polygon_checks import _pair_test
+
+    n = len(v)
+    ia, ib = np.triu_indices(n, k=1)
+    d = np.roll(v, -1, axis=0) - v
+    eps = 1e-12 * (float(np.ptp(v, axis=0).max()) or 1.0)
+    hit, t = _pair_test(v, d, ia.astype(np.int64), ib.astype(np.int64), n, eps)
+    return ia[hit], ib[hit]
+
+
+def _random_polygons(rng, count):
+    for k in range(count):
+        n = int(rng.integers(3, 60))
+        kind = k % 4
+        if kind == 0:  # random points: mostly self-intersecting
+            v = rng.random((n, 2))
+        elif kind == 1:  # star-shaped: simple
+            t = np.sort(rng.random(n)) * 2 * np.pi
+            v = np.stack([np.cos(t), np.sin(t)], axis=1) * (1 + 0.5 * rng.random((n, 1)))
+        elif kind == 2:  # on a coarse lattice: touching vertices, collinear overlaps
+            v = rng.integers(0, 4, (n, 2)).astype(float)
+        else:  # a simple polygon with one vertex pushed across
+            t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+            v = np.stack([np.cos(t), np.sin(t)], axis=1)
+            v[int(rng.integers(n))] *= -0.5
+        yield v
+
+
+def test_sweep_finds_the_same_crossings_as_all_pairs():
+    from hcvis._polygon_checks import crossing_edges, first_crossing_pair
+
+    rng = np.random.default_rng(14)
+    tried = 0
+    for v in _random_polygons(rng, 400):
+        ia, ib = _all_pairs_crossings(v)
+        expected_edges = np.unique(np.concatenate([ia, ib]))
+        assert np.array_equal(crossing_edges(v), expected_edges)
+        first = first_crossing_pair(v)
+        if ia.size == 0:
+            assert first is None
+        else:
+            k = np.lexsort((ib, ia))[0]
+            assert first is not None and first[:2] == (int(ia[k]), int(ib[k]))
+        tried += 1
+    assert tried == 400
+
+
+def test_a_20000_vertex_cage_is_validated_and_a_crossing_found():
+    """Behaviour at the issue's size (its time is in benchmarks/, not asserted here)."""
+    n = 20_000
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    v = np.stack([np.cos(t), np.sin(t)], axis=1) * (1 + 0.3 * np.sin(7 * t))[:, None]
+    assert hcvis.Cage(v).n_vertices == n
+    v[n // 2] = [0.0, 0.0]  # pulled to the centre: its edges cross nothing, still simple
+    hcvis.Cage(v)
+    v[n // 3] = -v[n // 3 + 1] * 1.2  # across the middle: its two edges cross others
+    with pytest.raises(hcvis.CageError, match="cross"):
+        hcvis.Cage(v)
