@@ -631,16 +631,25 @@ def _inflate(
     margin: float,
     *,
     rounds: int = 40,
-) -> NDArray[np.float64]:
-    """Move cage vertices outward until every point is inside by at least ``margin``."""
+) -> tuple[NDArray[np.float64], bool]:
+    """Move cage vertices outward until every point is inside by at least ``margin``.
+
+    Returns the moved vertices and whether every point is now inside by the margin.
+    In 3D a point's signed distance is recomputed only where it may have fallen under
+    the margin: a surface whose vertices moved by at most ``d`` moved by at most ``d``
+    everywhere, so a point inside by more than ``margin + d`` is still inside by more
+    than ``margin`` (its bound is lowered by ``d``); the others are measured exactly.
+    """
     v = vertices.copy()
     target = 1.02 * margin
+    signed: NDArray[np.float64] | None = None
+    moved_by = 0.0
     for _ in range(rounds):
         if faces is None:
             signed, edge, s = _polygon_signed_distance(v, points)
             bad = np.flatnonzero(signed < margin)
             if bad.size == 0:
-                return v
+                return v, True
             need = target - signed[bad]
             push = np.zeros(len(v))
             ends = np.stack([edge[bad], (edge[bad] + 1) % len(v)], axis=1)
@@ -649,10 +658,15 @@ def _inflate(
                 np.maximum.at(push, ends[share[:, c], c], need[share[:, c]])
             v = v + push[:, None] * _polygon_normals(v)
         else:
-            signed = _surface_signed_distance(v, faces, points)
+            if signed is None:
+                signed = _surface_signed_distance(v, faces, points)
+            else:
+                near = signed < margin + moved_by
+                signed[~near] -= moved_by
+                signed[near] = _surface_signed_distance(v, faces, points[near])
             bad = np.flatnonzero(signed < margin)
             if bad.size == 0:
-                return v
+                return v, True
             need = target - signed[bad]
             face, w = _nearest_triangles(v, faces, points[bad], np.abs(signed[bad]))
             push = np.zeros(len(v))
@@ -669,7 +683,8 @@ def _inflate(
             length = np.linalg.norm(direction, axis=1, keepdims=True)
             direction = np.where(length > 0, direction / np.maximum(length, 1e-300), 0.0)
             v = v + push[:, None] * direction
-    return v
+            moved_by = float(push.max())
+    return v, False
 
 
 def _smallest_angle(vertices: NDArray[np.float64], faces: NDArray[np.int64] | None) -> float:
@@ -816,18 +831,13 @@ def _attempt_one(
         cage = Cage(v, f)
     except CageError as exc:
         return f"the simplified surface is invalid: {exc}"
-    v = _inflate(np.asarray(cage.vertices), cage.faces, points, offset)
+    v, enclosed = _inflate(np.asarray(cage.vertices), cage.faces, points, offset)
+    if not enclosed:
+        return f"pushing the cage out did not bring every point inside by {offset:.3g}"
     try:
-        cage = Cage(v, cage.faces)
+        return Cage(v, cage.faces)
     except CageError as exc:
         return f"pushing the cage out of the mesh made it invalid: {exc}"
-    if cage.faces is None:
-        signed, _, _ = _polygon_signed_distance(v, points)
-    else:
-        signed = _surface_signed_distance(v, cage.faces, points)
-    if signed.min() < offset * 0.999:
-        return f"a mesh point is only {signed.min():.3g} inside (offset {offset:.3g})"
-    return cage
 
 
 def make_cage(
