@@ -13,15 +13,14 @@ into one line on stderr and exit status 2: a user never sees a traceback for bad
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
 import sys
-import threading
 from typing import Sequence
 
 from .. import __version__
 from ..errors import Cancelled, HcvisInputError
 from ._common import (  # noqa: F401 (the sub-commands' helpers: hcvis.cli.parse_size, ...)
+    Terminated,
+    _signals_raise,
     add_common_options,
     check_not_input,
     check_output,
@@ -103,50 +102,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 #: Commands that may run the Qt window: its event loop runs no Python between events,
 #: so a Python signal handler would delay SIGTERM there; they keep the default action.
 _WINDOW_COMMANDS = ("gui", "demo")
-
-
-class Terminated(BaseException):
-    """Raised in the main thread when SIGTERM or SIGHUP arrives during a command.
-
-    A ``BaseException`` (like ``KeyboardInterrupt`` for SIGINT), so that it unwinds
-    through every ``finally`` and ``except Exception``: a write in progress
-    (:mod:`hcvis._atomic`) removes its temporary file and leaves the target as it was.
-    """
-
-    def __init__(self, signal_number: int) -> None:
-        import signal
-
-        super().__init__(signal_number)
-        self.signal_number = int(signal_number)
-        self.signal_name = signal.Signals(signal_number).name
-
-
-@contextlib.contextmanager
-def _signals_raise(*, enabled: bool = True):
-    """While the block runs, SIGTERM and SIGHUP raise :class:`Terminated`.
-
-    A second signal while the first unwinds is ignored, so the clean-up finishes.
-    """
-    import signal
-
-    if not enabled or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    stopping = []
-
-    def handler(number, frame):
-        if stopping:
-            return
-        stopping.append(number)
-        raise Terminated(number)
-
-    names = [s for s in ("SIGTERM", "SIGHUP") if hasattr(signal, s)]
-    previous = {name: signal.signal(getattr(signal, name), handler) for name in names}
-    try:
-        yield
-    finally:
-        for name, old in previous.items():
-            signal.signal(getattr(signal, name), old)
 
 
 if __name__ == "__main__":  # pragma: no cover

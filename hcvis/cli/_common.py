@@ -11,6 +11,7 @@ import argparse
 import contextlib
 import os
 import sys
+import threading
 
 from ..errors import HcvisInputError
 
@@ -46,6 +47,50 @@ def import_window():
             f"the window needs PyQt6 and pyvistaqt ({exc}): pip install 'hcvis[gui]'"
         ) from None
     return app
+
+
+class Terminated(BaseException):
+    """Raised in the main thread when SIGTERM or SIGHUP arrives during a command.
+
+    A ``BaseException`` (like ``KeyboardInterrupt`` for SIGINT), so that it unwinds
+    through every ``finally`` and ``except Exception``: a write in progress
+    (:mod:`hcvis._atomic`) removes its temporary file and leaves the target as it was.
+    """
+
+    def __init__(self, signal_number: int) -> None:
+        import signal
+
+        super().__init__(signal_number)
+        self.signal_number = int(signal_number)
+        self.signal_name = signal.Signals(signal_number).name
+
+
+@contextlib.contextmanager
+def _signals_raise(*, enabled: bool = True):
+    """While the block runs, SIGTERM and SIGHUP raise :class:`Terminated`.
+
+    A second signal while the first unwinds is ignored, so the clean-up finishes.
+    """
+    import signal
+
+    if not enabled or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    stopping = []
+
+    def handler(number, frame):
+        if stopping:
+            return
+        stopping.append(number)
+        raise Terminated(number)
+
+    names = [s for s in ("SIGTERM", "SIGHUP") if hasattr(signal, s)]
+    previous = {name: signal.signal(getattr(signal, name), handler) for name in names}
+    try:
+        yield
+    finally:
+        for name, old in previous.items():
+            signal.signal(getattr(signal, name), old)
 
 
 def add_common_options(parser: argparse.ArgumentParser) -> None:
