@@ -12,7 +12,8 @@ workers of a ``dask.distributed.Client``:
   the in-process solve: :class:`hcvis._solvers3d.BlockSolver`), and returns it, (n, k)
   in the store's precision; the client writes each block into the store as it arrives;
 * progress is reported per finished block; a progress callback that raises
-  (:class:`hcvis.Cancelled`) cancels every block still queued or running;
+  (:class:`hcvis.Cancelled`) cancels every block: queued ones are dropped, one already
+  running finishes on its worker and its result is discarded;
 * a worker that dies mid-run loses its running block, which the scheduler gives to
   another worker (Dask reruns the tasks of a lost worker; ``allowed-failures``).
 

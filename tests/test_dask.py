@@ -78,18 +78,19 @@ def test_cancel_stops_the_blocks_on_the_workers(client, small_blocks):
 
     with pytest.raises(hcvis.Cancelled):
         hcvis.harmonic_field(cage, level=4, client=client, progress=progress)
-    # nothing of ours is left queued or running (the scheduler may take a moment to
-    # hear of the cancellation on a busy machine)
+    # queued blocks are dropped at once; a block already running finishes on its worker
+    # (its result is discarded): soon nothing of ours is queued or running
     import time
 
-    deadline = time.monotonic() + 30
-    while True:
-        left = [k for keys in client.processing().values() for k in keys
+    def ours():
+        return [k for keys in client.processing().values() for k in keys
                 if "hcvis-columns" in str(k)]
-        if not left or time.monotonic() > deadline:
-            break
-        time.sleep(0.1)
-    assert not left
+
+    deadline = time.monotonic() + 60
+    while ours() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not ours()
+    assert not [k for k in client.who_has() if "hcvis-columns" in str(k)]
 
 
 def test_a_worker_killed_mid_run_has_its_blocks_redone(client, small_blocks):
