@@ -56,11 +56,18 @@ def check_method(method: object) -> str:
     return method
 
 
-def _factor(A: sp.spmatrix, method: str) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+def _factor(
+    A: sp.spmatrix, method: str, progress: Callable[[str], None] | None = None
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """A solve function for ``A``; ``progress(stage)`` between the factoring's steps."""
     if method == "cholmod":
-        from sksparse.cholmod import cholesky
+        from sksparse.cholmod import analyze
 
-        factor = cholesky(sp.csc_matrix(A))
+        A = sp.csc_matrix(A)
+        factor = analyze(A)  # ordering and symbolic factor
+        if progress is not None:
+            progress("factoring (cholmod, numeric)")
+        factor.cholesky_inplace(A)
         return factor
     if method == "superlu":
         lu = spla.splu(
@@ -109,7 +116,10 @@ def solve_spd(
     lo, hi = progress_range
     if progress is not None:
         progress(lo, f"factoring ({method})")
-    solve = _factor(A, method)
+    solve = _factor(
+        A, method,
+        None if progress is None else (lambda stage: progress(lo + (hi - lo) * 0.1, stage)),
+    )
     k = B.shape[1]
     if block is None:
         block = k if B.shape[0] * k <= 20_000_000 else 8

@@ -15,9 +15,11 @@ keys keep their meaning: 1-3 modes, 4 edges, 5 compute, 6 grid nodes; F1 lists t
 
 from __future__ import annotations
 
+import functools
+import logging
 import os
 import sys
-from typing import Any
+from typing import Any, Callable
 
 os.environ.setdefault("QT_API", "pyqt6")
 
@@ -31,7 +33,9 @@ from .compute_worker import ComputeWorker  # noqa: E402
 from .model import Model  # noqa: E402
 from .view import parse_levels  # noqa: E402
 from .actions import ACTIONS, MENUS, Action, key_help  # noqa: E402
-from .widgets import MODES, Tools, warnings_to_messages  # noqa: E402
+from .widgets import MODES, Tools, block_vtk_keys, plain_message, warnings_to_messages  # noqa: E402
+
+log = logging.getLogger(__name__)
 
 __all__ = ["ComparisonWindow", "ComputeWorker", "MainWindow", "SHORTCUTS", "display_problem", "run"]
 
@@ -111,6 +115,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.scene_path = scene_path
         self.confirm_close = True
         self.last_error: str | None = None
+        #: Exceptions that reached a slot and were shown in a dialog (see guarded).
+        self.slot_errors: list[BaseException] = []
         self._thread: QtCore.QThread | None = None
         self._worker: ComputeWorker | None = None
         self._camera_dim: int | None = None
@@ -127,11 +133,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self.plotter.setAcceptDrops(False)
         self.setAcceptDrops(True)
         self._swallow_vtk_keys()
+        self._build_status_bar()  # before the tools: they send status messages
         self.scene = Scene(self.plotter, self.model)
         self.tools = Tools(self.plotter, self.model, on_message=self.show_message)
         self.tools.handles.on_drag_end = self._sync_actions  # undo is possible now
 
-        self._build_status_bar()
         self._build_actions()
         self._build_menus()
         self._build_toolbar()
@@ -143,25 +149,51 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # -- building -------------------------------------------------------------------
     def _swallow_vtk_keys(self) -> None:
-        """Keep key presses from VTK's and pyvista's own bindings.
+        """Keep key presses from VTK's and pyvista's own bindings (every key of the
+        window is a Qt action): :func:`hcvis.widgets.block_vtk_keys`."""
+        block_vtk_keys(self.plotter.iren.interactor)
 
-        Every key of the window is a Qt action. VTK's default keys would act on the
-        view behind the model's back ("3" stereo, "w" wireframe, "e" and "q" quit,
-        "i" switches a handle off, pyvista's "v" tilts the 2D view).
+    # -- the one guard of every slot --------------------------------------------------
+    def guarded(self, slot: Callable[..., Any]) -> Callable[..., Any]:
+        """``slot`` wrapped so that an exception becomes an error dialog.
+
+        PyQt aborts the whole process (exit 134) on an exception that leaves a slot;
+        every slot the window connects (actions, buttons, the worker's signals, drops)
+        goes through this one guard instead.
         """
-        interactor = self.plotter.iren.interactor
 
-        def swallow(obj: Any, _event: str, tags: dict[str, int] = {}) -> None:
-            for tag in tags.values():
-                command = obj.GetCommand(tag)
-                if command is not None:
-                    command.SetAbortFlag(1)
+        @functools.wraps(slot)
+        def run_guarded(*args: Any) -> Any:
+            try:
+                return slot(*args)
+            except Exception as exc:  # noqa: BLE001 - the guard's whole point
+                self.slot_failed(exc)
+                return None
 
-        tags: dict[str, int] = {}
-        for event in ("KeyPressEvent", "KeyReleaseEvent", "CharEvent"):
-            tags[event] = interactor.AddObserver(
-                event, lambda obj, ev, tags=tags: swallow(obj, ev, {ev: tags[ev]}), 100.0
+        return run_guarded
+
+    def slot_failed(self, exc: BaseException) -> None:
+        """Show an exception that reached a slot (logged with its traceback, kept in
+        :attr:`slot_errors`) in a message box that does not block the event loop."""
+        log.error("a window command failed", exc_info=exc)
+        self.slot_errors.append(exc)
+        if isinstance(exc, OSError) and exc.strerror:
+            where = exc.filename
+            text = f"{where}: {exc.strerror}" if where else exc.strerror
+        elif isinstance(exc, HcvisInputError):
+            text = str(exc)
+        else:
+            text = f"{type(exc).__name__}: {exc} (a bug in hcvis: the window goes on)"
+        try:
+            self.last_error = text = plain_message(text)
+            box = QtWidgets.QMessageBox(
+                QtWidgets.QMessageBox.Icon.Critical, "Something went wrong", text,
+                QtWidgets.QMessageBox.StandardButton.Ok, self,
             )
+            box.setAttribute(QtCore.Qt.WidgetAttribute.WA_DeleteOnClose)
+            box.open()  # window-modal, and the event loop goes on
+        except Exception:  # noqa: BLE001 - never throw from the guard itself
+            log.exception("could not show the error dialog")
 
     def _make_action(self, spec: Action) -> QtGui.QAction:
         """The QAction of one row of :data:`hcvis.actions.ACTIONS`."""
@@ -176,7 +208,10 @@ class MainWindow(QtWidgets.QMainWindow):
                               if spec.shortcut else spec.tip)
         if spec.toolbar is not None:
             action.setIconText(spec.toolbar[1])
-        method = getattr(self, spec.callback) if spec.callback is not None else None
+        method = None
+        if spec.callback is not None:  # looked up when called (a method replaced later counts)
+            def method(*args: Any, name: str = spec.callback) -> Any:
+                return getattr(self, name)(*args)
         if spec.group is not None:
             def slot(checked: bool, method=method, args=spec.args) -> None:
                 if checked:
@@ -190,6 +225,7 @@ class MainWindow(QtWidgets.QMainWindow):
         else:
             def slot(_checked: bool = False, method=method, args=spec.args) -> None:
                 method(*args)
+        slot = self.guarded(slot)
         if spec.checkable:
             # _sync_actions sets check marks to follow the model: not a user's choice
             action.toggled.connect(lambda checked, slot=slot: None if self._syncing else slot(checked))
@@ -254,13 +290,17 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _build_status_bar(self) -> None:
         status = self.statusBar()
-        self.field_label = QtWidgets.QLabel()
+        # Two labels side by side, each cut with "..." where the window is narrow (the
+        # status bar's own message is drawn under the permanent widgets instead).
+        self.message_label = _ElidedLabel(stretches=True)
+        self.field_label = _ElidedLabel()
+        status.addWidget(self.message_label, 1)
         self.progress_bar = QtWidgets.QProgressBar()
         self.progress_bar.setRange(0, 1000)
         self.progress_bar.setMaximumWidth(220)
         self.progress_bar.setTextVisible(True)
         self.cancel_button = QtWidgets.QPushButton("Cancel")
-        self.cancel_button.clicked.connect(self.cancel_compute)
+        self.cancel_button.clicked.connect(self.guarded(lambda _checked=False: self.cancel_compute()))
         status.addPermanentWidget(self.progress_bar)
         status.addPermanentWidget(self.cancel_button)
         status.addPermanentWidget(self.field_label)
@@ -269,22 +309,34 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # -- status ---------------------------------------------------------------------
     def show_message(self, text: str) -> None:
-        """Show one line in the status bar."""
-        self.statusBar().showMessage(text)
+        """Show one line in the status bar (cut with "..." if the window is too narrow)."""
+        self.message_label.set_full_text(str(text))
+        if hasattr(self, "actions_by_name"):  # a tool's news may change the summary too
+            self.field_label.setText(self.field_status())
+
+    def status_message(self) -> str:
+        """The status bar's message, whole (what :meth:`show_message` was given last)."""
+        return self.message_label.full_text
 
     def field_status(self) -> str:
         """The status bar's field summary ("no cage", "stale", or what is shown)."""
         model = self.model
         if self.computing:
             return f"computing level {self._worker.level}..."  # type: ignore[union-attr]
+        if self.tools.drawing.problem is not None:
+            return "drawing: not a valid cage yet (5 computes once it is)"
         if model.cage is None:
             return "no cage: press 2 and click to draw one"
         if model.field is None:
-            return f"{model.cage.n_vertices} vertices - not computed: press 5"
+            return f"{model.cage.n_vertices} vertices, {model.family} - not computed: press 5"
         if model.field_stale:
-            return "field stale (the cage changed): press 5 to recompute"
+            return f"field stale (the cage changed): press 5 for {model.family}"
+        field = model.field
+        if (model.family, model.level) != (field.family, field.level):
+            return (f"showing {field.family} level {field.level}; "
+                    f"5 computes {model.family} level {model.level}")
         return (
-            f"{model.field.family}, level {model.field.level}, "
+            f"{field.family}, level {field.level}, "
             f"{model.cage.n_vertices} vertices, showing vertex {model.view.selected_vertex}"
         )
 
@@ -357,7 +409,8 @@ class MainWindow(QtWidgets.QMainWindow):
     def toggle_labels(self, on: bool) -> None:
         self._set_view(show_labels=bool(on))
         self.show_message(
-            "grid nodes by label: outside, boundary, inside (6)" if on else "grid nodes hidden (6)"
+            "grid nodes by label: grey outside, orange next to the cage, blue inside (6)"
+            if on else "grid nodes hidden (6)"
         )
 
     def set_view_choice(self, name: str, value: Any) -> None:
@@ -430,12 +483,14 @@ class MainWindow(QtWidgets.QMainWindow):
             return False
         if self.tools.mode == "cage":  # the drawing is finished once it is computed
             self.set_mode("handles")
-        worker = ComputeWorker(self.model.cage, family=self.model.family, level=self.model.level)
+        worker = ComputeWorker(self.model.cage, family=self.model.family, level=self.model.level,
+                               mesh=self.model.mesh)
         thread = QtCore.QThread(self)
         worker.moveToThread(thread)
         thread.started.connect(worker.run)
-        worker.progressed.connect(self._on_progress)
-        worker.finished.connect(self._on_compute_finished)  # queued: runs on this thread
+        worker.progressed.connect(self.guarded(self._on_progress))
+        # queued: runs on this thread
+        worker.finished.connect(self.guarded(self._on_compute_finished))
         self._worker, self._thread = worker, thread
         self.progress_bar.setValue(0)
         self.progress_bar.setFormat("starting")
@@ -494,13 +549,19 @@ class MainWindow(QtWidgets.QMainWindow):
         self.progress_bar.hide()
         self.cancel_button.hide()
         if outcome == "ok":
-            if worker is not None and self.model.cage is not None and result.cage == self.model.cage:
+            field, deformer = result
+            if worker is not None and self.model.cage is not None and field.cage == self.model.cage:
                 self.show_message(
-                    f"computed {result.family} coordinates at level {result.level} "
-                    f"({' x '.join(str(d) for d in result.grid.dimensions if d > 1)} grid)"
+                    f"computed {field.family} coordinates at level {field.level} "
+                    f"({' x '.join(str(d) for d in field.grid.dimensions if d > 1)} grid)"
                 )
+                if deformer is not None and deformer.outside.size:
+                    self.show_message(
+                        f"{deformer.outside.size} of {deformer.n_points} mesh points are "
+                        "outside the cage: they stay where they are"
+                    )
                 with warnings_to_messages(self.show_message):
-                    self.model.set_field(result)
+                    self.model.set_field(field, deformer=deformer)
             else:
                 outcome = "discarded"
                 self.show_message("the cage changed while computing: press 5 again")
@@ -513,10 +574,12 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # -- compute options ------------------------------------------------------------
     def ask_level(self) -> None:
-        top = 12 if (self.model.dim or 2) == 2 else 7
+        from .field import MAX_LEVEL
+
+        top = MAX_LEVEL[self.model.dim or 2]
         level, ok = QtWidgets.QInputDialog.getInt(
             self, "Grid level", "2**level cells along the cage's longest side:",
-            self.model.level, 2, top,
+            self.model.level, 1, top,
         )
         if ok:
             self.set_level(level)
@@ -537,7 +600,7 @@ class MainWindow(QtWidgets.QMainWindow):
         except HcvisInputError as exc:
             self.show_message(str(exc))
             return
-        self.show_message(f"{family} coordinates: press 5 to compute")
+        self.show_message(f"{family} coordinates chosen: press 5 to compute them")
         self._sync_actions()
 
     def ask_isosurfaces(self) -> None:
@@ -660,12 +723,22 @@ class MainWindow(QtWidgets.QMainWindow):
         self.tools.set_mode("handles")
         if self.model.cage is not None:
             self.model.select_vertex(0)
-        with warnings_to_messages(self.show_message):
-            self.model.set_cage(cage)
+        note = ""
+        self.model.begin_step()  # one undo step, the mesh it removes included
+        try:
+            with warnings_to_messages(self.show_message):
+                if not self.model.mesh_fits(cage.dim):
+                    self.model.set_mesh(None)
+                    note = f"; the mesh was removed: it does not fit a {cage.dim}D cage (Ctrl+Z)"
+                self.model.set_cage(cage)
+        finally:
+            self.model.end_step()
         self.reset_view()
-        self.show_message(message or f"made a cage of {cage.n_vertices} vertices around the mesh")
         if compute:
             self._compute_soon()
+        self.show_message(
+            (message or f"made a cage of {cage.n_vertices} vertices around the mesh") + note
+        )
 
     def open_mesh(self, path: str) -> bool:
         """Read a mesh file and deform it; a bad file shows a dialog and changes nothing."""
@@ -673,18 +746,12 @@ class MainWindow(QtWidgets.QMainWindow):
 
         try:
             mesh = read_mesh(path)
-            if self.model.dim is not None and self.model.dim == 2:
-                z = np.asarray(mesh.points)[:, 2]
-                if z.size and np.abs(z).max() > 0:
-                    raise HcvisInputError(
-                        f"{path}: the cage is 2D but the mesh is not flat (z != 0)"
-                    )
+            self.show_message(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
+            with warnings_to_messages(self.show_message):
+                self.model.set_mesh(mesh, path=os.path.abspath(path))  # checks that it fits
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot open the mesh", _reason(exc, path))
             return False
-        self.show_message(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
-        with warnings_to_messages(self.show_message):
-            self.model.set_mesh(mesh, path=os.path.abspath(path))
         self._after_edit()
         return True
 
@@ -742,7 +809,7 @@ class MainWindow(QtWidgets.QMainWindow):
         paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
         if paths:
             event.acceptProposedAction()
-            self.open_files(paths)
+            self.guarded(self.open_files)(paths)
 
     def _compute_soon(self) -> None:
         if self.computing:
@@ -828,8 +895,14 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def ask_screenshot(self) -> None:
         path = self._ask_path("Save a screenshot of the window", "png", save=True)
-        if path:
-            self.save_screenshot(path if path.lower().endswith(".png") else path + ".png")
+        if not path:
+            return
+        path = path if path.lower().endswith(".png") else path + ".png"
+        try:
+            self.save_screenshot(path)
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+            self.error_dialog("Cannot save the screenshot", f"{path}: {reason}")
 
     def grab_window(self) -> QtGui.QImage:
         """Render the view and return a picture of the whole window."""
@@ -909,6 +982,57 @@ class MainWindow(QtWidgets.QMainWindow):
         self.plotter.close()
 
 
+class _ElidedLabel(QtWidgets.QLabel):
+    """A one-line label that cuts its text with "..." to the width it is given."""
+
+    def __init__(self, *, stretches: bool = False) -> None:
+        super().__init__()
+        self.full_text = ""
+        self.setMinimumWidth(1)
+        # the message takes the room left (Ignored); the field summary asks for its text
+        horizontal = QtWidgets.QSizePolicy.Policy.Ignored if stretches else QtWidgets.QSizePolicy.Policy.Preferred
+        self.setSizePolicy(horizontal, QtWidgets.QSizePolicy.Policy.Preferred)
+
+    def set_full_text(self, text: str) -> None:
+        self.full_text = text
+        self.setToolTip(text)
+        self._elide()
+        self.updateGeometry()
+
+    def setText(self, text: str) -> None:  # noqa: N802 (Qt's name)
+        if text != self.full_text or not self.text():
+            self.set_full_text(text)
+
+    def sizeHint(self) -> QtCore.QSize:  # noqa: N802 (Qt's name)
+        hint = super().sizeHint()
+        return QtCore.QSize(self.fontMetrics().horizontalAdvance(self.full_text) + 8, hint.height())
+
+    def resizeEvent(self, event: QtGui.QResizeEvent) -> None:  # noqa: N802 (Qt's name)
+        super().resizeEvent(event)
+        self._elide()
+
+    def _elide(self) -> None:
+        width = max(0, self.width() - 2)
+        shown = self.fontMetrics().elidedText(self.full_text, QtCore.Qt.TextElideMode.ElideRight, width)
+        QtWidgets.QLabel.setText(self, shown)
+
+
+def _route_uncaught_exceptions_to(window: MainWindow) -> None:
+    """Last resort behind :meth:`MainWindow.guarded`: an exception that still reaches
+    Qt's event loop (a callback the window did not connect itself) becomes the window's
+    error dialog. PyQt aborts the process (exit 134) only while ``sys.excepthook`` is
+    Python's own."""
+    previous = sys.excepthook
+
+    def hook(kind: type[BaseException], value: BaseException, traceback: Any) -> None:
+        if issubclass(kind, Exception) and not window._shut_down:
+            window.slot_failed(value)
+        else:
+            previous(kind, value, traceback)
+
+    sys.excepthook = hook
+
+
 def _set_checked(action: QtGui.QAction, checked: bool) -> None:
     # Not blockSignals: an exclusive QActionGroup learns of the change through them.
     if action.isChecked() != checked:
@@ -974,6 +1098,7 @@ def run(
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([sys.argv[0] or "hcvis"])
     app.setApplicationName("hcvis")
     window = MainWindow(model, scene_path=scene_path)
+    _route_uncaught_exceptions_to(window)
     window.resize(*size)
     window.show()
     if model.cage is not None and model.field_stale:

@@ -39,6 +39,9 @@ class ComparisonWindow(QtWidgets.QMainWindow):
         self.plotter = QtInteractor(self, shape=(1, 2), auto_update=False, off_screen=False)
         self.plotter.setAcceptDrops(False)
         self.setCentralWidget(self.plotter)
+        from .widgets import block_vtk_keys
+
+        block_vtk_keys(self.plotter.iren.interactor)  # 3 stereo, w wireframe, v tilts: no
         self.comparison = Comparison(self.plotter, model)
         self._render_pending = False
         for name in ("cage", "mesh", "field", "moved", "view"):

@@ -1,5 +1,9 @@
 """Computing a field off the interface thread: :class:`ComputeWorker` (a ``QObject``
-moved to a ``QThread`` by :class:`hcvis.app.MainWindow`)."""
+moved to a ``QThread`` by :class:`hcvis.app.MainWindow`).
+
+The worker computes the field and binds the mesh to it (:class:`hcvis.Deformer`), both
+in its thread, so the window stays responsive and Cancel works through both.
+"""
 
 from __future__ import annotations
 
@@ -23,18 +27,32 @@ class ComputeWorker(QtCore.QObject):
     Signals
     -------
     progressed(fraction, stage)
-        From the field's progress callback.
+        From the field's and the binding's progress callbacks (the field takes the
+        first 90%, binding the rest).
     finished(outcome, result)
-        ``outcome`` is ``"ok"`` (``result`` is the field), ``"cancelled"`` or
-        ``"failed"`` (``result`` is the reason).
+        ``outcome`` is ``"ok"`` (``result`` is ``(field, deformer)``, the deformer
+        ``None`` without a mesh), ``"cancelled"`` or ``"failed"`` (``result`` is the
+        reason).
+
+    Parameters
+    ----------
+    cage : hcvis.Cage
+    family, level : keyword-only
+        What to compute.
+    mesh : pyvista.DataSet, keyword-only, optional
+        The mesh to bind to the new field.
     """
+
+    #: The share of the progress bar that computing the field takes (binding the rest).
+    FIELD_SHARE = 0.9
 
     progressed = Signal(float, str)
     finished = Signal(str, object)
 
-    def __init__(self, cage: Any, *, family: str, level: int) -> None:
+    def __init__(self, cage: Any, *, family: str, level: int, mesh: Any = None) -> None:
         super().__init__()
         self.cage = cage
+        self.mesh = mesh
         self.family = family
         self.level = int(level)
         self._cancel = threading.Event()
@@ -59,9 +77,14 @@ class ComputeWorker(QtCore.QObject):
         try:
             if self._cancel.is_set():
                 raise Cancelled()
+            share = self.FIELD_SHARE if self.mesh is not None else 1.0
             field = coordinate_field(
-                self.cage, family=self.family, level=self.level, progress=self._progress
+                self.cage, family=self.family, level=self.level,
+                progress=lambda f, stage: self._progress(share * f, stage),
             )
+            deformer = None
+            if self.mesh is not None:
+                deformer = self._bind(field, share)
             if self._cancel.is_set():
                 raise Cancelled()
         except Cancelled:
@@ -75,4 +98,18 @@ class ComputeWorker(QtCore.QObject):
         except Exception as exc:  # a bug: say it in the window, do not kill the app
             self.finished.emit("failed", f"{type(exc).__name__}: {exc}")
         else:
-            self.finished.emit("ok", field)
+            self.finished.emit("ok", (field, deformer))
+
+    def _bind(self, field: Any, share: float) -> Any:
+        """The mesh bound to ``field`` (its outside-points warning is the window's to say)."""
+        import warnings
+
+        from .deform import Deformer
+
+        def progress(fraction: float, stage: str) -> None:
+            self._progress(share + (1.0 - share) * fraction, stage)
+
+        progress(0.0, "binding the mesh")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # the window reports outside points
+            return Deformer(field, self.mesh, progress=progress)

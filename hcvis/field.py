@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .cage import Cage
-from .grid import MARGIN_CELLS, check_level, make_grid  # noqa: F401 (the field API too)
+from .grid import MARGIN_CELLS, MAX_LEVEL, check_level, make_grid  # noqa: F401 (the field API too)
 from .errors import FileFormatError, HcvisInputError
 
 if TYPE_CHECKING:  # pragma: no cover

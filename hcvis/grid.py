@@ -65,12 +65,17 @@ def make_grid(cage: "Cage", level: int, *, margin: int = MARGIN_CELLS) -> "pv.Im
     return pv.ImageData(dimensions=dims3, origin=origin3, spacing=spacing3)
 
 
+#: The largest grid level of a 2D and a 3D cage (what check_level, the command line and
+#: the window's level dialog accept).
+MAX_LEVEL = {2: 14, 3: 9}
+
+
 def check_level(level: int, dim: int) -> int:
     """``level`` as an int, or :class:`hcvis.HcvisInputError` if it is not a whole number
     in 1..14 (2D, ``dim == 2``) or 1..9 (3D)."""
     if isinstance(level, bool) or not isinstance(level, (int, np.integer)):
         raise HcvisInputError(f"level must be a whole number, got {level!r}")
-    top = 14 if dim == 2 else 9
+    top = MAX_LEVEL[2 if dim == 2 else 3]
     if not 1 <= int(level) <= top:
         raise HcvisInputError(
             f"level must be between 1 and {top} for a {dim}D cage, got {level}"

@@ -248,6 +248,10 @@ class Model:
     def family(self, family: str) -> None:
         self._family = _check_family(family)
 
+    def mesh_fits(self, dim: int) -> bool:
+        """True if the mesh (or no mesh) can be deformed by a ``dim``-D cage."""
+        return _fits(dim, self.mesh)
+
     @property
     def dim(self) -> int | None:
         """2 or 3 (the cage's dimension), ``None`` without a cage."""

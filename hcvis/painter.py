@@ -127,6 +127,39 @@ class Painter:
             [LABEL_COLORS[k] for k in (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE)]
         )
         labels.mapper.scalar_range = (-0.5, 2.5)
+        self._add_labels_legend(labels)
+
+    def _add_labels_legend(self, labels: Any) -> None:
+        """A legend of the label colours, shown whenever the labels are (it follows the
+        labels actor's visibility, whoever sets it)."""
+        import pyvista as pv
+        from vtkmodules.vtkRenderingAnnotation import vtkLegendBoxActor
+
+        legend = vtkLegendBoxActor()
+        names = (("outside", LABEL_OUTSIDE), ("next to the cage", LABEL_BOUNDARY),
+                 ("inside", LABEL_INSIDE))
+        legend.SetNumberOfEntries(len(names))
+        symbol = pv.Disc(inner=0.0, outer=1.0, c_res=16)
+        for i, (name, label) in enumerate(names):
+            legend.SetEntry(i, symbol, name, pv.Color(LABEL_COLORS[label]).float_rgb)
+        legend.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
+        legend.GetPositionCoordinate().SetValue(0.01, 0.82)
+        legend.GetPosition2Coordinate().SetValue(0.2, 0.16)
+        legend.BorderOff()
+        legend.UseBackgroundOn()
+        legend.SetBackgroundColor(1.0, 1.0, 1.0)
+        legend.SetBackgroundOpacity(0.8)
+        text = legend.GetEntryTextProperty()
+        text.SetColor(pv.Color(COLORS["text"]).float_rgb)
+        text.SetShadow(False)
+        text.SetBold(False)
+        legend.SetPickable(False)
+        legend.SetVisibility(labels.GetVisibility())
+        labels.AddObserver("ModifiedEvent",
+                           lambda actor, _event: legend.SetVisibility(actor.GetVisibility()))
+        self.actors["labels_legend"] = legend
+        self.renderer.add_actor(legend, name=f"hcvis-labels_legend-{id(self)}",
+                                reset_camera=False, render=False)
 
     def _add_scalar_bar(self) -> None:
         """The colour bar (``"scalar_bar"``) and its title above it (``"scalar_bar_title"``)."""

@@ -290,8 +290,8 @@ class DrawingTool:
         )
         self._refresh()
 
-    def stop(self) -> None:
-        """Stop taking clicks and forget the draft.
+    def stop(self) -> bool:
+        """Stop taking clicks and forget the draft; True if an invalid draft was dropped.
 
         The model keeps what the drawing gave it: a cage draft that is not a valid
         polygon when drawing stops (too few vertices, crossing edges) is dropped with a
@@ -316,6 +316,7 @@ class DrawingTool:
                     else "the cage is as it was")
             self.on_message(f"drawing dropped ({problem}): {kept}; Ctrl+Z undoes the drawing")
         self._refresh()
+        return had_draft and problem is not None
 
     def discard(self) -> None:
         """Forget the draft (an invalid cage included) and stop drawing."""
@@ -820,9 +821,10 @@ class Tools:
             return
         self.mode = mode
         if mode == "handles":
-            self.drawing.stop()
+            dropped = self.drawing.stop()  # its message says why: keep it
             self.handles.set_enabled(True)
-            self.on_message("drag a handle to deform; a handle's press shows its coordinate")
+            if not dropped:
+                self.on_message("drag a handle to deform; a handle's press shows its coordinate")
         else:
             self.handles.set_enabled(False)
             self.drawing.start(mode)
@@ -850,6 +852,31 @@ class Tools:
 
     def _on_cage(self, event: "ModelEvent") -> None:
         self.apply_style()
+
+
+def block_vtk_keys(interactor: Any) -> list[int]:
+    """Keep key presses on ``interactor`` from VTK's and pyvista's own key bindings.
+
+    VTK's default keys act on the view behind the model's back ("3" stereo, "w"
+    wireframe, "s" surface, "e" and "q" quit, "i" switches a widget off, pyvista's "v"
+    tilts a 2D view): an observer of the highest priority aborts every key event before
+    them. The window's keys are Qt actions, which never go through VTK.
+
+    Returns
+    -------
+    list of int: the observer tags.
+    """
+    tags: list[int] = []
+
+    def swallow(obj: Any, _event: str) -> None:
+        for tag in tags:
+            command = obj.GetCommand(tag)
+            if command is not None:
+                command.SetAbortFlag(1)
+
+    for event in ("KeyPressEvent", "KeyReleaseEvent", "CharEvent"):
+        tags.append(interactor.AddObserver(event, swallow, 100.0))
+    return tags
 
 
 class warnings_to_messages:

@@ -42,6 +42,8 @@ def make_window(qtbot):
 
     def before_close(window):
         window.confirm_close = False  # tests that check the question patch it
+        # no slot failed behind the test's back (the guard shows those in a dialog)
+        assert window.slot_errors == [], window.slot_errors
         if window.computing:
             window.cancel_compute()
             window.wait_for_compute()
@@ -171,7 +173,7 @@ def test_crossing_edges_are_highlighted_and_computing_is_refused(make_window, qt
     assert window.tools.drawing._crossing_actor.visibility
     _key(qtbot, window, Qt.Key.Key_5)
     assert not window.computing
-    message = window.statusBar().currentMessage()
+    message = window.status_message()
     assert message.startswith("cannot compute") and "cross" in message
 
 
@@ -212,7 +214,7 @@ def test_the_window_answers_while_computing_and_cancel_stops_it(make_window, qtb
         qtbot.mouseClick(window.cancel_button, Qt.MouseButton.LeftButton)
     assert blocker.args == ["cancelled"]
     assert window.model.field is None and not window.computing
-    assert "cancelled" in window.statusBar().currentMessage()
+    assert "cancelled" in window.status_message()
 
 
 def test_keys_1_to_6_do_what_they_say(make_window, qtbot):

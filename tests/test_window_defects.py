@@ -78,6 +78,8 @@ def _dark(rgb) -> bool:
     return int(np.asarray(rgb, dtype=int).sum()) < 3 * 90
 
 
+
+
 # -- 15: the cage outline is closed ------------------------------------------------------
 def test_the_2d_cage_rest_cage_and_comparison_outlines_are_closed(make_window, qtbot):
     model = Model(hcvis.Cage(CAGE), level=LEVEL)  # no mesh: nothing but the outline
@@ -129,7 +131,82 @@ def test_hcvis_gui_with_a_2d_cage_and_a_3d_mesh_fails_with_one_line(tmp_path):
     assert not (tmp_path / "out.png").exists()
 
 
+def test_a_screenshot_to_an_unwritable_place_shows_a_dialog(make_window, monkeypatch, dialogs, tmp_path):
+    window = make_window(computed=True)
+    target = str(tmp_path / "no such folder" / "shot.png")
+    monkeypatch.setattr(
+        QtWidgets.QFileDialog, "getSaveFileName", staticmethod(lambda *a, **k: (target, ""))
+    )
+    window.actions_by_name["screenshot"].trigger()
+    assert len(dialogs) == 1 and dialogs[0][1].startswith(target)  # the user's path
+    assert window.isVisible() and not os.path.exists(target)
+
+
+def test_any_exception_in_a_slot_becomes_a_dialog(make_window, monkeypatch, dialogs):
+    window = make_window(computed=True)
+
+    def broken() -> None:
+        raise RuntimeError("a bug in a slot")
+
+    monkeypatch.setattr(window, "reset_view", broken)
+    window.actions_by_name["reset_view"].trigger()
+    boxes = [box for box in window.findChildren(QtWidgets.QMessageBox) if box.isVisible()]
+    assert len(boxes) == 1 and "a bug in a slot" in boxes[0].text()
+    assert window.isVisible() and len(window.slot_errors) == 1
+    boxes[0].close()
+    window.slot_errors.clear()  # seen
+
+
+def test_a_2d_cage_opened_after_a_3d_scene_replaces_the_mesh_that_does_not_fit(make_window, qtbot, dialogs, tmp_path):
+    window = make_window(_model_3d())
+    path = tmp_path / "square.csv"
+    path.write_text("0 0\n2 0\n2 2\n0 2\n")
+    with qtbot.waitSignal(window.compute_finished, timeout=60_000):
+        assert window.open_cage(str(path))
+        assert "mesh was removed" in window.status_message()
+    assert window.model.dim == 2 and window.model.mesh is None
+    assert dialogs == []
+    window.model_undo()  # one step brings back the 3D cage and its mesh
+    assert window.model.dim == 3 and window.model.mesh is not None
+
+
+def test_a_non_flat_mesh_then_a_drawn_2d_cage_is_refused_with_a_message(make_window, qtbot, dialogs, tmp_path):
+    window = make_window(Model(level=LEVEL))
+    ball = tmp_path / "ball.vtp"
+    pv.Sphere(radius=0.5, center=(1.0, 0.6, 0.0)).save(str(ball))
+    assert window.open_mesh(str(ball))
+    window.plotter.camera.parallel_scale = 1.2
+    window.plotter.camera.focal_point = (0.8, 0.6, 0.0)
+    window.plotter.camera.position = (0.8, 0.6, 10.0)
+    _key(qtbot, window, Qt.Key.Key_2)
+    for point in ([0.0, 0.0], [1.8, 0.1], [1.0, 1.4]):
+        _click(qtbot, window, point)
+    assert window.model.cage is None  # the cage does not fit the mesh
+    assert "not flat" in window.status_message()
+    assert window.tools.errors == [] and window.isVisible()
+
+
 # -- 17: the comparison window keeps VTK's own keys out -------------------------------------
+def test_the_comparison_window_blocks_vtks_own_keys(make_window, qtbot):
+    window = make_window(computed=True)
+    window.actions_by_name["compare"].trigger()
+    side = window.comparison_window
+    qtbot.waitExposed(side)
+    side.activateWindow()
+    qtbot.waitUntil(side.isActiveWindow, timeout=5000)
+    plotter = side.plotter
+    cameras = [r.camera.position for r in plotter.renderers]
+    styles = [a.GetProperty().GetRepresentation() for r in plotter.renderers
+              for a in r.GetActors()]
+    for key in (Qt.Key.Key_3, Qt.Key.Key_W, Qt.Key.Key_V, Qt.Key.Key_S):
+        qtbot.keyClick(plotter, key)
+    assert not plotter.render_window.GetStereoRender()
+    assert [r.camera.position for r in plotter.renderers] == cameras
+    assert [a.GetProperty().GetRepresentation() for r in plotter.renderers
+            for a in r.GetActors()] == styles
+    assert side.isVisible()
+
+
 # -- 18: a 3D handle stays under the cursor ------------------------------------------------
 def test_a_dragged_3d_handle_stays_under_the_cursor(make_window, qtbot):
     window = make_window(_model_3d())
@@ -258,6 +335,21 @@ def test_a_two_click_draft_left_behind_does_not_block_computing(make_window, qtb
     assert blocker.args == ["ok"] and window.model.cage == hcvis.Cage(CAGE)
 
 
+def test_a_crossing_draft_leaves_no_handles_of_a_hidden_cage(make_window, qtbot):
+    window = make_window(computed=True)
+    _key(qtbot, window, Qt.Key.Key_2)
+    for point in ([0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]):  # a bow tie
+        _click(qtbot, window, point)
+    _key(qtbot, window, Qt.Key.Key_3)
+    drawing = window.tools.drawing
+    assert not drawing._draft_actor.visibility and not drawing._crossing_actor.visibility
+    # the handles on screen are those of the cage on screen
+    np.testing.assert_allclose(window.tools.handles.centers()[:, :2],
+                               window.model.current_vertices)
+    assert window.scene.painter.actors["cage"].visibility
+    assert "dropped" in window.status_message()
+
+
 # -- 22: pressing a handle is not an edit ------------------------------------------------------
 def test_pressing_a_handle_without_moving_records_nothing(make_window, qtbot):
     window = make_window(computed=True)
@@ -284,5 +376,115 @@ def test_undoing_back_to_the_saved_state_clears_the_star(make_window, qtbot):
     assert window.windowTitle().endswith("*")
 
 
+
 # -- 23: messages --------------------------------------------------------------------------
+@pytest.mark.parametrize("key", [Qt.Key.Key_1, Qt.Key.Key_2])
+def test_keys_1_and_2_in_3d_say_why_nothing_is_drawn(make_window, qtbot, key):
+    window = make_window(_model_3d())
+    _key(qtbot, window, key)
+    assert window.tools.mode == "handles"
+    assert "3D" in window.status_message() and "draw" in window.status_message()
+
+
+def test_the_status_does_not_offer_key_5_while_5_is_refused(make_window, qtbot):
+    window = make_window(computed=True)
+    _key(qtbot, window, Qt.Key.Key_2)
+    for point in ([0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]):  # valid, then crossing
+        _click(qtbot, window, point)
+    assert window.model.field_stale
+    assert not window.compute()
+    assert "press 5" not in window.field_label.text()
+
+
+def test_after_a_family_change_the_status_names_the_family(make_window):
+    window = make_window(computed=True)
+    window.actions_by_name["family_mean-value"].trigger()
+    assert window.model.family == "mean-value"
+    QtWidgets.QApplication.processEvents()  # the status bar lays itself out
+    assert "mean-value" in window.field_label.text()  # as shown, not cut off
+
+
+def test_status_messages_speak_to_users_not_programmers(make_window, qtbot):
+    window = make_window(computed=True)
+    _key(qtbot, window, Qt.Key.Key_1)
+    for point in ([1.0, 0.8], [5.0, 0.8], [1.0, 1.0]):  # a point outside the cage
+        _click(qtbot, window, point)
+    messages = window.status_message()
+    assert "outside the cage" in messages
+    assert "Deformer" not in messages and "." not in messages.split("outside")[-1][:-1]
+
+
+def test_the_two_status_texts_do_not_overlap_in_a_640_px_window(make_window, qtbot):
+    window = make_window(computed=True)
+    window.resize(640, 480)
+    qtbot.wait(50)
+    window.show_message("a long message " * 12)
+    QtWidgets.QApplication.processEvents()
+    message, field = window.message_label, window.field_label
+    assert message.isVisible() and field.isVisible()
+    assert not message.geometry().intersects(field.geometry())
+    for label in (message, field):
+        assert label.fontMetrics().horizontalAdvance(label.text()) <= label.width()
+    assert window.status_message().startswith("a long message")
+
+
+def test_grid_labels_have_a_legend(make_window, qtbot):
+    window = make_window(computed=True)
+    _key(qtbot, window, Qt.Key.Key_6)
+    legend = window.scene.painter.actors["labels_legend"]
+    assert legend.GetVisibility()
+    names = [legend.GetEntryString(i) for i in range(legend.GetNumberOfEntries())]
+    assert names == ["outside", "next to the cage", "inside"]
+    _key(qtbot, window, Qt.Key.Key_6)
+    assert not legend.GetVisibility()
+
+
+@pytest.mark.parametrize("dim, top", [(2, 14), (3, 9)])
+def test_the_level_dialog_accepts_what_the_command_line_accepts(make_window, monkeypatch, dim, top):
+    window = make_window(_model_3d() if dim == 3 else None, computed=True)
+    asked = {}
+
+    def get_int(parent, title, label, value, low, high, *args, **kwargs):
+        asked.update(low=low, high=high)
+        return high, True
+
+    monkeypatch.setattr(QtWidgets.QInputDialog, "getInt", staticmethod(get_int))
+    window.actions_by_name["level"].trigger()
+    assert asked == {"low": 1, "high": top} and window.model.level == top
+
+
+def test_every_shortcut_is_in_the_f1_list(make_window, monkeypatch):
+    window = make_window(computed=True)
+    shown = []
+    monkeypatch.setattr(QtWidgets.QMessageBox, "information",
+                        staticmethod(lambda parent, title, text, *a, **k: shown.append(text)))
+    window.show_keys()
+    assert "Ctrl+Shift+S" in shown[0]
+    for action in window.findChildren(QtGui.QAction):
+        key = action.shortcut().toString()
+        if key:
+            assert key in shown[0], key
+
+
 # -- 24: binding in the worker --------------------------------------------------------------
+def test_binding_the_mesh_runs_in_the_worker_with_progress(make_window, qtbot, monkeypatch):
+    import hcvis.deform
+
+    window = make_window()
+    threads = []
+    original = hcvis.deform.Deformer.__init__
+
+    def spy(self, *args, **kwargs):
+        threads.append(threading.current_thread())
+        original(self, *args, **kwargs)
+
+    monkeypatch.setattr(hcvis.deform.Deformer, "__init__", spy)
+    stages = []
+    window._worker_stage_spy = stages
+    with qtbot.waitSignal(window.compute_finished, timeout=60_000) as blocker:
+        assert window.compute()
+        window._worker.progressed.connect(lambda fraction, stage: stages.append(stage))
+    assert blocker.args == ["ok"]
+    assert threads and all(t is not threading.main_thread() for t in threads)
+    assert window.model.deformer is not None and window.model.deformer.mesh is window.model.mesh
+    assert any("binding" in stage for stage in stages)
