@@ -209,12 +209,9 @@ class Deformer:
     # -- binding ----------------------------------------------------------------------
     def _bind(self, progress: "Callable[[float, str], None] | None") -> None:
         field = self.field
-        grid = field.grid
         dim = self.dim
         n = self.cage.n_vertices
-        origin = np.asarray(grid.origin, dtype=np.float64)[:dim]
-        spacing = float(grid.spacing[0])
-        dims = np.asarray(grid.dimensions, dtype=np.int64)[:dim]
+        origin, spacing, dims = field.grid_geometry()  # (not field.grid: no dense arrays)
         strides = np.cumprod(np.concatenate([[1], dims[:-1]])).astype(np.int64)
         corners = np.array(np.meshgrid(*[[0, 1]] * dim, indexing="ij")).reshape(dim, -1).T
         geometry = _CellGeometry(self.cage, origin, spacing, strides, corners)
@@ -312,7 +309,14 @@ class Deformer:
         own_weights = np.concatenate(own_rows) if own_rows else np.zeros((0, n))
 
         node_ids = np.concatenate(cols_nodes) if cols_nodes else np.zeros(0, dtype=np.int64)
-        used, compact = np.unique(node_ids, return_inverse=True)
+        # the grid nodes used, in increasing order, and each entry's place among them
+        # (a mask over the grid's nodes instead of np.unique's sort of every entry)
+        is_used = np.zeros(int(np.prod(dims)), dtype=bool)
+        is_used[node_ids] = True
+        used = np.flatnonzero(is_used)
+        place = np.cumsum(is_used, dtype=np.int64) - 1
+        compact = place[node_ids]
+        del is_used, place
         node_positions = origin + np.stack(
             np.unravel_index(used, tuple(dims), order="F"), axis=1
         ).reshape(-1, dim) * spacing

@@ -170,6 +170,17 @@ class CoordinateField:
         """
         raise NotImplementedError
 
+    def grid_geometry(self) -> tuple[NDArray[np.float64], float, NDArray[np.int64]]:
+        """(origin (dim,) float, spacing float, dims (dim,) int): where the grid's nodes
+        are, without making its coordinate arrays (:attr:`grid` may build them)."""
+        grid = self._grid
+        dim = self.dim
+        return (
+            np.asarray(grid.origin, dtype=np.float64)[:dim],
+            float(grid.spacing[0]),
+            np.asarray(grid.dimensions, dtype=np.int64)[:dim],
+        )
+
     def cell_kinds(self) -> NDArray[np.int8] | None:
         """How :meth:`weights` behaves in each grid cell, or None if not known.
 
