@@ -569,6 +569,10 @@ class HandleSet:
         """Show the handles and let them take mouse presses (or hide them)."""
         self.enabled = bool(enabled)
         for widget in self.widgets:
+            if self.enabled:
+                # a widget forgets its renderer when switched off, and would take the
+                # scene's renderer (under the vertex markers) when switched on again
+                widget.SetCurrentRenderer(self.layer.renderer)
             widget.SetEnabled(int(self.enabled))
 
     def _color(self) -> None:

@@ -277,7 +277,8 @@ def test_3d_handles_are_sized_in_pixels_at_their_depth(make_window):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_the_selected_handle_shows_its_colour_over_the_selection_marker(make_window, qtbot, dim):
     window = make_window(_model_3d() if dim == 3 else None, computed=True)
-    _key(qtbot, window, Qt.Key.Key_3)
+    for key in (Qt.Key.Key_1, Qt.Key.Key_3):  # handles switched off and on again
+        _key(qtbot, window, key)
     model = window.model
     model.select_vertex(2)
     picture = _picture(window).astype(int)
