@@ -432,11 +432,15 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # -- editing --------------------------------------------------------------------
     def model_undo(self) -> None:
-        self.model.undo()
+        if self.model.can_undo:
+            self.model.undo()
+            self.show_message("undone (Ctrl+Shift+Z redoes it)")
         self._after_edit()
 
     def model_redo(self) -> None:
-        self.model.redo()
+        if self.model.can_redo:
+            self.model.redo()
+            self.show_message("redone")
         self._after_edit()
 
     def reset_cage(self) -> None:

@@ -378,8 +378,8 @@ class DrawingTool:
         k = len(pts)
         if self._draft_kind == "mesh":
             self.on_message(
-                f"mesh: {k} vertices drawn; it replaces the mesh (Ctrl+Z brings the old one "
-                "back), 3 ends drawing"
+                f"mesh: {k} {'vertex' if k == 1 else 'vertices'} drawn; it replaces the mesh "
+                "(Ctrl+Z brings the old one back), 3 ends drawing"
             )
             self._change_model(
                 lambda: self.model.set_mesh(
