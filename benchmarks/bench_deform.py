@@ -80,7 +80,7 @@ def main() -> None:
     import warnings
 
     import hcvis
-    from hcvis.deform import _blocked_product
+    from hcvis.deform import blocked_product
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats, 1e5 points only")
@@ -123,7 +123,7 @@ def main() -> None:
                 dense_weights @ moves[state["k"] % len(moves)]
 
             def dense_blocked():
-                _blocked_product(dense_weights, moves[state["k"] % len(moves)])
+                blocked_product(dense_weights, moves[state["k"] % len(moves)])
 
             def ours():
                 deformer.deform(moves[state["k"] % len(moves)])

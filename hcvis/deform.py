@@ -69,7 +69,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .distortion import DistortionSummary
     from .field import CoordinateField
 
-__all__ = ["Deformer"]
+__all__ = ["Deformer", "blocked_product"]
 
 #: Points bound per block while binding (bounds the (block, N) dense weights in memory).
 _BIND_BLOCK = 32768
@@ -408,9 +408,9 @@ class Deformer:
                 # in place in the kept positions (no (M, dim) array is made)
                 scratch = self._scratch()
                 for vertex in (int(v) for v in changed):
-                    np.multiply(
-                        self._column(vertex)[:, None], moved[vertex] - last_moved[vertex], out=scratch
-                    )
+                    # (an outer product: einsum's is twice as fast as broadcasting's)
+                    np.einsum("i,j->ij", self._column(vertex), moved[vertex] - last_moved[vertex],
+                              out=scratch)
                     last_points += scratch
                 self._last = (moved, last_points, steps + 1)
                 np.copyto(result, last_points)
@@ -531,8 +531,10 @@ def _blocked_product_t(left: NDArray[np.float64], matrix: NDArray[np.float64]) -
     return out
 
 
-def _blocked_product(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``matrix @ right`` for a tall ``matrix``, computed in blocks of rows (see above)."""
+def blocked_product(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``matrix @ right`` for a tall ``matrix`` (R, N) and a thin ``right`` (N, k), in
+    blocks of rows that OpenBLAS runs on one thread: on a busy 2-core machine its threaded
+    product was 10-20 times slower (``_PRODUCT_BLOCK``)."""
     out = np.empty((matrix.shape[0], right.shape[1]))
     for start in range(0, matrix.shape[0], _PRODUCT_BLOCK):
         stop = start + _PRODUCT_BLOCK
@@ -657,6 +659,6 @@ def _exact_affine(
     corrected = np.array(weights, dtype=np.float64, order="C")
     gram = a @ a.T
     for _ in range(2):  # a second pass removes the rounding of the first
-        residual = target - _blocked_product(corrected, np.ascontiguousarray(a.T))
+        residual = target - blocked_product(corrected, np.ascontiguousarray(a.T))
         corrected += np.linalg.solve(gram, residual.T).T @ a
     return corrected

@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .deform import blocked_product
 from .errors import HcvisInputError
 from .painter import (
     COLORS,
@@ -686,7 +687,9 @@ class Scene3D(Painter):
     def _warp(self, ds: Any, weights: NDArray[np.float64], rest: NDArray[np.float64]) -> None:
         model = self.model
         if model.moved_vertices is not None and model.view.deform_field:
-            ds.points[:] = weights @ np.asarray(model.current_vertices)
+            # (one thread per block: on a busy machine BLAS's threaded product of these
+            # few thousand rows took 8 ms a drag step instead of 0.7)
+            ds.points[:] = blocked_product(weights, np.asarray(model.current_vertices))
         else:
             ds.points[:] = rest
         ds.GetPoints().Modified()
