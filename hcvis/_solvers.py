@@ -98,7 +98,8 @@ def solve_spd(
     method : {"auto", "cholmod", "superlu"}, keyword-only
     block : int, keyword-only
         Right-hand sides solved per call (progress is reported between blocks); by
-        default all at once up to 2e7 entries (2D level 10), else 8 at a time.
+        default all at once up to 2e7 entries (2D level 10), else 8 at a time, and at
+        most 12 at a time when ``progress`` is given.
     progress : callable, keyword-only
         ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`.
 
@@ -123,6 +124,11 @@ def solve_spd(
     k = B.shape[1]
     if block is None:
         block = k if B.shape[0] * k <= 20_000_000 else 8
+        if progress is not None:
+            # blocks of 12 report progress (and let Cancel in) about every 0.2 s at 2D
+            # level 10 for 9% more solve time than one block (measured: 0.60 s vs 0.55 s
+            # for 34 columns at load 1.7; blocks of 8: 0.76 s)
+            block = min(block, 12)
     X = np.empty_like(B, dtype=np.float64)
     for start in range(0, k, block):
         stop = min(k, start + block)
