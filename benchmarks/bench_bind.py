@@ -79,16 +79,18 @@ CHILD = textwrap.dedent(
         pl.show(auto_close=False, interactive=False)
         handle = 3
         start = cage.vertices[handle].copy()
-        times = []
+        times, cpu = [], []
         model.begin_drag()
         for k in range(40):
             angle = np.pi * k / 40
             target = start + 0.05 * np.array([np.cos(angle) - 1, np.sin(angle), 0.0])
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             model.move_vertex(handle, target)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         model.end_drag()
         out["drag_ms"] = 1e3 * float(np.median(times[5:]))
+        out["drag_cpu_ms"] = 1e3 * float(np.median(cpu[5:]))
         pl.close()
     print("RESULT " + json.dumps(out))
     """
@@ -144,6 +146,8 @@ def main(argv: list[str] | None = None) -> int:
             if "drag_ms" in t:
                 print(f"  {'drag ms':>14} {b['drag_ms']:>10.1f} {t['drag_ms']:>10.1f} "
                       f"{b['drag_ms'] / t['drag_ms']:>6.1f}x {'<= 30':>8}")
+                print(f"  {'drag cpu ms':>14} {b['drag_cpu_ms']:>10.1f} {t['drag_cpu_ms']:>10.1f} "
+                      f"{b['drag_cpu_ms'] / t['drag_cpu_ms']:>6.1f}x")
         print(f"\nload average at the end {os.getloadavg()[0]:.1f}")
     return 0
 

@@ -166,6 +166,8 @@ class Scene3D(Painter):
         self._iso_weights: NDArray[np.float64] | None = None  # (K, N)
         self._iso_rest: NDArray[np.float64] | None = None  # (K, 3)
         self._influence_cache: dict[int, tuple[NDArray[np.float64] | None, float]] = {}
+        # id(dataset) -> (weights, cage vertices, points, updates): see _warped
+        self._warp_states: dict[int, tuple[Any, NDArray[np.float64], NDArray[np.float64], int]] = {}
         self._influence_field: Any = None
         self._mode_lut: Any = None
         self._slice_widgets: list[Any] = []
@@ -687,12 +689,35 @@ class Scene3D(Painter):
     def _warp(self, ds: Any, weights: NDArray[np.float64], rest: NDArray[np.float64]) -> None:
         model = self.model
         if model.moved_vertices is not None and model.view.deform_field:
-            # (one thread per block: on a busy machine BLAS's threaded product of these
-            # few thousand rows took 8 ms a drag step instead of 0.7)
-            ds.points[:] = blocked_product(weights, np.asarray(model.current_vertices))
+            ds.points[:] = self._warped(ds, weights, np.asarray(model.current_vertices))
         else:
+            self._warp_states.pop(id(ds), None)
             ds.points[:] = rest
         ds.GetPoints().Modified()
+
+    def _warped(
+        self, ds: Any, weights: NDArray[np.float64], current: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``weights @ current`` (P, 3), updated from the last result when a drag moved
+        only a few vertices, as the deformer does (made afresh every 64 updates).
+
+        A drag step then calls no BLAS: OpenBLAS's threads, spinning after a threaded
+        product, made the rest of a 1,000,000-point drag step twice as slow on this
+        2-core machine (59 ms against 23 ms with one BLAS thread, benchmarks/bench_bind.py).
+        """
+        state = self._warp_states.get(id(ds))
+        if state is not None and state[0] is weights:
+            _, last_current, points, steps = state
+            changed = np.flatnonzero(np.any(current != last_current, axis=1))
+            if changed.size <= 4 and steps < 64:
+                for vertex in changed:
+                    points += np.einsum("i,j->ij", weights[:, vertex],
+                                        current[vertex] - last_current[vertex])
+                self._warp_states[id(ds)] = (weights, current.copy(), points, steps + 1)
+                return points
+        points = blocked_product(weights, current)
+        self._warp_states[id(ds)] = (weights, current.copy(), points, 0)
+        return points
 
     # -- small parts ---------------------------------------------------------------------
     def _update_selected(self) -> None:
