@@ -301,3 +301,19 @@ def test_a_drag_writes_the_deformed_points_into_the_drawn_mesh(model, plotter, d
         np.testing.assert_allclose(np.asarray(drawn.points), fresh, rtol=0, atol=1e-12)
     model.end_drag()
     assert painter.datasets["mesh"] is drawn
+
+
+def test_slices_follow_a_long_drag_as_a_fresh_product(model, plotter):
+    """The slices follow a drag from their last points (no BLAS call a step); after more
+    steps than the refresh interval they still equal weights @ cage."""
+    painter = Scene(plotter, model).painter
+    painter.set_slice_origin([0.5, 0.5, 0.5])
+    ds = painter.datasets["slices"]
+    start = model.cage.vertices[2].copy()
+    model.begin_drag()
+    for k in range(1, 80):
+        model.move_vertex(2, start + 0.004 * k * np.array([1.0, 0.5, -0.3]))
+        if k in (1, 63, 64, 65, 79):
+            expected = painter._slice_weights @ np.asarray(model.current_vertices)
+            np.testing.assert_allclose(np.asarray(ds.points), expected, rtol=0, atol=1e-12)
+    model.end_drag()
