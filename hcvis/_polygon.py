@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._raster import Rasterization
+from ._sweep import first_of_each, overlapping
 from .cage import Cage
 
 __all__ = ["rasterize", "first_crossing", "contains", "ON_CAGE_TOLERANCE"]
@@ -259,11 +260,7 @@ def first_crossing(
     for lo in range(0, m, step):
         p = starts[lo : lo + step]
         q = ends[lo : lo + step]
-        s_lo, s_hi = np.minimum(p, q), np.maximum(p, q)
-        near = np.ones((len(p), n), dtype=bool)
-        for k in range(2):
-            near &= (s_lo[:, None, k] <= e_hi[None, :, k]) & (s_hi[:, None, k] >= e_lo[None, :, k])
-        si, ei = np.nonzero(near)
+        si, ei = overlapping(np.minimum(p, q), np.maximum(p, q), e_lo, e_hi)
         t_best = np.full(len(p), np.inf)
         e_best = np.zeros(len(p), dtype=np.int64)
         s_best = np.zeros(len(p))
@@ -284,8 +281,7 @@ def first_crossing(
             ok = (denom != 0) & (t >= 0) & (t <= 1) & (s >= -1e-14) & (s <= 1 + 1e-14)
             if ok.any():
                 hit_si, hit_t = si[ok], t[ok]
-                order = np.lexsort((hit_t, hit_si))  # per segment, the first crossing
-                first = order[np.r_[True, hit_si[order][1:] != hit_si[order][:-1]]]
+                first = first_of_each(hit_si, hit_t)  # per segment, the first crossing
                 rows = hit_si[first]
                 t_best[rows] = hit_t[first]
                 e_best[rows] = ei[ok][first]
@@ -293,8 +289,7 @@ def first_crossing(
             on_pair = dist <= tol
             if on_pair.any():
                 on_si, on_dist = si[on_pair], dist[on_pair]
-                order = np.lexsort((on_dist, on_si))  # per segment, the nearest edge
-                first = order[np.r_[True, on_si[order][1:] != on_si[order][:-1]]]
+                first = first_of_each(on_si, on_dist)  # per segment, the nearest edge
                 rows = on_si[first]
                 t_best[rows] = 0.0
                 e_best[rows] = ei[on_pair][first]

@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._raster import Rasterization
+from ._sweep import first_of_each, overlapping
 
 __all__ = [
     "ON_CAGE_TOLERANCE",
@@ -457,11 +458,7 @@ def first_crossing(
     for lo in range(0, m, step):
         p = starts[lo : lo + step]
         q = ends[lo : lo + step]
-        s_lo, s_hi = np.minimum(p, q), np.maximum(p, q)
-        near = np.ones((len(p), n_f), dtype=bool)
-        for k in range(3):
-            near &= (s_lo[:, None, k] <= f_hi[None, :, k]) & (s_hi[:, None, k] >= f_lo[None, :, k])
-        si, fi = np.nonzero(near)
+        si, fi = overlapping(np.minimum(p, q), np.maximum(p, q), f_lo, f_hi)
         best_t = np.full(len(p), np.inf)
         best_f = np.zeros(len(p), dtype=np.int64)
         best_u = np.zeros(len(p))
@@ -481,8 +478,7 @@ def first_crossing(
                 ok &= (t >= 0) & (t <= 1)
             si, fi, u, w, t = si[ok], fi[ok], u[ok], w[ok], t[ok]
             if si.size:
-                order = np.lexsort((t, si))
-                first = order[np.r_[True, si[order][1:] != si[order][:-1]]]
+                first = first_of_each(si, t)
                 rows = si[first]
                 best_t[rows] = t[first]
                 best_f[rows] = fi[first]
@@ -571,10 +567,7 @@ def _near_surface(
             d2, w = _closest_pairs(p[pp], ta[ff], tb[ff], tc[ff])
             gi = lo + pp
             # keep the nearest triangle per point (unbuffered minimum over pairs)
-            order = np.lexsort((d2, gi))
-            gi_s, d2_s = gi[order], d2[order]
-            first = np.r_[True, gi_s[1:] != gi_s[:-1]]
-            sel = order[first]
+            sel = first_of_each(gi, d2)
             g = gi[sel]
             better = d2[sel] < best[g]
             g, sel = g[better], sel[better]

@@ -1,5 +1,9 @@
 """Which axis-aligned boxes overlap: a uniform grid of cells, for the cage validity checks.
 
+Also the two small pieces the geometry backends' segment queries share:
+:func:`overlapping` (which boxes of one set meet which of another, all pairs of a block)
+and :func:`first_of_each` (per group, the entry with the smallest key).
+
 :func:`candidate_pairs` gives the pairs of boxes that overlap; the 2D edge-crossing
 test (:mod:`hcvis._polygon_checks`) and the 3D edge-through-face test
 (:mod:`hcvis._surface_checks`) then run their exact tests on those pairs only, instead
@@ -13,7 +17,7 @@ from typing import Iterator
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["candidate_pairs"]
+__all__ = ["candidate_pairs", "first_of_each", "overlapping"]
 
 #: Candidate edge pairs tested per block (bounds the temporaries: ~100 bytes a pair).
 _PAIR_BLOCK = 1 << 20
@@ -117,3 +121,32 @@ def candidate_pairs(
         keep = here & np.all((lower[a] <= upper[b]) & (lower[b] <= upper[a]), axis=1)
         a, b = a[keep], b[keep]
         yield np.minimum(a, b), np.maximum(a, b)
+
+
+def overlapping(
+    lower_a: NDArray[np.float64], upper_a: NDArray[np.float64],
+    lower_b: NDArray[np.float64], upper_b: NDArray[np.float64],
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Pairs ``(i, j)``, in increasing (i, j) order, of box i of ``a`` meeting box j of ``b``.
+
+    Parameters
+    ----------
+    lower_a, upper_a : (A, d) float
+    lower_b, upper_b : (B, d) float
+
+    Every pair is tested: an (A, B) boolean array, so callers pass blocks of ``a``.
+    """
+    near = np.ones((len(lower_a), len(lower_b)), dtype=bool)
+    for k in range(lower_a.shape[1]):
+        near &= (lower_a[:, None, k] <= upper_b[None, :, k]) & (
+            upper_a[:, None, k] >= lower_b[None, :, k]
+        )
+    return np.nonzero(near)
+
+
+def first_of_each(groups: NDArray[np.int64], keys: NDArray[np.float64]) -> NDArray[np.int64]:
+    """(G,) int: for each distinct value of ``groups`` (M,), the index of its entry with the
+    smallest ``keys`` (M,); among equal keys the earliest entry. In increasing group order."""
+    order = np.lexsort((keys, groups))
+    sorted_groups = groups[order]
+    return order[np.r_[True, sorted_groups[1:] != sorted_groups[:-1]]]
