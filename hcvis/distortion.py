@@ -39,6 +39,7 @@ __all__ = [
     "add_distortion_arrays",
     "angle_distortion",
     "area_ratio",
+    "as_points3",
     "face_groups",
     "summarize",
 ]
@@ -109,7 +110,8 @@ def _corner_angles(points: NDArray[np.float64], faces: NDArray[np.int64]) -> NDA
     return np.arctan2(sine, cosine)
 
 
-def _as3(points: ArrayLike) -> NDArray[np.float64]:
+def as_points3(points: ArrayLike) -> NDArray[np.float64]:
+    """(M, 3) float64: ``points`` (M, 2) or (M, 3), a 2D set put in the plane z = 0."""
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] not in (2, 3):
         raise ValueError(f"points must have shape (M, 2) or (M, 3), got {p.shape}")
@@ -129,7 +131,7 @@ def area_ratio(
     groups : list of (F_k, k) int
         Faces grouped by corner count (:func:`face_groups`).
     """
-    rest, posed = _as3(rest_points), _as3(posed_points)
+    rest, posed = as_points3(rest_points), as_points3(posed_points)
     parts = []
     for faces in groups:
         a0, a1 = _fan_areas(rest, faces), _fan_areas(posed, faces)
@@ -146,7 +148,7 @@ def angle_distortion(
     0 for a face the deformation only translated, rotated or scaled uniformly. NaN for
     faces of zero rest area (their angles are not defined).
     """
-    rest, posed = _as3(rest_points), _as3(posed_points)
+    rest, posed = as_points3(rest_points), as_points3(posed_points)
     parts = []
     for faces in groups:
         change = np.abs(_corner_angles(posed, faces) - _corner_angles(rest, faces)).max(axis=1)
@@ -222,7 +224,7 @@ def add_distortion_arrays(
     ``area_ratio`` and ``angle_distortion`` are cell arrays, NaN on cells that are not
     polygons (vertices, lines); they are set only when the mesh has polygon faces.
     """
-    rest = _as3(rest_points)
+    rest = as_points3(rest_points)
     points = np.asarray(posed.points, dtype=np.float64)
     displacement = points - rest
     if posed.n_points == 0:  # (pyvista refuses empty arrays): nothing moved

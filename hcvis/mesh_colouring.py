@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .distortion import _as3, angle_distortion, area_ratio, face_groups
+from .distortion import as_points3, angle_distortion, area_ratio, face_groups
 from .painter import COLOUR_BAR_BOX, colormap_lut, make_colour_bar_title, make_scalar_bar
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -100,7 +100,7 @@ class MeshColouring:
             rest, posed = rest[ids], posed[ids]
         if len(rest) != drawn.n_points:
             return None
-        rest3, posed3 = _as3(rest), _as3(posed)
+        rest3, posed3 = as_points3(rest), as_points3(posed)
         if kind == "displacement":
             step = posed3 - rest3
             return np.sqrt(np.einsum("ij,ij->i", step, step)), "point"
