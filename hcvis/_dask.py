@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import threading
+import uuid
 from typing import Any, Callable
 
 import numpy as np
@@ -106,10 +107,13 @@ def dask_column_solver(client, cage, level: int) -> Callable:
         block = int(block or 16)
         # cage and level go to the cluster once (scattered), not once per task
         v_future, f_future = client.scatter([vertices, faces], broadcast=True)
+        # keys unique to this solve: id(out) is reused once an array is freed, while the
+        # scheduler may still know a finished solve's keys
+        run = uuid.uuid4().hex
         futures = [
             client.submit(solve_block_task, v_future, f_future, level, method, start,
                           min(n_columns, start + block), np.dtype(out.dtype).name,
-                          pure=False, key=f"hcvis-columns-{start}-{id(out)}")
+                          pure=False, key=f"hcvis-columns-{start}-{run}")
             for start in range(0, n_columns, block)
         ]
         done = 0
