@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._limits import USABLE_FRACTION, available_bytes
 from .errors import FileFormatError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -180,8 +181,6 @@ def read_field(path: str, *, dtype=None):
             raise FileFormatError(f"{path}: coordinates are {coords.dtype}, label {label_ds.dtype}")
         dim = 2 if nz == 1 and faces is None else 3
         # sizes: the label first (small), then the stored rows
-        from ._memory import USABLE_FRACTION, available_bytes
-
         have = available_bytes()
         if have is not None and 6 * n_points > USABLE_FRACTION * have:
             raise FileFormatError(f"{path}: a {nx} x {ny} x {nz} grid does not fit in memory")

@@ -20,7 +20,8 @@ from numpy.typing import NDArray
 
 from ._typing import ProgressCallback
 
-__all__ = ["available_methods", "check_method", "solve_spd", "cholmod_available", "METHODS"]
+__all__ = ["available_methods", "check_method", "factor", "solve_spd", "cholmod_available",
+           "METHODS"]
 
 
 def cholmod_available() -> bool:
@@ -56,19 +57,45 @@ def check_method(method: object) -> str:
     return method
 
 
-def _factor(
-    A: sp.spmatrix, method: str, progress: Callable[[str], None] | None = None
+def factor(
+    A: sp.spmatrix,
+    method: str,
+    *,
+    metis: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
-    """A solve function for ``A``; ``progress(stage)`` between the factoring's steps."""
+    """A solve function ``solve(B) -> X`` of the sparse Cholesky (or LU) factor of ``A``.
+
+    Parameters
+    ----------
+    A : (n, n) sparse SPD
+    method : {"cholmod", "superlu"}
+    metis : bool, keyword-only
+        CHOLMOD: a supernodal factor with a METIS ordering (the 3D solve; CHOLMOD's
+        default AMD ordering when it was built without METIS), else CHOLMOD's own choice.
+    progress : callable, keyword-only
+        ``progress(stage)`` between the factoring's steps.
+    """
     if method == "cholmod":
+        if not cholmod_available():
+            raise ValueError(
+                "solver 'cholmod' needs scikit-sparse (pip install 'hcvis[fast]'); "
+                "use solver='superlu' or 'auto'"
+            )
         from sksparse.cholmod import analyze
 
         A = sp.csc_matrix(A)
-        factor = analyze(A)  # ordering and symbolic factor
+        if not metis:
+            symbolic = analyze(A)  # ordering and symbolic factor
+        else:
+            try:
+                symbolic = analyze(A, mode="supernodal", ordering_method="metis")
+            except Exception:  # CHOLMOD built without METIS: its default (AMD) ordering
+                symbolic = analyze(A, mode="supernodal")
         if progress is not None:
             progress("factoring (cholmod, numeric)")
-        factor.cholesky_inplace(A)
-        return factor
+        symbolic.cholesky_inplace(A)
+        return symbolic
     if method == "superlu":
         lu = spla.splu(
             sp.csc_matrix(A),
@@ -109,17 +136,12 @@ def solve_spd(
     """
     if method == "auto":
         method = available_methods()[0]
-    elif method == "cholmod" and not cholmod_available():
-        raise ValueError(
-            "solver 'cholmod' needs scikit-sparse (pip install 'hcvis[fast]'); "
-            "use solver='superlu' or 'auto'"
-        )
     lo, hi = progress_range
     if progress is not None:
         progress(lo, f"factoring ({method})")
-    solve = _factor(
+    solve = factor(
         A, method,
-        None if progress is None else (lambda stage: progress(lo + (hi - lo) * 0.1, stage)),
+        progress=None if progress is None else (lambda stage: progress(lo + (hi - lo) * 0.1, stage)),
     )
     k = B.shape[1]
     if block is None:

@@ -17,8 +17,8 @@ import scipy.sparse as sp
 
 import hcvis
 from hcvis import Cage
+from hcvis._amg import BlockVCycle
 from hcvis._solvers3d import (
-    BlockVCycle,
     block_pcg,
     choose_method,
     estimate_solve_bytes,

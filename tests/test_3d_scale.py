@@ -170,7 +170,7 @@ def test_blocks_solved_straight_into_the_store_equal_the_whole_solve():
 
 # -- memory -------------------------------------------------------------------------
 def test_available_memory_honours_a_cgroup_limit(tmp_path, monkeypatch):
-    from hcvis import _memory
+    from hcvis import _limits
 
     (tmp_path / "self_cgroup").write_text("0::/user.slice/job\n")
     group = tmp_path / "cg" / "user.slice" / "job"
@@ -178,10 +178,10 @@ def test_available_memory_honours_a_cgroup_limit(tmp_path, monkeypatch):
     (group / "memory.max").write_text("800000000\n")
     (group / "memory.current").write_text("300000000\n")
     (tmp_path / "cg" / "user.slice" / "memory.max").write_text("max\n")
-    monkeypatch.setattr(_memory, "SELF_CGROUP", str(tmp_path / "self_cgroup"))
-    monkeypatch.setattr(_memory, "CGROUP_ROOT", str(tmp_path / "cg"))
-    assert _memory._cgroup_headroom() == 500_000_000
-    assert _memory.available_bytes() <= 500_000_000
+    monkeypatch.setattr(_limits, "SELF_CGROUP", str(tmp_path / "self_cgroup"))
+    monkeypatch.setattr(_limits, "CGROUP_ROOT", str(tmp_path / "cg"))
+    assert _limits._cgroup_headroom() == 500_000_000
+    assert _limits.available_bytes() <= 500_000_000
     with pytest.raises(hcvis.ResourceError, match=r"only 0\.5 GB are available: use level \d or lower"):
         hcvis.harmonic_field(icosphere(2), level=8)
 
