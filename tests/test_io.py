@@ -247,7 +247,9 @@ def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
     def broken(points, header):
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(io, "_points_text", broken)
+    import hcvis._cagefiles
+
+    monkeypatch.setattr(hcvis._cagefiles, "points_text", broken)  # what write_points calls
     with pytest.raises(RuntimeError):
         io.write_points(SQUARE * 2, path)
     assert path.read_bytes() == before
@@ -335,9 +337,12 @@ def test_bad_scene_files(tmp_path, change, message):
 def test_scene_never_uses_pickle():
     from pathlib import Path
 
-    source = Path(io.__file__).read_text()
-    assert "pickle" not in source.replace("Never pickle", "")
-    assert "eval(" not in source
+    import hcvis._cagefiles, hcvis._mesh_io, hcvis._pointfiles, hcvis._scenefile
+
+    for module in (io, hcvis._pointfiles, hcvis._cagefiles, hcvis._mesh_io, hcvis._scenefile):
+        source = Path(module.__file__).read_text()
+        assert "pickle" not in source.replace("Never pickle", ""), module.__name__
+        assert "eval(" not in source, module.__name__
 
 
 def test_is_scene_file(tmp_path):
