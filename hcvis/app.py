@@ -35,6 +35,7 @@ from .view import parse_levels  # noqa: E402
 from .actions import ACTIONS, MENUS, Action, key_help  # noqa: E402
 from .window_compute import ComputeCommands  # noqa: E402
 from .window_files import FileCommands  # noqa: E402
+from .window_status import StatusBar  # noqa: E402
 from .widgets import MODES, Tools, block_vtk_keys, plain_message, warnings_to_messages  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -79,7 +80,7 @@ def display_problem() -> str | None:
 
 
 # -- the window ----------------------------------------------------------------------------
-class MainWindow(FileCommands, ComputeCommands, QtWidgets.QMainWindow):
+class MainWindow(FileCommands, ComputeCommands, StatusBar, QtWidgets.QMainWindow):
     """The hcvis window around one :class:`hcvis.model.Model`.
 
     Parameters
@@ -280,58 +281,6 @@ class MainWindow(FileCommands, ComputeCommands, QtWidgets.QMainWindow):
             last = section
             bar.addAction(self.actions_by_name[name])
         bar.setToolButtonStyle(QtCore.Qt.ToolButtonStyle.ToolButtonTextOnly)
-
-    def _build_status_bar(self) -> None:
-        status = self.statusBar()
-        # Two labels side by side, each cut with "..." where the window is narrow (the
-        # status bar's own message is drawn under the permanent widgets instead).
-        self.message_label = _ElidedLabel(stretches=True)
-        self.field_label = _ElidedLabel()
-        status.addWidget(self.message_label, 1)
-        self.progress_bar = QtWidgets.QProgressBar()
-        self.progress_bar.setRange(0, 1000)
-        self.progress_bar.setMaximumWidth(220)
-        self.progress_bar.setTextVisible(True)
-        self.cancel_button = QtWidgets.QPushButton("Cancel")
-        self.cancel_button.clicked.connect(self.guarded(lambda _checked=False: self.cancel_compute()))
-        status.addPermanentWidget(self.progress_bar)
-        status.addPermanentWidget(self.cancel_button)
-        status.addPermanentWidget(self.field_label)
-        self.progress_bar.hide()
-        self.cancel_button.hide()
-
-    # -- status ---------------------------------------------------------------------
-    def show_message(self, text: str) -> None:
-        """Show one line in the status bar (cut with "..." if the window is too narrow)."""
-        self.message_label.set_full_text(str(text))
-        if hasattr(self, "actions_by_name"):  # a tool's news may change the summary too
-            self.field_label.setText(self.field_status())
-
-    def status_message(self) -> str:
-        """The status bar's message, whole (what :meth:`show_message` was given last)."""
-        return self.message_label.full_text
-
-    def field_status(self) -> str:
-        """The status bar's field summary ("no cage", "stale", or what is shown)."""
-        model = self.model
-        if self.computing:
-            return f"computing level {self._worker.level}..."  # type: ignore[union-attr]
-        if self.tools.drawing.problem is not None:
-            return "drawing: not a valid cage yet (5 computes once it is)"
-        if model.cage is None:
-            return "no cage: press 2 and click to draw one"
-        if model.field is None:
-            return f"{model.cage.n_vertices} vertices, {model.family} - not computed: press 5"
-        if model.field_stale:
-            return f"field stale (the cage changed): press 5 for {model.family}"
-        field = model.field
-        if (model.family, model.level) != (field.family, field.level):
-            return (f"showing {field.family} level {field.level}; "
-                    f"5 computes {model.family} level {model.level}")
-        return (
-            f"{field.family}, level {field.level}, "
-            f"{model.cage.n_vertices} vertices, showing vertex {model.view.selected_vertex}"
-        )
 
     def _sync_actions(self) -> None:
         self._syncing = True
@@ -608,41 +557,6 @@ class MainWindow(FileCommands, ComputeCommands, QtWidgets.QMainWindow):
         self.tools.close()
         self.scene.detach()  # the model stops calling the painter of a closed plotter
         self.plotter.close()
-
-
-class _ElidedLabel(QtWidgets.QLabel):
-    """A one-line label that cuts its text with "..." to the width it is given."""
-
-    def __init__(self, *, stretches: bool = False) -> None:
-        super().__init__()
-        self.full_text = ""
-        self.setMinimumWidth(1)
-        # the message takes the room left (Ignored); the field summary asks for its text
-        horizontal = QtWidgets.QSizePolicy.Policy.Ignored if stretches else QtWidgets.QSizePolicy.Policy.Preferred
-        self.setSizePolicy(horizontal, QtWidgets.QSizePolicy.Policy.Preferred)
-
-    def set_full_text(self, text: str) -> None:
-        self.full_text = text
-        self.setToolTip(text)
-        self._elide()
-        self.updateGeometry()
-
-    def setText(self, text: str) -> None:  # noqa: N802 (Qt's name)
-        if text != self.full_text or not self.text():
-            self.set_full_text(text)
-
-    def sizeHint(self) -> QtCore.QSize:  # noqa: N802 (Qt's name)
-        hint = super().sizeHint()
-        return QtCore.QSize(self.fontMetrics().horizontalAdvance(self.full_text) + 8, hint.height())
-
-    def resizeEvent(self, event: QtGui.QResizeEvent) -> None:  # noqa: N802 (Qt's name)
-        super().resizeEvent(event)
-        self._elide()
-
-    def _elide(self) -> None:
-        width = max(0, self.width() - 2)
-        shown = self.fontMetrics().elidedText(self.full_text, QtCore.Qt.TextElideMode.ElideRight, width)
-        QtWidgets.QLabel.setText(self, shown)
 
 
 def _route_uncaught_exceptions_to(window: MainWindow) -> None:
