@@ -12,13 +12,16 @@ becomes the model's field unless the cage changed meanwhile. It uses the window'
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
-from qtpy import QtCore, QtWidgets
+os.environ.setdefault("QT_API", "pyqt6")
 
-from .compute_worker import ComputeWorker
-from .errors import HcvisInputError
-from .widgets import warnings_to_messages
+from qtpy import QtCore, QtWidgets  # noqa: E402
+
+from .compute_worker import ComputeWorker  # noqa: E402
+from .errors import HcvisInputError  # noqa: E402
+from .widgets import warnings_to_messages  # noqa: E402
 
 __all__ = ["ComputeCommands"]
 

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import os
 
-from qtpy import QtCore, QtGui, QtWidgets
+os.environ.setdefault("QT_API", "pyqt6")
 
-from .errors import HcvisInputError
-from .widgets import warnings_to_messages
+from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
+
+from .errors import HcvisInputError  # noqa: E402
+from .widgets import warnings_to_messages  # noqa: E402
 
 __all__ = ["FILE_FILTERS", "FileCommands"]
 

@@ -9,7 +9,11 @@ on the left and the field summary on the right are :class:`ElidedLabel` s, cut w
 
 from __future__ import annotations
 
-from qtpy import QtCore, QtGui, QtWidgets
+import os
+
+os.environ.setdefault("QT_API", "pyqt6")
+
+from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 
 __all__ = ["ElidedLabel", "StatusBar"]
 
