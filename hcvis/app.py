@@ -10,6 +10,13 @@ status bar and the computation can be cancelled.
 Keys, menus and toolbar come from one table, :data:`hcvis.actions.ACTIONS` (the seed's
 keys keep their meaning: 1-3 modes, 4 edges, 5 compute, 6 grid nodes; F1 lists them all).
 
+The window's parts live beside it, one idea a file, mixed into :class:`MainWindow`:
+:mod:`hcvis.window_menus` (actions, menus, toolbar, check marks),
+:mod:`hcvis.window_files` (File menu and drops), :mod:`hcvis.window_compute` (Compute
+menu, the worker thread) and :mod:`hcvis.window_status` (the status bar). What stays
+here is the wiring: the plotter, scene and tools, the model's events, the modes, view
+and edit commands, the guard of every slot, closing, and :func:`run`.
+
 :func:`run` opens the window (``hcvis``, ``hcvis gui``, ``hcvis demo``).
 """
 
@@ -29,6 +36,7 @@ from qtpy.QtCore import Signal  # noqa: E402
 from .errors import HcvisInputError  # noqa: E402
 from .comparison_window import ComparisonWindow  # noqa: E402
 from .compute_worker import ComputeWorker  # noqa: E402
+from .display_check import display_problem  # noqa: E402
 from .model import Model  # noqa: E402
 from .view import parse_levels  # noqa: E402
 from .actions import key_help  # noqa: E402
@@ -44,39 +52,6 @@ __all__ = ["ComparisonWindow", "ComputeWorker", "MainWindow", "SHORTCUTS", "disp
 
 #: Help > Keys: (keys, what they do), made from the actions table.
 SHORTCUTS = key_help()
-
-
-# -- display check -----------------------------------------------------------------------
-def display_problem() -> str | None:
-    """Why the window cannot open here, or ``None`` if it can (checked before Qt starts).
-
-    Qt aborts the whole process when it finds no display; this check turns that into
-    a message the command line can print as one line.
-    """
-    if sys.platform in ("darwin", "win32"):
-        return None
-    platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
-    if platform in ("offscreen", "minimal"):
-        return (
-            f"QT_QPA_PLATFORM={platform} cannot draw the 3D view: unset it and run on a "
-            "desktop, or under `xvfb-run -a hcvis gui ...`"
-        )
-    display = os.environ.get("DISPLAY", "")
-    wayland = os.environ.get("WAYLAND_DISPLAY", "")
-    hint = (
-        "run it on a desktop, or under a virtual display: "
-        "`xvfb-run -a hcvis gui ... --screenshot OUT.png`; "
-        "`hcvis render` draws pictures without a window"
-    )
-    if not display and not wayland:
-        return f"no display to open the window on (DISPLAY is not set): {hint}"
-    if display and not wayland and platform in ("", "xcb"):
-        host, _, number = display.partition(":")
-        number = number.split(".")[0]
-        if host in ("", "unix") and number.isdigit():
-            if not os.path.exists(f"/tmp/.X11-unix/X{number}"):
-                return f"no X server answers on DISPLAY={display}: {hint}"
-    return None
 
 
 # -- the window ----------------------------------------------------------------------------
