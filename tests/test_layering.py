@@ -72,3 +72,22 @@ def test_the_modules_below_the_window_load_no_qt():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                             cwd=ROOT)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+# The one circle left on purpose (#13): field.py looks a coordinate family up lazily in
+# mean_value.py, which returns the field's own types.
+ALLOWED_CIRCLE = {"hcvis.field", "hcvis.mean_value"}
+
+
+def test_no_import_circle_but_the_family_lookup():
+    grimp = pytest.importorskip("grimp", reason="grimp comes with import-linter (pip install 'hcvis[test]')")
+    graph = grimp.build_graph("hcvis")
+    in_a_circle = set()
+    for importer in graph.modules:
+        for imported in graph.find_modules_directly_imported_by(importer):
+            # hcvis/__init__.py and hcvis/cli/__init__.py import their own submodules.
+            if imported.startswith("hcvis") and not importer.startswith(imported + ".") \
+                    and not imported.startswith(importer + ".") \
+                    and graph.chain_exists(importer=imported, imported=importer):
+                in_a_circle |= {importer, imported}
+    assert in_a_circle <= ALLOWED_CIRCLE, sorted(in_a_circle - ALLOWED_CIRCLE)
