@@ -52,10 +52,20 @@ __all__ = [
     "coordinate_field",
     "make_grid",
     "check_level",
+    "check_family",
 ]
 
 #: Coordinate families known to :func:`coordinate_field` (``--family`` on the command line).
 FAMILIES = ("harmonic", "mean-value")
+
+
+def check_family(family: str) -> str:
+    """``family`` when it is one of :data:`FAMILIES`; HcvisInputError naming them otherwise."""
+    if family not in FAMILIES:
+        raise HcvisInputError(
+            f"unknown coordinate family {family!r}: choose one of {', '.join(FAMILIES)}"
+        )
+    return family
 
 @dataclass(frozen=True)
 class Diagnostics:
@@ -601,12 +611,8 @@ def coordinate_field(
     """A field of the chosen coordinate ``family`` (``"harmonic"`` or ``"mean-value"``)."""
     if not isinstance(cage, Cage):
         cage = Cage(cage)
-    if family == "harmonic":
-        return harmonic_field(cage, level=level, progress=progress)
-    if family == "mean-value":
+    if check_family(family) == "mean-value":
         from .mean_value import mean_value_field
 
         return mean_value_field(cage, level=level, progress=progress)
-    raise HcvisInputError(
-        f"unknown coordinate family {family!r}: choose one of {', '.join(FAMILIES)}"
-    )
+    return harmonic_field(cage, level=level, progress=progress)

@@ -43,17 +43,20 @@ family, view settings except the selected vertex) with the state of the last
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._events import EventSource
+from ._history import History
 from ._typing import ProgressCallback
 from .cage import Cage
 from .deform import Deformer
 from .errors import CageError, HcvisInputError
-from .field import FAMILIES, CoordinateField
+from .field import CoordinateField, check_family
 from .grid import check_level
+from .saved_state import saved_key, same_saved, scene_file_of, view_of_scene
 from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model's API too)
     EXTRA_VIEW_FIELDS,
     MAX_ISOLINES,
@@ -114,7 +117,7 @@ class _State:
     mesh_path: str | None
 
 
-class Model:
+class Model(EventSource):
     """Cage, moved cage, mesh, field, binding and view settings, with events and undo.
 
     Parameters
@@ -159,6 +162,8 @@ class Model:
     True
     """
 
+    _event_kind = "model event"
+
     def __init__(
         self,
         cage: Cage | None = None,
@@ -167,7 +172,7 @@ class Model:
         level: int = DEFAULT_LEVEL,
         family: str = "harmonic",
     ) -> None:
-        self._callbacks: dict[str, list[Callable[[ModelEvent], Any]]] = {e: [] for e in EVENTS}
+        self._init_events(EVENTS)
         self.cage: Cage | None = None
         self.moved_vertices: NDArray[np.float64] | None = None
         self.mesh: "pv.DataSet | None" = None
@@ -177,11 +182,8 @@ class Model:
         self.deformer: "Deformer | None" = None
         self.view = ViewSettings()
         self._level = _check_level_any(level, None)
-        self._family = _check_family(family)
-        self._undo: list[_State] = []
-        self._redo: list[_State] = []
-        self._in_step = False  # between begin_step and end_step
-        self._step_recorded = False  # the step's start is on the undo list already
+        self._family = check_family(family)
+        self._history: History[_State] = History()
         self._forced_dirty = False
         self._saved: tuple[Any, ...] = ()
         if cage is not None:
@@ -191,42 +193,9 @@ class Model:
         self.clear_history()
         self.mark_saved()
 
-    # -- events ---------------------------------------------------------------------
-    def on(self, event: str, callback: Callable[[ModelEvent], Any]) -> None:
-        """Call ``callback(event)`` whenever ``event`` (one of :data:`EVENTS`) happens."""
-        self._event_list(event).append(callback)
-
-    def off(self, event: str, callback: Callable[[ModelEvent], Any]) -> None:
-        """Stop calling ``callback`` for ``event`` (no error if it was not registered)."""
-        callbacks = self._event_list(event)
-        if callback in callbacks:
-            callbacks.remove(callback)
-
-    def disconnect(self, listener: Any) -> None:
-        """Stop calling ``listener`` and every method of it, for every event.
-
-        One call unsubscribes a painter, a window or a tool from everything it
-        registered (as napari's ``disconnect_events``); no list of event names to keep
-        in step. No error if nothing of ``listener`` was registered.
-        """
-        for callbacks in self._callbacks.values():
-            callbacks[:] = [c for c in callbacks
-                            if c is not listener and getattr(c, "__self__", None) is not listener]
-
-    def _event_list(self, event: str) -> list[Callable[[ModelEvent], Any]]:
-        try:
-            return self._callbacks[event]
-        except KeyError:
-            raise ValueError(
-                f"unknown model event {event!r}: choose one of {', '.join(EVENTS)}"
-            ) from None
-
+    # -- events (on, off, disconnect: hcvis._events.EventSource) -------------------
     def _emit(self, event: str, *, changed: Sequence[str] = (), index: int | None = None) -> None:
-        ev = ModelEvent(event, self, frozenset(changed), index)
-        callbacks = self._callbacks[event]
-        for callback in list(callbacks):
-            if callback in callbacks:  # skip one removed by an earlier callback
-                callback(ev)
+        self._call(event, ModelEvent(event, self, frozenset(changed), index))
 
     # -- compute options ------------------------------------------------------------
     @property
@@ -246,7 +215,7 @@ class Model:
 
     @family.setter
     def family(self, family: str) -> None:
-        self._family = _check_family(family)
+        self._family = check_family(family)
 
     def mesh_fits(self, dim: int) -> bool:
         """True if the mesh (or no mesh) can be deformed by a ``dim``-D cage."""
@@ -297,10 +266,7 @@ class Model:
 
     def clear_history(self) -> None:
         """Forget every undo and redo step (for example after opening a scene)."""
-        self._undo.clear()
-        self._redo.clear()
-        self._in_step = False
-        self._step_recorded = False
+        self._history.clear()
 
     def set_mesh(self, mesh: "pv.DataSet | None", *, path: str | None = None) -> None:
         """Replace the mesh (``None`` removes it) and bind it to the field if current.
@@ -450,14 +416,11 @@ class Model:
 
     def begin_step(self) -> None:
         """Start one undo step: the changes until :meth:`end_step` are undone together."""
-        if not self._in_step:
-            self._in_step = True
-            self._step_recorded = False
+        self._history.begin_step()
 
     def end_step(self) -> None:
         """End the step started by :meth:`begin_step` (no-op outside a step)."""
-        self._in_step = False
-        self._step_recorded = False
+        self._history.end_step()
 
     def begin_drag(self) -> None:
         """Start a drag: the moves until :meth:`end_drag` make one undo step."""
@@ -471,7 +434,7 @@ class Model:
     @property
     def dragging(self) -> bool:
         """True between :meth:`begin_step` (or :meth:`begin_drag`) and its end."""
-        return self._in_step
+        return self._history.in_step
 
     def _snapshot(self) -> _State:
         moved = None if self.moved_vertices is None else self.moved_vertices.copy()
@@ -479,12 +442,7 @@ class Model:
 
     def _record(self) -> None:
         """Put the state before a change on the undo list (once per step)."""
-        if self._in_step:
-            if self._step_recorded:
-                return
-            self._step_recorded = True
-        self._undo.append(self._snapshot())
-        self._redo.clear()
+        self._history.record(self._snapshot)
 
     def _restore(self, state: _State) -> None:
         """Go to ``state`` and tell the listeners what changed."""
@@ -507,27 +465,23 @@ class Model:
 
     @property
     def can_undo(self) -> bool:
-        return bool(self._undo)
+        return self._history.can_undo
 
     @property
     def can_redo(self) -> bool:
-        return bool(self._redo)
+        return self._history.can_redo
 
     def undo(self) -> None:
         """Go back one step of the history (no-op if there is none)."""
-        self.end_step()
-        if not self._undo:
-            return
-        self._redo.append(self._snapshot())
-        self._restore(self._undo.pop())
+        state = self._history.undo(self._snapshot)
+        if state is not None:
+            self._restore(state)
 
     def redo(self) -> None:
         """Go forward one step (no-op if there is none)."""
-        self.end_step()
-        if not self._redo:
-            return
-        self._undo.append(self._snapshot())
-        self._restore(self._redo.pop())
+        state = self._history.redo(self._snapshot)
+        if state is not None:
+            self._restore(state)
 
     # -- view -----------------------------------------------------------------------
     def select_vertex(self, index: int) -> None:
@@ -626,7 +580,7 @@ class Model:
     @property
     def dirty(self) -> bool:
         """True when what a scene file keeps differs from the last :meth:`mark_saved`."""
-        return self._forced_dirty or not _same_key(self._saved_key(), self._saved)
+        return self._forced_dirty or not same_saved(self._saved_key(), self._saved)
 
     @dirty.setter
     def dirty(self, value: bool) -> None:
@@ -636,36 +590,15 @@ class Model:
             self.mark_saved()
 
     def _saved_key(self) -> tuple[Any, ...]:
-        moved = self.moved_vertices
-        if moved is not None and self.cage is not None and np.array_equal(moved, self.cage.vertices):
-            moved = None  # every handle at rest: the same scene
-        view = tuple(
-            getattr(self.view, name) for name in VIEW_FIELDS if name not in UNSAVED_VIEW_FIELDS
-        )
-        return (self.cage, moved, _Same(self.mesh), self.mesh_path, self._level, self._family,
-                view)
+        return saved_key(cage=self.cage, moved_vertices=self.moved_vertices, mesh=self.mesh,
+                         mesh_path=self.mesh_path, level=self._level, family=self._family,
+                         view=self.view)
 
     def to_scene_file(self) -> "SceneFile":
         """A :class:`hcvis.io.SceneFile` of the current state (for ``write_scene``)."""
-        from .io import SceneFile
-
-        cage = self._require_cage()
-        return SceneFile(
-            cage=cage,
-            moved_vertices=None if self.moved_vertices is None else self.moved_vertices.copy(),
-            mesh=self.mesh,
-            mesh_path=self.mesh_path,
-            level=self.level,
-            family=self.family,
-            selected_vertex=self.view.selected_vertex,
-            cmap=self.view.cmap,
-            isolines=list(self.view.isolines)
-            if not isinstance(self.view.isolines, int)
-            else self.view.isolines,
-            show_edges=self.view.show_edges,
-            show_labels=self.view.show_labels,
-            extra={"view": {name: getattr(self.view, name) for name in EXTRA_VIEW_FIELDS}},
-        )
+        return scene_file_of(cage=self._require_cage(), moved_vertices=self.moved_vertices,
+                             mesh=self.mesh, mesh_path=self.mesh_path, level=self.level,
+                             family=self.family, view=self.view)
 
     @classmethod
     def from_scene_file(cls, scene: "SceneFile") -> "Model":
@@ -691,16 +624,7 @@ class Model:
         hcvis.HcvisInputError
             If a view setting of the file is invalid.
         """
-        view = {
-            "selected_vertex": scene.selected_vertex,
-            "cmap": scene.cmap,
-            "isolines": scene.isolines,
-            "show_edges": scene.show_edges,
-            "show_labels": scene.show_labels,
-        }
-        extra_view = getattr(scene, "extra", {}).get("view")
-        if isinstance(extra_view, dict):
-            view.update({k: v for k, v in extra_view.items() if k in EXTRA_VIEW_FIELDS})
+        view = view_of_scene(scene)
         for name, value in view.items():
             if name != "selected_vertex":
                 self._check_view(name, value)
@@ -742,45 +666,11 @@ def _check_fits(dim: int, mesh: Any) -> None:
         )
 
 
-class _Same:
-    """Compares by identity (a mesh is the same mesh, not an equal one)."""
-
-    def __init__(self, obj: Any) -> None:
-        self.obj = obj
-
-    def __eq__(self, other: object) -> bool:
-        return isinstance(other, _Same) and other.obj is self.obj
-
-    __hash__ = None  # type: ignore[assignment]
-
-
 def _fits(dim: int, mesh: Any) -> bool:
     try:
         _check_fits(dim, mesh)
     except HcvisInputError:
         return False
-    return True
-
-
-def _same_key(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
-    if len(a) != len(b):
-        return False
-    for x, y in zip(a, b):
-        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
-            if not (isinstance(x, np.ndarray) and isinstance(y, np.ndarray)
-                    and np.array_equal(x, y)):
-                return False
-        elif isinstance(x, Cage) or isinstance(y, Cage):
-            if not (x is y or (isinstance(x, Cage) and isinstance(y, Cage) and x == y)):
-                return False
-        elif isinstance(x, tuple) and isinstance(y, tuple):
-            if not _same_key(x, y):
-                return False
-        elif isinstance(x, _Same) or isinstance(y, _Same):
-            if x != y:
-                return False
-        elif x is not y and not same_setting(x, y):
-            return False
     return True
 
 
@@ -792,11 +682,3 @@ def _same_positions(a: NDArray[np.float64] | None, b: NDArray[np.float64] | None
 
 def _check_level_any(level: int, dim: int | None) -> int:
     return check_level(level, dim if dim is not None else 2)
-
-
-def _check_family(family: str) -> str:
-    if family not in FAMILIES:
-        raise HcvisInputError(
-            f"unknown coordinate family {family!r}: choose one of {', '.join(FAMILIES)}"
-        )
-    return family

@@ -62,7 +62,7 @@ def demo_model(*, level: int = 8, posed: bool = True):
         model.set_moved(example.moved_vertices)
     vertex = DEMO_VERTEX if DEMO_VERTEX < example.cage.n_vertices else 0
     model.set_view(selected_vertex=vertex)
-    model._undo.clear()  # the pose is where the demo starts, not an edit to undo
+    model.clear_history()  # the pose is where the demo starts, not an edit to undo
     model.mark_saved()
     return model
 
