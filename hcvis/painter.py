@@ -29,6 +29,7 @@ __all__ = [
     "DOMINANT_TEXELS_PER_CELL",
     "POU_ERROR_FLOOR",
     "colormap_lut",
+    "cut_lut",
     "categorical_lut",
     "contrast_lut",
     "annotated_lut",
@@ -218,6 +219,20 @@ def colormap_lut(cmap: str, scalar_range: tuple[float, float]) -> Any:
     from .model import check_cmap
 
     lut = pv.LookupTable(cmap=check_cmap(cmap), n_values=256)
+    lut.scalar_range = scalar_range
+    return lut
+
+
+@functools.lru_cache(maxsize=32)
+def cut_lut(cmap: str, scalar_range: tuple[float, float], cutoff_share: float) -> Any:
+    """``colormap_lut(cmap, scalar_range)`` with its entries below ``cutoff_share`` transparent."""
+    import pyvista as pv
+
+    base = colormap_lut(cmap, scalar_range)
+    lut = pv.LookupTable()
+    values = np.array(base.values, dtype=np.uint8)
+    values[: int(np.ceil(cutoff_share * len(values))), 3] = 0
+    lut.values = values
     lut.scalar_range = scalar_range
     return lut
 

@@ -36,19 +36,23 @@ What it shows
 
 The camera (:meth:`Scene3D.reset_camera`) looks from the front with the model's up
 axis (the view's ``up``, :data:`FRONT_VIEWS`: +Y, the OBJ/glTF convention, by default) and
-is placed so that the model fills :data:`FRAME_FILL` of the frame beside the colour bar.
+is placed so that the model fills :data:`FRAME_FILL` of the frame beside the colour bar
+(:mod:`hcvis.camera3d`). What is cut from the field (slices, isosurfaces, label planes,
+the region of influence) is made by :mod:`hcvis.slices3d`; this painter keeps the
+datasets and actors, follows the model's events and carries everything along with a
+moved cage.
 * ``"labels"`` (``view.show_labels``): the grid nodes of the three grid planes nearest
   the slices, coloured by label (outside / next to the cage / inside).
 """
 
 from __future__ import annotations
 
-import functools
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .camera3d import COLOUR_BAR_SHARE, DEFAULT_UP, FRAME_FILL, FRONT_VIEWS, front_view
 from .deform import blocked_product
 from .errors import HcvisInputError
 from .painter import (
@@ -58,7 +62,16 @@ from .painter import (
     annotated_lut,
     categorical_lut,
     colormap_lut,
+    cut_lut,
     vertex_colours,
+)
+from .slices3d import (
+    INFLUENCE_SHARE,
+    cut_slices,
+    isosurfaces,
+    label_planes,
+    region_of_influence,
+    weights_up_to_the_cage,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -66,28 +79,17 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .model import Model, ModelEvent
 
-__all__ = ["Scene3D", "FRONT_VIEWS", "front_view", "polygon_edges"]
+__all__ = [
+    "COLOUR_BAR_SHARE",
+    "DEFAULT_UP",
+    "FRAME_FILL",
+    "FRONT_VIEWS",
+    "INFLUENCE_SHARE",
+    "Scene3D",
+    "front_view",
+    "polygon_edges",
+]
 
-#: The camera's view-up vector and the direction from the model towards the camera, by
-#: the model's up axis. "y" is the OBJ/glTF convention (the viewer on +Z, +X to the
-#: right); "z" is the Z-up convention (Blender's front view: the viewer on -Y, +X to the
-#: right); "x" puts the viewer on +Z with +X up.
-FRONT_VIEWS = {
-    "x": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
-    "y": ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
-    "z": ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
-}
-#: The up axis when nothing says otherwise (the OBJ/glTF convention).
-DEFAULT_UP = "y"
-#: The share of the frame (its height, or its width beside the colour bar) the model's
-#: picture spans after :meth:`Scene3D.reset_camera`.
-FRAME_FILL = 0.92
-#: The share of the frame's width, on the right, kept for the colour bar.
-COLOUR_BAR_SHARE = 0.14
-#: The region of influence of vertex i: the inside grid nodes where its coordinate is at
-#: least this share of its largest value inside the cage. The slices that follow the
-#: selection cross at the node of that region farthest from its border.
-INFLUENCE_SHARE = 0.1
 #: In the coordinate view, slice points where the selected coordinate is below this
 #: share of the colour range are not drawn (the lookup table's lowest entries are
 #: transparent): the slices show the region of influence and its fall-off, and hide
@@ -450,87 +452,29 @@ class Scene3D(Painter):
     def _influence(self, index: int) -> tuple[NDArray[np.float64] | None, float]:
         """(origin, top) for vertex ``index``: see :attr:`slice_origin`, :meth:`colour_range`.
 
-        ``origin`` is None (and top 1) without a current field. Cached per field.
+        ``origin`` is None (and top 1) without a current field. Cached per field
+        (:func:`hcvis.slices3d.region_of_influence`).
         """
-        from scipy import ndimage
-
-        from .field import LABEL_INSIDE
-
         field = self.model.field
         if field is None or self.model.field_stale:
             return None, 1.0
         if self._influence_field is not field:
             self._influence_cache.clear()
             self._influence_field = field
-        if index in self._influence_cache:
-            return self._influence_cache[index]
-        grid = field.grid
-        dims = tuple(int(d) for d in grid.dimensions)
-        values = np.asarray(field.coordinate(index), dtype=np.float64).reshape(dims, order="F")
-        inside = np.asarray(grid.point_data["label"]).reshape(dims, order="F") == LABEL_INSIDE
-        inside &= np.isfinite(values)
-        if not inside.any():
-            result: tuple[NDArray[np.float64] | None, float] = (None, 1.0)
-        else:
-            largest = float(values[inside].max())
-            top = _nice_ceiling(largest)
-            region = inside & (values >= INFLUENCE_SHARE * largest)
-            # the region's box, one node wider, so its border counts as outside
-            nz = np.nonzero(region)
-            low = [max(int(a.min()) - 1, 0) for a in nz]
-            high = [min(int(a.max()) + 2, d) for a, d in zip(nz, dims)]
-            box = tuple(slice(lo, hi) for lo, hi in zip(low, high))
-            padded = np.pad(region[box], 1)
-            depth = ndimage.distance_transform_edt(padded)[1:-1, 1:-1, 1:-1]
-            # deepest node; among equally deep ones the larger coordinate
-            score = depth + 1e-6 * np.where(region[box], values[box], 0.0)
-            k = np.unravel_index(int(np.argmax(score)), score.shape)
-            ijk = np.array([k[a] + low[a] for a in range(3)], dtype=np.float64)
-            origin = np.asarray(grid.origin, dtype=np.float64) + float(grid.spacing[0]) * ijk
-            result = (origin, top)
-        self._influence_cache[index] = result
-        return result
+        if index not in self._influence_cache:
+            self._influence_cache[index] = region_of_influence(field, index)
+        return self._influence_cache[index]
 
     # -- slices --------------------------------------------------------------------------
     def _build_slices(self) -> None:
         """Cut the three planes to the rest cage and read every coordinate at their points."""
-        import pyvista as pv
-
         field = self.model.field
         if field is None or self.model.field_stale:
             return
-        grid = field.grid
-        origin = np.asarray(grid.origin, dtype=np.float64)
-        spacing = float(grid.spacing[0])
-        dims = np.asarray(grid.dimensions)
-        cage_surface = _cage_surface(field.cage)
         at = self.slice_origin
-        pieces = []
-        for axis in range(3):
-            others = [a for a in range(3) if a != axis]
-            n_u, n_w = int(dims[others[0]]), int(dims[others[1]])
-            size = [1, 1, 1]
-            size[others[0]], size[others[1]] = n_u, n_w
-            plane_origin = origin.copy()
-            plane_origin[axis] = at[axis]
-            plane = pv.ImageData(dimensions=size, spacing=(spacing,) * 3, origin=plane_origin)
-            surface = plane.extract_surface(pass_pointid=False, pass_cellid=False, algorithm="dataset_surface").triangulate()
-            surface = surface.compute_implicit_distance(cage_surface)
-            cut = surface.clip_scalar(scalars="implicit_distance", value=0.0, invert=True)
-            cut = cut.extract_surface(pass_pointid=False, pass_cellid=False, algorithm="dataset_surface")
-            cut.clear_data()
-            if cut.n_points:
-                pieces.append(cut)
-        if pieces:
-            merged = pieces[0].merge(pieces[1:]) if len(pieces) > 1 else pieces[0]
-            merged = merged.extract_surface(
-                pass_pointid=False, pass_cellid=False, algorithm="dataset_surface"
-            ).triangulate()
-            merged.clear_data()
-        else:
-            merged = _empty()
+        merged = cut_slices(field, at)
         rest = np.array(merged.points, dtype=np.float64)
-        weights = _weights_up_to_the_cage(field, rest) if len(rest) else np.zeros((0, field.n_vertices))
+        weights = weights_up_to_the_cage(field, rest) if len(rest) else np.zeros((0, field.n_vertices))
         self._slice_rest = rest
         self._slice_weights = weights
         self._slice_field = field
@@ -543,27 +487,7 @@ class Scene3D(Painter):
 
     def _build_labels(self, field: Any, at: NDArray[np.float64]) -> None:
         """The grid nodes of the three grid planes nearest the slices, coloured by label."""
-        import pyvista as pv
-
-        grid = field.grid
-        dims = np.asarray(grid.dimensions)
-        origin = np.asarray(grid.origin, dtype=np.float64)
-        spacing = float(grid.spacing[0])
-        label = np.asarray(grid.point_data["label"]).reshape(tuple(dims), order="F")
-        points, values = [], []
-        for axis in range(3):
-            k = int(np.clip(np.rint((at[axis] - origin[axis]) / spacing), 0, dims[axis] - 1))
-            index = [slice(None)] * 3
-            index[axis] = slice(k, k + 1)
-            ijk = np.stack(
-                np.meshgrid(*[np.arange(dims[a])[index[a]] for a in range(3)], indexing="ij"),
-                axis=-1,
-            ).reshape(-1, 3)
-            points.append(origin + spacing * ijk)
-            values.append(label[tuple(index)].reshape(-1))
-        cloud = pv.PolyData(np.concatenate(points))
-        cloud.point_data["label"] = np.concatenate(values).astype(np.float64)
-        self.datasets["labels"].copy_from(cloud)
+        self.datasets["labels"].copy_from(label_planes(field, at))
         mapper = self.actors["labels"].mapper
         mapper.SetScalarModeToUsePointFieldData()
         mapper.SelectColorArray("label")
@@ -582,7 +506,7 @@ class Scene3D(Painter):
                 values = np.maximum(np.log10(err), POU_ERROR_FLOOR)
             return values, colormap_lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error"
         i = view.selected_vertex
-        lut = _cut_lut(view.cmap, self.colour_range(), SLICE_CUTOFF_SHARE)
+        lut = cut_lut(view.cmap, self.colour_range(), SLICE_CUTOFF_SHARE)
         return w[:, i].copy(), lut, f"vertex {i}"
 
     def _update_scalars(self) -> None:
@@ -645,23 +569,10 @@ class Scene3D(Painter):
         if values.size == 0 or field is None or self.model.view.mode != "coordinate":
             self.datasets["isosurface"].copy_from(_empty())
             return
-        import pyvista as pv
-
-        grid = field.grid
-        column = np.asarray(field.coordinate(self.model.view.selected_vertex), dtype=np.float64)
-        filled = _fill_outside(column, np.asarray(grid.dimensions))
-        work = pv.ImageData(dimensions=grid.dimensions, spacing=grid.spacing, origin=grid.origin)
-        work.point_data["h"] = filled
-        surface = work.contour(isosurfaces=list(values), scalars="h")
+        surface = isosurfaces(field, self.model.view.selected_vertex, values)
         if surface.n_points:
-            surface = surface.compute_implicit_distance(_cage_surface(field.cage))
-            surface = surface.clip_scalar(scalars="implicit_distance", value=0.0, invert=True)
-            surface = surface.extract_surface(pass_pointid=False, pass_cellid=False, algorithm="dataset_surface")
-            h = np.asarray(surface.point_data["h"], dtype=np.float64).copy()
-            surface.clear_data()
-            surface.point_data["h"] = h
             self._iso_rest = np.array(surface.points, dtype=np.float64)
-            self._iso_weights = _weights_up_to_the_cage(field, self._iso_rest)
+            self._iso_weights = weights_up_to_the_cage(field, self._iso_rest)
         self.datasets["isosurface"].copy_from(surface)
         mapper = self.actors["isosurface"].mapper
         lut = colormap_lut(self.model.view.cmap, self.colour_range())
@@ -745,60 +656,6 @@ class Scene3D(Painter):
         self.actors["rest_cage"].visibility = view.show_cage and moved
 
 
-def front_view(
-    renderer: Any,
-    points: ArrayLike,
-    *,
-    up: str = DEFAULT_UP,
-    fill: float = FRAME_FILL,
-    right_share: float = 0.0,
-) -> None:
-    """Point ``renderer``'s camera at ``points`` from the front, filling the frame.
-
-    Parameters
-    ----------
-    renderer : pyvista.Renderer
-    points : (M, 3) float
-        What must be in view (the cage, the mesh).
-    up : str, keyword-only
-        A key of :data:`FRONT_VIEWS`: the view-up vector and the side the camera is on.
-    fill : float, keyword-only
-        The share of the frame's height (or of its usable width) the points span.
-    right_share : float, keyword-only
-        The share of the frame's width, on the right, kept free (for the colour bar).
-
-    The camera (perspective, its view angle unchanged) looks at the centre of the
-    points' box, placed on the points' nearest side so that every point projects inside
-    the frame: for a point at (x, y) across the view and z towards the camera from that
-    centre, the distance d must satisfy |x| <= (d - z) t_x and |y| <= (d - z) t_y,
-    where t are the tangents of the half view angles times ``fill``. The picture is
-    shifted left (``vtkCamera.SetWindowCenter``) into the free part of the frame.
-    """
-    if up not in FRONT_VIEWS:
-        raise HcvisInputError(f"the up axis is one of {', '.join(FRONT_VIEWS)}, got {up!r}")
-    view_up, towards = (np.array(v, dtype=np.float64) for v in FRONT_VIEWS[up])
-    right = np.cross(view_up, towards)
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    camera = renderer.camera
-    camera.parallel_projection = False
-    lower, upper = pts.min(axis=0), pts.max(axis=0)
-    centre = 0.5 * (lower + upper)
-    rel = pts - centre
-    x, y, z = rel @ right, rel @ view_up, rel @ towards
-    width, height = (max(int(s), 1) for s in renderer.GetSize())
-    tan_v = np.tan(np.radians(camera.view_angle) / 2.0) * fill
-    usable = 1.0 - right_share
-    tan_h = tan_v * usable * width / height
-    extent = max(float(np.linalg.norm(upper - lower)), 1e-12)
-    distance = float(np.max(np.maximum(z + np.abs(x) / tan_h, z + np.abs(y) / tan_v)))
-    distance = max(distance, float(z.max()) + 1e-3 * extent)
-    camera.focal_point = tuple(centre)
-    camera.position = tuple(centre + distance * towards)
-    camera.up = tuple(view_up)
-    # the focal point appears at the centre of the part of the frame left free
-    camera.SetWindowCenter(right_share, 0.0)
-    renderer.ResetCameraClippingRange()
-
 
 def polygon_edges(faces: ArrayLike, vertices: ArrayLike) -> NDArray[np.int64]:
     """(E, 2) int: the edges of a triangulated cage, less its polygons' diagonals.
@@ -830,91 +687,7 @@ def polygon_edges(faces: ArrayLike, vertices: ArrayLike) -> NDArray[np.int64]:
     return all_edges[keep]
 
 
-def _nice_ceiling(value: float) -> float:
-    """The smallest of 1, 2, 2.5, 5 times a power of ten at least ``value`` (at most 1)."""
-    if not np.isfinite(value) or value >= 1.0:
-        return 1.0
-    value = max(value, 1e-6)
-    power = 10.0 ** np.floor(np.log10(value))
-    for step in (1.0, 2.0, 2.5, 5.0, 10.0):
-        if step * power >= value * (1 - 1e-12):
-            return float(min(step * power, 1.0))
-    return 1.0  # pragma: no cover - the loop always returns
-
-
-@functools.lru_cache(maxsize=32)
-def _cut_lut(cmap: str, scalar_range: tuple[float, float], cutoff_share: float) -> Any:
-    """``colormap_lut(cmap, scalar_range)`` with its entries below ``cutoff_share`` transparent."""
-    import pyvista as pv
-
-    base = colormap_lut(cmap, scalar_range)
-    lut = pv.LookupTable()
-    values = np.array(base.values, dtype=np.uint8)
-    values[: int(np.ceil(cutoff_share * len(values))), 3] = 0
-    lut.values = values
-    lut.scalar_range = scalar_range
-    return lut
-
-
-def _cage_surface(cage: Any) -> "pv.PolyData":
-    import pyvista as pv
-
-    return pv.PolyData(
-        np.array(cage.vertices, dtype=np.float64),
-        np.c_[np.full(len(cage.faces), 3), cage.faces].ravel(),
-    )
-
-
 def _empty() -> "pv.PolyData":
     import pyvista as pv
 
     return pv.PolyData()
-
-
-def _weights_up_to_the_cage(field: Any, points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``field.weights(points)``, with the cage's own values where a point sits on it.
-
-    Points made by cutting a slice at the cage lie on it up to rounding; one that
-    ``weights`` calls outside gets the barycentric weights of the nearest cage point.
-    """
-    from ._surface import closest_points
-
-    w = field.weights(points)
-    missing = np.flatnonzero(np.isnan(w[:, 0]))
-    if missing.size:
-        v, f = field.cage.vertices, field.cage.faces
-        dist2, bary = closest_points(points[missing], v[f[:, 0]], v[f[:, 1]], v[f[:, 2]])
-        nearest = np.argmin(dist2, axis=1)
-        rows = np.zeros((missing.size, field.n_vertices))
-        tri = f[nearest]
-        b = bary[np.arange(missing.size), nearest]
-        np.put_along_axis(rows, tri, b, axis=1)
-        w[missing] = rows
-    return w
-
-
-def _fill_outside(values: NDArray[np.float64], dims: NDArray[np.int64], rings: int = 2) -> NDArray[np.float64]:
-    """Values with NaN (outside) nodes next to known ones set to their neighbours' mean.
-
-    Used before contouring the 3D grid so an isosurface reaches the cage instead of
-    stopping a cell short; elsewhere outside nodes get -1 (below every isovalue).
-    """
-    cube = values.reshape(tuple(dims), order="F").copy()
-    for _ in range(rings):
-        known = ~np.isnan(cube)
-        total = np.zeros_like(cube)
-        count = np.zeros_like(cube)
-        for axis in range(3):
-            for shift in (1, -1):
-                rolled = np.roll(cube, shift, axis=axis)
-                ok = np.roll(known, shift, axis=axis)
-                # no wrap-around across the grid's faces
-                edge = [slice(None)] * 3
-                edge[axis] = 0 if shift == 1 else -1
-                ok[tuple(edge)] = False
-                total += np.where(ok, rolled, 0.0)
-                count += ok
-        fill = ~known & (count > 0)
-        cube[fill] = total[fill] / count[fill]
-    cube[np.isnan(cube)] = -1.0
-    return cube.ravel(order="F")
