@@ -557,7 +557,9 @@ def harmonic_field(
     client : dask.distributed.Client, keyword-only
         Solve the column blocks on this cluster's workers (3D; each worker rebuilds the
         matrix from the cage and level, see :mod:`hcvis._dask`). The result equals the
-        in-process solve. Default: in-process, no Dask needed.
+        in-process solve. Blocks too large to return (Dask config
+        ``hcvis.zarr-threshold``) go through a zarr store made beside ``output``.
+        Default: in-process, no Dask needed.
     progress : callable, keyword-only
         ``progress(fraction, stage)`` is called between stages; it may raise
         :class:`hcvis.Cancelled` to stop.
@@ -594,7 +596,7 @@ def harmonic_field(
             raise HcvisInputError("a Dask client solves 3D fields; 2D fields solve in-process")
         from ._dask import dask_column_solver
 
-        column_solver = dask_column_solver(client, cage, level)
+        column_solver = dask_column_solver(client, cage, level, output=output)
     lattice = solve_harmonic(cage, grid, solver=solver, progress=progress, dtype=dtype,
                              block=plan.block if cage.dim == 3 else None,
                              column_solver=column_solver)
