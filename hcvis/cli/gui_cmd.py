@@ -1,4 +1,4 @@
-"""``hcvis gui [SCENE.json | CAGE [MESH]] [--level S] [--screenshot OUT.png]``: the window.
+"""``hcvis gui [SCENE.json | CAGE [MESH] | FIELD [MESH]] [--level S] [--screenshot OUT.png]``.
 
 ``hcvis`` with no arguments runs this with no files (the built-in example). Files are
 read, and the display is checked, before Qt starts: a bad file or a missing display is
@@ -22,14 +22,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Open the hcvis window. With no file: the built-in 'figure' example. With a "
             "scene file (.json written by the window): that scene. With a cage (and "
             "optionally a mesh to deform): its field is computed straight away and "
-            "vertex 0's coordinate is shown. Keys: 1 place mesh vertices, 2 place cage "
+            "vertex 0's coordinate is shown. With a field saved by 'hcvis compute' "
+            "(.vti, .vtkhdf; and optionally a mesh): its cage and coordinates, nothing "
+            "computed. Keys: 1 place mesh vertices, 2 place cage "
             "vertices, 3 drag handles, 4 edges, 5 compute, 6 grid nodes by label, "
             "Ctrl+Z / Ctrl+Shift+Z undo / redo, F1 all keys."
         ),
     )
     parser.add_argument(
         "files", nargs="*", metavar="FILE",
-        help="SCENE.json, or CAGE [MESH] (.csv .txt .json .vtp .vtk; 3D: .obj .ply .stl ...)",
+        help="SCENE.json, or CAGE [MESH] (.csv .txt .json .vtp .vtk; 3D: .obj .ply .stl ...), "
+        "or FIELD [MESH] (.vti .vtkhdf)",
     )
     parser.add_argument(
         "--level", type=int, default=None, metavar="S",
@@ -91,15 +94,25 @@ def build_model(
             model.level = level
             model.dirty = False
         return model, os.path.abspath(first)
-    cage = io.read_cage(first)
     mesh = None
     mesh_path = None
     if len(files) == 2:
         mesh_path = os.path.abspath(files[1])
         mesh = io.read_mesh(files[1])
-    model = Model(cage, **({"level": level} if level is not None else {}))
-    if mesh is not None:
-        model.set_mesh(mesh, path=mesh_path)
+    if first.lower().endswith((".vti", ".vtkhdf")):
+        from ..field import CoordinateField
+
+        if level is not None:
+            raise HcvisInputError(f"{first} is a field of its own level: give no --level")
+        field = CoordinateField.load(first)
+        model = Model(field.cage, level=field.level, family=field.family)
+        if mesh is not None:
+            model.set_mesh(mesh, path=mesh_path)  # bound once, with the field below
+        model.set_field(field)
+    else:
+        model = Model(io.read_cage(first), **({"level": level} if level is not None else {}))
+        if mesh is not None:
+            model.set_mesh(mesh, path=mesh_path)
     model.dirty = False
     return model, None
 

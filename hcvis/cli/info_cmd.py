@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Example: hcvis info data/figure_cage.csv"
         ),
     )
-    parser.add_argument("file", metavar="FILE", help="a cage, mesh, field (.vti) or scene (.json)")
+    parser.add_argument("file", metavar="FILE", help="a cage, mesh, field (.vti, .vtkhdf) or scene (.json)")
     add_common_options(parser)
     parser.set_defaults(func=run)
 
@@ -48,7 +48,7 @@ def describe(path: str) -> list[tuple[str, str]]:
     )
 
     ext = os.path.splitext(path)[1].lower()
-    if ext == ".vti":
+    if ext in (".vti", ".vtkhdf"):
         field = CoordinateField.load(path)
         diag = field.diagnostics()
         dims = "x".join(str(d) for d in field.grid.dimensions[: field.dim])
