@@ -42,6 +42,77 @@ def _free_render_windows_between_tests():
         gc.collect()
 
 
+@pytest.fixture
+def make_plotter():
+    """``make_plotter(**options)``: an off-screen :class:`pyvista.Plotter` (``options``
+    as for ``pv.Plotter``: ``window_size``, ``shape``, ...), closed after the test."""
+    import pyvista as pv
+
+    plotters = []
+
+    def make(**options):
+        pl = pv.Plotter(off_screen=True, **options)
+        plotters.append(pl)
+        return pl
+
+    yield make
+    for pl in plotters:
+        pl.close()
+
+
+@pytest.fixture
+def plotter(make_plotter):
+    """An off-screen 400 x 300 plotter, closed after the test (a module that needs
+    another size overrides this fixture with ``make_plotter(window_size=...)``)."""
+    return make_plotter(window_size=(400, 300))
+
+
+@pytest.fixture
+def run_cli(capsys):
+    """``run_cli(*argv) -> (status, out, err)``: hcvis's command line in this process
+    (:func:`hcvis.cli.main`), with what that call printed on stdout and stderr."""
+    from hcvis.cli import main
+
+    def run(*argv):
+        capsys.readouterr()  # only this call's output
+        status = main([str(a) for a in argv])
+        out, err = capsys.readouterr()
+        return status, out, err
+
+    return run
+
+
+def _no_display_env() -> dict[str, str]:
+    """The environment of a machine with no display: no DISPLAY, no VTK window choice."""
+    return {k: v for k, v in os.environ.items()
+            if k not in ("DISPLAY", "WAYLAND_DISPLAY", "VTK_DEFAULT_OPENGL_WINDOW")}
+
+
+@pytest.fixture
+def hcvis_process():
+    """``hcvis_process(*argv, cwd=None, env=None, display=True, timeout=300)``:
+    ``python -m hcvis ARGV`` as a real process (a CompletedProcess with text output).
+
+    ``cwd`` defaults to the checkout (so ``-m hcvis`` runs this checkout's code);
+    ``env`` is added to this process's environment, without the display when
+    ``display`` is False.
+    """
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+
+    def run(*argv, cwd=None, env=None, display=True, timeout=300):
+        environment = dict(os.environ) if display else _no_display_env()
+        environment.update(env or {})
+        return subprocess.run([sys.executable, "-m", "hcvis", *map(str, argv)],
+                              capture_output=True, text=True, cwd=cwd or root,
+                              env=environment, timeout=timeout)
+
+    return run
+
+
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     """Close every plotter and window while the X server is still there.
 

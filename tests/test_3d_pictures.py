@@ -49,10 +49,8 @@ def model(character):
 
 
 @pytest.fixture
-def plotter():
-    pl = pv.Plotter(off_screen=True, window_size=(WIDTH, HEIGHT))
-    yield pl
-    pl.close()
+def plotter(make_plotter):
+    return make_plotter(window_size=(WIDTH, HEIGHT))
 
 
 @pytest.fixture

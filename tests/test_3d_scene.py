@@ -44,13 +44,6 @@ def model() -> Model:
     return m
 
 
-@pytest.fixture
-def plotter():
-    pl = pv.Plotter(off_screen=True, window_size=(400, 300))
-    yield pl
-    pl.close()
-
-
 def test_scene_picks_the_3d_painter(model, plotter):
     scene = Scene(plotter, model)
     assert isinstance(scene.painter, Scene3D)

@@ -24,12 +24,6 @@ def data(name: str) -> str:
     return os.path.join(DATA, name)
 
 
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
 def _assert_clean_failure(status: int, err: str, folder, *, match: str) -> None:
     assert status == 2
     lines = err.strip().splitlines()
@@ -41,9 +35,9 @@ def _assert_clean_failure(status: int, err: str, folder, *, match: str) -> None:
 
 # -- round trips --------------------------------------------------------------------------
 @pytest.mark.parametrize("name", ["figure", "horseshoe", "simple"])
-def test_compute_then_info_then_deform_with_the_field(capsys, tmp_path, name):
+def test_compute_then_info_then_deform_with_the_field(run_cli, tmp_path, name):
     field_path = str(tmp_path / f"{name}.vti")
-    status, out, err = run(capsys, "compute", data(f"{name}_cage.csv"), "--level", LEVEL, "-o", field_path)
+    status, out, err = run_cli("compute", data(f"{name}_cage.csv"), "--level", LEVEL, "-o", field_path)
     assert status == 0, err
     assert field_path in out and "partition of unity error" in out
     field = hcvis.CoordinateField.load(field_path)
@@ -51,14 +45,14 @@ def test_compute_then_info_then_deform_with_the_field(capsys, tmp_path, name):
     assert field.cage == example.cage and field.level == int(LEVEL) and field.family == "harmonic"
     assert field.diagnostics().partition_of_unity_error < 1e-9
 
-    status, out, err = run(capsys, "info", field_path)
+    status, out, err = run_cli("info", field_path)
     assert status == 0, err
     assert "field (harmonic coordinates)" in out and f"level:" in out
     assert f"{example.cage.n_vertices} vertices" in out and "partition of unity error" in out
 
     out_path = str(tmp_path / "posed.vtp")
-    status, out, err = run(
-        capsys, "deform", data(f"{name}_cage.csv"), data(f"{name}_mesh.vtp"),
+    status, out, err = run_cli(
+        "deform", data(f"{name}_cage.csv"), data(f"{name}_mesh.vtp"),
         "--moved", data(f"{name}_moved.csv"), "--field", field_path, "-o", out_path,
     )
     assert status == 0, err
@@ -70,10 +64,10 @@ def test_compute_then_info_then_deform_with_the_field(capsys, tmp_path, name):
     assert np.abs(posed.points - example.mesh.points).max() > 0.05
 
 
-def test_deform_computes_the_field_and_keeps_a_text_format(capsys, tmp_path):
+def test_deform_computes_the_field_and_keeps_a_text_format(run_cli, tmp_path):
     out_path = str(tmp_path / "outline_posed.csv")
-    status, out, err = run(
-        capsys, "deform", data("figure_cage.csv"), data("figure_outline.csv"),
+    status, out, err = run_cli(
+        "deform", data("figure_cage.csv"), data("figure_outline.csv"),
         "--moved", data("figure_moved.csv"), "--level", LEVEL, "-o", out_path,
     )
     assert status == 0, err
@@ -83,21 +77,21 @@ def test_deform_computes_the_field_and_keeps_a_text_format(capsys, tmp_path):
     np.testing.assert_allclose(io.read_points(out_path), expected, atol=1e-12)
 
 
-def test_deform_default_output_is_beside_the_mesh_in_its_format(capsys, tmp_path):
+def test_deform_default_output_is_beside_the_mesh_in_its_format(run_cli, tmp_path):
     shutil.copy(data("simple_mesh.vtp"), tmp_path / "m.vtp")
-    status, out, err = run(
-        capsys, "deform", data("simple_cage.csv"), str(tmp_path / "m.vtp"),
+    status, out, err = run_cli(
+        "deform", data("simple_cage.csv"), str(tmp_path / "m.vtp"),
         "--moved", data("simple_moved.csv"), "--level", LEVEL,
     )
     assert status == 0, err
     assert (tmp_path / "m_deformed.vtp").exists()
 
 
-def test_translated_cage_translates_the_mesh(capsys, tmp_path):
+def test_translated_cage_translates_the_mesh(run_cli, tmp_path):
     example = hcvis.examples.load("horseshoe")
     io.write_points(example.cage.vertices + [2.0, -1.0], tmp_path / "shifted.json")
-    status, _, err = run(
-        capsys, "deform", data("horseshoe_cage.csv"), data("horseshoe_mesh.vtp"),
+    status, _, err = run_cli(
+        "deform", data("horseshoe_cage.csv"), data("horseshoe_mesh.vtp"),
         "--moved", str(tmp_path / "shifted.json"), "--level", LEVEL, "-o", str(tmp_path / "o.vtk"),
     )
     assert status == 0, err
@@ -105,10 +99,10 @@ def test_translated_cage_translates_the_mesh(capsys, tmp_path):
     np.testing.assert_allclose(out.points, example.mesh.points + [2.0, -1.0, 0.0], atol=1e-9)
 
 
-def test_outside_points_warn_once_on_stderr(capsys, tmp_path):
+def test_outside_points_warn_once_on_stderr(run_cli, tmp_path):
     io.write_points(np.array([[0.0, 1.5], [0.1, 1.4], [9.0, 9.0]]), tmp_path / "pts.csv")
-    status, out, err = run(
-        capsys, "deform", data("figure_cage.csv"), str(tmp_path / "pts.csv"),
+    status, out, err = run_cli(
+        "deform", data("figure_cage.csv"), str(tmp_path / "pts.csv"),
         "--moved", data("figure_moved.csv"), "--level", LEVEL, "-o", str(tmp_path / "o.csv"),
     )
     assert status == 0
@@ -116,16 +110,16 @@ def test_outside_points_warn_once_on_stderr(capsys, tmp_path):
     np.testing.assert_array_equal(io.read_points(tmp_path / "o.csv")[2], [9.0, 9.0])
 
 
-def test_quiet_prints_nothing(capsys, tmp_path):
-    status, out, err = run(
-        capsys, "compute", data("simple_cage.csv"), "--level", "4", "-o", str(tmp_path / "f.vti"), "--quiet"
+def test_quiet_prints_nothing(run_cli, tmp_path):
+    status, out, err = run_cli(
+        "compute", data("simple_cage.csv"), "--level", "4", "-o", str(tmp_path / "f.vti"), "--quiet"
     )
     assert status == 0 and out == "" and err == ""
 
 
 @pytest.mark.parametrize("name", ["figure_cage.csv", "figure_mesh.vtp", "figure.json", "figure_outline.csv"])
-def test_info_on_data_files(capsys, name):
-    status, out, err = run(capsys, "info", data(name))
+def test_info_on_data_files(run_cli, name):
+    status, out, err = run_cli("info", data(name))
     assert status == 0, err
     kind = {"figure_cage.csv": "point list", "figure_mesh.vtp": "mesh",
             "figure.json": "scene", "figure_outline.csv": "point list"}[name]
@@ -136,17 +130,17 @@ def test_info_on_data_files(capsys, name):
         assert "(-1.7, -0.34) to (1.7, 3.02)" in out
 
 
-def test_info_says_why_a_cage_is_invalid(capsys, tmp_path):
+def test_info_says_why_a_cage_is_invalid(run_cli, tmp_path):
     path = tmp_path / "bow.csv"
     path.write_text("0 0\n1 1\n1 0\n0 1\n")
-    status, out, err = run(capsys, "info", str(path))
+    status, out, err = run_cli("info", str(path))
     assert status == 0
     assert "valid cage:" in out and "no: cage edges" in out and "cross" in out
 
 
-def test_compute_mean_value_family(capsys, tmp_path):
+def test_compute_mean_value_family(run_cli, tmp_path):
     path = str(tmp_path / "mv.vti")
-    status, out, err = run(capsys, "compute", data("simple_cage.csv"), "--level", "4",
+    status, out, err = run_cli("compute", data("simple_cage.csv"), "--level", "4",
                            "--family", "mean-value", "-o", path)
     assert status == 0, err
     assert hcvis.CoordinateField.load(path).family == "mean-value"
@@ -193,7 +187,7 @@ def _bad_files(folder):
     ],
 )
 @pytest.mark.parametrize("command", ["compute", "deform", "info"])
-def test_bad_cage_fails_cleanly(capsys, tmp_path, case, match, command):
+def test_bad_cage_fails_cleanly(run_cli, tmp_path, case, match, command):
     inputs = tmp_path / "in"
     inputs.mkdir()
     files = _bad_files(inputs)
@@ -207,7 +201,7 @@ def test_bad_cage_fails_cleanly(capsys, tmp_path, case, match, command):
                 "--level", LEVEL, "-o", str(out_folder / "o.vtp")]
     else:
         argv = ["info", cage]
-    status, out, err = run(capsys, *argv)
+    status, out, err = run_cli(*argv)
     if command == "info" and case in ("few", "crossing"):
         # info describes a readable but invalid cage rather than failing
         assert status == 0 and "valid cage:" in out and match in out
@@ -217,9 +211,9 @@ def test_bad_cage_fails_cleanly(capsys, tmp_path, case, match, command):
     assert err.startswith(f"hcvis {command}: error: ")
 
 
-def test_moved_cage_with_a_different_vertex_count(capsys, tmp_path):
-    status, out, err = run(
-        capsys, "deform", data("figure_cage.csv"), data("figure_mesh.vtp"),
+def test_moved_cage_with_a_different_vertex_count(run_cli, tmp_path):
+    status, out, err = run_cli(
+        "deform", data("figure_cage.csv"), data("figure_mesh.vtp"),
         "--moved", data("simple_moved.csv"), "--level", LEVEL, "-o", str(tmp_path / "o.vtp"),
     )
     _assert_clean_failure(status, err, tmp_path, match="the moved cage has 5 vertices")
@@ -232,22 +226,22 @@ def test_moved_cage_with_a_different_vertex_count(capsys, tmp_path):
     [("0 0\n1 0\nnan 1\n", "line 3: coordinate is not finite"),
      ("0 0\n1 zero\n", "line 2: expected 2 numbers")],
 )
-def test_bad_mesh(capsys, tmp_path, mesh_text, match):
+def test_bad_mesh(run_cli, tmp_path, mesh_text, match):
     (tmp_path / "in").mkdir()
     mesh = tmp_path / "in" / "mesh.csv"
     mesh.write_text(mesh_text)
     out = tmp_path / "out"
     out.mkdir()
-    status, _, err = run(capsys, "deform", data("simple_cage.csv"), str(mesh),
+    status, _, err = run_cli("deform", data("simple_cage.csv"), str(mesh),
                          "--moved", data("simple_moved.csv"), "--level", LEVEL, "-o", str(out / "o.csv"))
     _assert_clean_failure(status, err, out, match=match)
     assert os.listdir(out) == []
 
 
-def test_field_of_another_cage_is_refused(capsys, tmp_path):
+def test_field_of_another_cage_is_refused(run_cli, tmp_path):
     field_path = str(tmp_path / "simple.vti")
-    assert run(capsys, "compute", data("simple_cage.csv"), "--level", "4", "-o", field_path)[0] == 0
-    status, _, err = run(capsys, "deform", data("figure_cage.csv"), data("figure_mesh.vtp"),
+    assert run_cli("compute", data("simple_cage.csv"), "--level", "4", "-o", field_path)[0] == 0
+    status, _, err = run_cli("deform", data("figure_cage.csv"), data("figure_mesh.vtp"),
                          "--moved", data("figure_moved.csv"), "--field", field_path,
                          "-o", str(tmp_path / "o.vtp"))
     _assert_clean_failure(status, err, tmp_path, match="computed for another cage")
@@ -283,39 +277,39 @@ def test_bad_options_fail_cleanly(capsys, tmp_path, argv, match):
     assert os.listdir(tmp_path) == []
 
 
-def test_3d_mesh_for_a_2d_cage_is_refused(capsys, tmp_path):
+def test_3d_mesh_for_a_2d_cage_is_refused(run_cli, tmp_path):
     pv.Sphere().save(str(tmp_path / "sphere.vtp"))
     out = tmp_path / "out"
     out.mkdir()
-    status, _, err = run(capsys, "deform", data("simple_cage.csv"), str(tmp_path / "sphere.vtp"),
+    status, _, err = run_cli("deform", data("simple_cage.csv"), str(tmp_path / "sphere.vtp"),
                          "--moved", data("simple_moved.csv"), "--level", "4", "-o", str(out / "o.vtp"))
     _assert_clean_failure(status, err, out, match="z != 0")
 
 
 # -- real processes -----------------------------------------------------------------------
-def _hcvis(*argv: str, cwd=None) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONWARNINGS="error::UserWarning")
-    return subprocess.run([sys.executable, "-m", "hcvis", *argv], capture_output=True,
-                          text=True, cwd=cwd, env=env, timeout=300)
+#: Real processes run with Python's UserWarnings as errors.
+STRICT = {"PYTHONWARNINGS": "error::UserWarning"}
 
 
-def test_subprocess_round_trip(tmp_path):
+def test_subprocess_round_trip(hcvis_process, tmp_path):
     field_path = str(tmp_path / "f.vti")
-    done = _hcvis("compute", data("figure_cage.csv"), "--level", LEVEL, "-o", field_path)
+    done = hcvis_process("compute", data("figure_cage.csv"), "--level", LEVEL, "-o", field_path,
+                         env=STRICT)
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""  # not a terminal: no progress drawn
-    done = _hcvis("deform", data("figure_cage.csv"), data("figure_mesh.vtp"), "--moved",
-                  data("figure_moved.csv"), "--field", field_path, "-o", str(tmp_path / "o.vtp"))
+    done = hcvis_process("deform", data("figure_cage.csv"), data("figure_mesh.vtp"), "--moved",
+                         data("figure_moved.csv"), "--field", field_path, "-o", str(tmp_path / "o.vtp"),
+                         env=STRICT)
     assert done.returncode == 0, done.stderr
     assert io.read_mesh(tmp_path / "o.vtp").n_points == hcvis.examples.load("figure").mesh.n_points
-    done = _hcvis("--version")
+    done = hcvis_process("--version", env=STRICT)
     assert done.returncode == 0 and done.stdout.strip() == f"hcvis {hcvis.__version__}"
 
 
-def test_subprocess_bad_input_is_one_line_and_status_2(tmp_path):
+def test_subprocess_bad_input_is_one_line_and_status_2(hcvis_process, tmp_path):
     bad = tmp_path / "cage.csv"
     bad.write_text("0 0\n1 0\n1 nan\n")
-    done = _hcvis("compute", str(bad), "-o", str(tmp_path / "f.vti"))
+    done = hcvis_process("compute", str(bad), "-o", str(tmp_path / "f.vti"), env=STRICT)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
         f"hcvis compute: error: {bad} line 3: coordinate is not finite ('1 nan')"
@@ -323,7 +317,7 @@ def test_subprocess_bad_input_is_one_line_and_status_2(tmp_path):
     assert not (tmp_path / "f.vti").exists()
 
 
-def test_3d_round_trip(capsys, tmp_path):
+def test_3d_round_trip(run_cli, tmp_path):
     cube = pv.Cube().triangulate().clean()
     cube.point_data.clear()  # VTK's OBJ writer gets vt indices wrong after clean()
     cube.save(str(tmp_path / "cube.obj"))
@@ -333,17 +327,17 @@ def test_3d_round_trip(capsys, tmp_path):
     moved.save(str(tmp_path / "moved.vtp"))
     ball = pv.Sphere(radius=0.3)
     ball.save(str(tmp_path / "ball.vtp"))
-    status, out, err = run(capsys, "compute", str(tmp_path / "cube.obj"), "--level", "4",
+    status, out, err = run_cli("compute", str(tmp_path / "cube.obj"), "--level", "4",
                            "-o", str(tmp_path / "cube.vti"))
     assert status == 0, err
-    status, out, err = run(capsys, "deform", str(tmp_path / "cube.obj"), str(tmp_path / "ball.vtp"),
+    status, out, err = run_cli("deform", str(tmp_path / "cube.obj"), str(tmp_path / "ball.vtp"),
                            "--moved", str(tmp_path / "moved.vtp"), "--field", str(tmp_path / "cube.vti"),
                            "-o", str(tmp_path / "posed.vtp"))
     assert status == 0, err
     posed = io.read_mesh(tmp_path / "posed.vtp")
     expected = np.asarray(ball.points, dtype=float) @ linear.T + [0.3, 0.0, -0.1]
     np.testing.assert_allclose(posed.points, expected, atol=1e-9)
-    status, out, err = run(capsys, "info", str(tmp_path / "cube.vti"))
+    status, out, err = run_cli("info", str(tmp_path / "cube.vti"))
     assert status == 0 and "3D, 8 vertices" in out
 
 
@@ -393,9 +387,9 @@ def test_progress_is_drawn_only_on_a_terminal(tmp_path):
     assert done.returncode == 0 and quiet == b"" and done.stdout == b""
 
 
-def test_moved_cage_from_a_scene_file(capsys, tmp_path):
+def test_moved_cage_from_a_scene_file(run_cli, tmp_path):
     a, b = str(tmp_path / "a.vtp"), str(tmp_path / "b.vtp")
     common = ["deform", data("figure_cage.csv"), data("figure_mesh.vtp"), "--level", "4"]
-    assert run(capsys, *common, "--moved", data("figure.json"), "-o", a)[0] == 0
-    assert run(capsys, *common, "--moved", data("figure_moved.csv"), "-o", b)[0] == 0
+    assert run_cli(*common, "--moved", data("figure.json"), "-o", a)[0] == 0
+    assert run_cli(*common, "--moved", data("figure_moved.csv"), "-o", b)[0] == 0
     np.testing.assert_array_equal(io.read_mesh(a).points, io.read_mesh(b).points)

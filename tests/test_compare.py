@@ -46,10 +46,8 @@ def snapshot(comparison: Comparison) -> np.ndarray:
 
 
 @pytest.fixture
-def plotter():
-    pl = pv.Plotter(shape=(1, 2), off_screen=True, window_size=SIZE, border=False)
-    yield pl
-    pl.close()
+def plotter(make_plotter):
+    return make_plotter(shape=(1, 2), window_size=SIZE, border=False)
 
 
 def make_comparison(pl, vertices, *, vertex: int, mesh=None) -> tuple[Model, Comparison]:

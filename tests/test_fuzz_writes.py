@@ -54,12 +54,6 @@ def _argv(ext: str, out: str) -> list[str]:
     return [out if a == "OUT" else a for a in WRITERS[ext]]
 
 
-def _run(capsys, argv) -> tuple[int, str]:
-    capsys.readouterr()
-    status = main(argv)
-    return status, capsys.readouterr().err
-
-
 def _temp_files(folder) -> list[str]:
     return [n for n in os.listdir(folder) if n.startswith(".hcvis-") or ".tmp" in n]
 
@@ -112,17 +106,17 @@ FREE_SPACE = (0, 4096, 8192, 65536)
 
 
 @pytest.mark.parametrize("ext", list(WRITERS), ids=[e[1:] for e in WRITERS])
-def test_full_disk_never_leaves_a_truncated_file(capsys, small_fs, ext):
+def test_full_disk_never_leaves_a_truncated_file(run_cli, small_fs, ext):
     """With 0, 4, 8 and 64 KB free: a whole file, or a clean error and the old file."""
     for free in FREE_SPACE:
-        _full_disk_case(capsys, small_fs, ext, free)
+        _full_disk_case(run_cli, small_fs, ext, free)
 
 
-def _full_disk_case(capsys, small_fs, ext, free):
+def _full_disk_case(run_cli, small_fs, ext, free):
     _fill(small_fs, free)
     out = small_fs / f"out{ext}"
     os.rename(small_fs / "previous", out)
-    status, err = _run(capsys, _argv(ext, str(out)))
+    status, _, err = run_cli(*_argv(ext, str(out)))
     assert _temp_files(small_fs) == []
     if status == 0:  # it fitted: the file must be whole and readable
         assert out.read_bytes() != PREVIOUS
@@ -277,21 +271,21 @@ LONG_NAMES = (238, 250, 255)
 
 
 @pytest.mark.parametrize("ext", [".vti", ".vtp", ".ply", ".csv", ".png"])
-def test_output_names_up_to_255_characters_work(capsys, tmp_path, ext):
+def test_output_names_up_to_255_characters_work(run_cli, tmp_path, ext):
     for length in LONG_NAMES:
         out = tmp_path / ("n" * (length - len(ext)) + ext)
         assert len(out.name) == length
         out.write_bytes(PREVIOUS)
-        status, err = _run(capsys, _argv(ext, str(out)))
+        status, _, err = run_cli(*_argv(ext, str(out)))
         assert status == 0, (length, err)
         _check_readable(out)
         assert _temp_files(tmp_path) == []
 
 
 @pytest.mark.parametrize("ext", [".vti", ".csv"])
-def test_a_name_over_the_limit_is_one_clean_line(capsys, tmp_path, ext):
+def test_a_name_over_the_limit_is_one_clean_line(run_cli, tmp_path, ext):
     out = tmp_path / ("n" * (256 - len(ext)) + ext)
-    status, err = _run(capsys, _argv(ext, str(out)))
+    status, _, err = run_cli(*_argv(ext, str(out)))
     _assert_clean_error(status, err)
     assert "name too long" in err.lower() and _temp_files(tmp_path) == []
 
@@ -301,12 +295,12 @@ READ_ONLY_MODES = (0o444, 0o400, 0o555)
 
 
 @pytest.mark.parametrize("ext", [".vti", ".vtp", ".csv", ".png"])
-def test_a_read_only_target_is_refused_not_replaced(capsys, tmp_path, ext):
+def test_a_read_only_target_is_refused_not_replaced(run_cli, tmp_path, ext):
     for mode in READ_ONLY_MODES:
         out = tmp_path / f"out{mode:o}{ext}"
         out.write_bytes(PREVIOUS)
         out.chmod(mode)
-        status, err = _run(capsys, _argv(ext, str(out)))
+        status, _, err = run_cli(*_argv(ext, str(out)))
         _assert_clean_error(status, err, names=str(out))
         assert "read-only" in err
         assert out.read_bytes() == PREVIOUS and stat.S_IMODE(out.stat().st_mode) == mode
@@ -331,9 +325,9 @@ def _special_target(tmp_path: Path, kind: str) -> Path:
 
 
 @pytest.mark.parametrize("kind", ["folder", "fifo", "missing folder", "locked folder"])
-def test_targets_that_are_not_files_are_refused(capsys, tmp_path, kind):
+def test_targets_that_are_not_files_are_refused(run_cli, tmp_path, kind):
     target = _special_target(tmp_path, kind)
-    status, err = _run(capsys, _argv(".vti", str(target)))
+    status, _, err = run_cli(*_argv(".vti", str(target)))
     if kind == "locked folder" and os.geteuid() == 0:
         assert status == 0  # root writes anywhere: still atomic, still whole
         _check_readable(target)
@@ -366,15 +360,15 @@ SPELLINGS = ("same", "dotted", "symlink", "hardlink")
 
 
 @pytest.mark.parametrize("role", ["CAGE", "MESH", "--moved", "--field"])
-def test_an_input_is_never_overwritten(capsys, tmp_path, role):
+def test_an_input_is_never_overwritten(run_cli, tmp_path, role):
     """The output is the input by its own path, another spelling, a symlink, a hard link."""
     for spelling in SPELLINGS:
         folder = tmp_path / spelling
         folder.mkdir()
-        _overwrite_case(capsys, folder, role, spelling)
+        _overwrite_case(run_cli, folder, role, spelling)
 
 
-def _overwrite_case(capsys, tmp_path, role, spelling):
+def _overwrite_case(run_cli, tmp_path, role, spelling):
     files = _input_copies(tmp_path)
     argv_field = []
     if role == "--field":
@@ -396,7 +390,7 @@ def _overwrite_case(capsys, tmp_path, role, spelling):
     before = victim.read_bytes()
     argv = ["deform", str(files["CAGE"]), str(files["MESH"]), "--moved", str(files["--moved"]),
             *(argv_field or ["--level", "4"]), "-o", out]
-    status, err = _run(capsys, argv)
+    status, _, err = run_cli(*argv)
     _assert_clean_error(status, err, names=out)
     assert "input" in err and victim.read_bytes() == before
 

@@ -25,10 +25,8 @@ def posed_model():
 
 
 @pytest.fixture
-def plotter():
-    pl = pv.Plotter(off_screen=True, window_size=(600, 500))
-    yield pl
-    pl.close()
+def plotter(make_plotter):
+    return make_plotter(window_size=(600, 500))
 
 
 def _drawn(scene, name):

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -12,7 +10,6 @@ from PIL import Image
 
 import hcvis
 from hcvis import examples
-from hcvis.cli import main
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "data")
 LEVEL = "5"
@@ -22,29 +19,9 @@ def data(name: str) -> str:
     return os.path.join(DATA, name)
 
 
-def run(capsys, *argv: str) -> tuple[int, str, str]:
-    status = main(list(argv))
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
 def picture(path) -> np.ndarray:
     with Image.open(path) as image:
         return np.asarray(image.convert("RGB")).astype(int)
-
-
-def no_display_env() -> dict[str, str]:
-    """The environment of a machine with no display: no DISPLAY, no VTK window choice."""
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "VTK_DEFAULT_OPENGL_WINDOW")}
-    return env
-
-
-def hcvis_command(*argv: str, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "hcvis", *argv], cwd=cwd, env=no_display_env(),
-        capture_output=True, text=True, timeout=300,
-    )
 
 
 def viridis_fraction(pixels: np.ndarray, *, tolerance: int = 12) -> float:
@@ -59,10 +36,10 @@ def viridis_fraction(pixels: np.ndarray, *, tolerance: int = 12) -> float:
 
 
 # -- as a separate process with no display ------------------------------------------------
-def test_render_a_scene_file_with_no_display(tmp_path):
+def test_render_a_scene_file_with_no_display(hcvis_process, tmp_path):
     out = tmp_path / "figure.png"
-    done = hcvis_command("render", data("figure.json"), "--vertex", "5", "--level", LEVEL,
-                         "--size", "400x300", "-o", str(out), cwd=tmp_path)
+    done = hcvis_process("render", data("figure.json"), "--vertex", "5", "--level", LEVEL,
+                         "--size", "400x300", "-o", str(out), cwd=tmp_path, display=False)
     assert done.returncode == 0, done.stderr
     assert "wrote" in done.stdout and "vertex 5 of 34" in done.stdout
     pixels = picture(out)
@@ -73,8 +50,8 @@ def test_render_a_scene_file_with_no_display(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["figure.png"]  # no temporary file left
 
 
-def test_demo_with_no_display_writes_picture_and_field(tmp_path):
-    done = hcvis_command("demo", "--level", LEVEL, "--size", "400x300", cwd=tmp_path)
+def test_demo_with_no_display_writes_picture_and_field(hcvis_process, tmp_path):
+    done = hcvis_process("demo", "--level", LEVEL, "--size", "400x300", cwd=tmp_path, display=False)
     assert done.returncode == 0, done.stderr
     picture_path = tmp_path / "hcvis-demo.png"
     field_path = tmp_path / "hcvis-demo.vti"
@@ -87,15 +64,15 @@ def test_demo_with_no_display_writes_picture_and_field(tmp_path):
 
 
 # -- in this process ----------------------------------------------------------------------
-def test_demo_no_window_into_a_folder(capsys, tmp_path):
-    status, out, err = run(capsys, "demo", "--no-window", "-o", str(tmp_path),
+def test_demo_no_window_into_a_folder(run_cli, tmp_path):
+    status, out, err = run_cli("demo", "--no-window", "-o", str(tmp_path),
                            "--level", "4", "--size", "320x240")
     assert status == 0, err
     assert sorted(os.listdir(tmp_path)) == ["hcvis-demo.png", "hcvis-demo.vti"]
     assert "partition of unity" in out
 
 
-def test_demo_opens_the_window_when_it_can(capsys, monkeypatch, tmp_path):
+def test_demo_opens_the_window_when_it_can(run_cli, monkeypatch, tmp_path):
     from hcvis.cli import demo_cmd
 
     opened = []
@@ -107,52 +84,52 @@ def test_demo_opens_the_window_when_it_can(capsys, monkeypatch, tmp_path):
             return 0
 
     monkeypatch.setattr(demo_cmd, "_window_module", lambda: Window)
-    status, out, err = run(capsys, "demo", "-o", str(tmp_path))
+    status, out, err = run_cli("demo", "-o", str(tmp_path))
     assert status == 0, err
     assert len(opened) == 1 and opened[0].cage.n_vertices == 34
     assert opened[0].mesh is not None
     assert os.listdir(tmp_path) == []  # the window writes nothing by itself
     opened.clear()
-    status, out, err = run(capsys, "demo", "--no-window", "-o", str(tmp_path), "--level", "4",
+    status, out, err = run_cli("demo", "--no-window", "-o", str(tmp_path), "--level", "4",
                            "--size", "320x240")
     assert status == 0 and opened == []
 
 
-def test_render_a_saved_field_without_recomputing(capsys, tmp_path):
+def test_render_a_saved_field_without_recomputing(run_cli, tmp_path):
     field_path = str(tmp_path / "horseshoe.vti")
-    assert run(capsys, "compute", data("horseshoe_cage.csv"), "--level", "4",
+    assert run_cli("compute", data("horseshoe_cage.csv"), "--level", "4",
                "-o", field_path)[0] == 0
     first, second = tmp_path / "v0.png", tmp_path / "v7.png"
-    status, out, err = run(capsys, "render", field_path, "--size", "320x240", "-o", str(first))
+    status, out, err = run_cli("render", field_path, "--size", "320x240", "-o", str(first))
     assert status == 0, err
     assert "level 4" in out
-    status, out, err = run(capsys, "render", field_path, "--vertex", "7", "--size", "320x240",
+    status, out, err = run_cli("render", field_path, "--vertex", "7", "--size", "320x240",
                            "--cmap", "magma", "--isolines", "0.2,0.4", "-o", str(second))
     assert status == 0, err
     a, b = picture(first), picture(second)
     assert (np.abs(a - b).sum(axis=2) > 30).mean() > 0.02  # another vertex, another picture
 
 
-def test_render_moved_cage_and_other_modes(capsys, tmp_path):
+def test_render_moved_cage_and_other_modes(run_cli, tmp_path):
     rest, moved, dominant = (tmp_path / f"{n}.png" for n in ("rest", "moved", "dominant"))
     common = ["--level", "4", "--size", "320x240", "--vertex", "26"]
-    assert run(capsys, "render", "figure", *common, "-o", str(rest))[0] == 0
-    status, out, err = run(capsys, "render", "figure", *common, "--moved",
+    assert run_cli("render", "figure", *common, "-o", str(rest))[0] == 0
+    status, out, err = run_cli("render", "figure", *common, "--moved",
                            data("figure_moved.csv"), "-o", str(moved))
     assert status == 0, err
     assert "moved cage" in out
     assert (np.abs(picture(rest) - picture(moved)).sum(axis=2) > 30).mean() > 0.01
-    status, out, err = run(capsys, "render", "figure", *common, "--mode", "dominant",
+    status, out, err = run_cli("render", "figure", *common, "--mode", "dominant",
                            "--labels", "--no-edges", "--numbers", "-o", str(dominant))
     assert status == 0, err
     assert viridis_fraction(picture(dominant)) < viridis_fraction(picture(rest))
 
 
-def test_scene_file_settings_are_used_and_rest_overrides_the_pose(capsys, tmp_path):
+def test_scene_file_settings_are_used_and_rest_overrides_the_pose(run_cli, tmp_path):
     posed, rest = tmp_path / "posed.png", tmp_path / "rest.png"
     args = ["render", data("figure.json"), "--level", "4", "--size", "320x240"]
-    assert run(capsys, *args, "-o", str(posed))[0] == 0
-    status, out, err = run(capsys, *args, "--rest", "-o", str(rest))
+    assert run_cli(*args, "-o", str(posed))[0] == 0
+    status, out, err = run_cli(*args, "--rest", "-o", str(rest))
     assert status == 0, err
     assert "moved cage" not in out
     assert (np.abs(picture(rest) - picture(posed)).sum(axis=2) > 30).mean() > 0.01
@@ -167,25 +144,25 @@ def mesh_box(pixels: np.ndarray) -> tuple[float, float]:
     return float(np.ptp(cols)), float(np.ptp(rows))
 
 
-def test_render_3d_up_axis_and_isosurfaces(capsys, tmp_path):
+def test_render_3d_up_axis_and_isosurfaces(run_cli, tmp_path):
     airplane = data(os.path.join("3d", "airplane.json"))
     common = ["render", airplane, "--level", "4", "--rest", "--size", "400x300"]
     front, top, iso = (tmp_path / f"{n}.png" for n in ("front", "top", "iso"))
     # the airplane's file is Z-up: from the front (Z up) it is wide and flat, with Y up
     # the camera is above it and sees its planform
-    status, out, err = run(capsys, *common, "--up", "z", "-o", str(front))
+    status, out, err = run_cli(*common, "--up", "z", "-o", str(front))
     assert status == 0, err
-    assert run(capsys, *common, "--up", "y", "-o", str(top))[0] == 0
+    assert run_cli(*common, "--up", "y", "-o", str(top))[0] == 0
     width, height = mesh_box(picture(front))
     assert height < 0.3 * width  # the wings across, the fuselage end on
     width, height = mesh_box(picture(top))
     assert height > 0.6 * width  # the wings across, the fuselage up the picture
-    status, out, err = run(capsys, *common, "--up", "z", "--isosurfaces", "0.1,0.3",
+    status, out, err = run_cli(*common, "--up", "z", "--isosurfaces", "0.1,0.3",
                            "-o", str(iso))
     assert status == 0, err
     assert "isosurfaces at 0.1, 0.3" in out
     assert (np.abs(picture(iso) - picture(front)).sum(axis=2) > 30).mean() > 0.003
-    status, out, err = run(capsys, *common, "--isosurfaces", "3", "-o", str(iso))
+    status, out, err = run_cli(*common, "--isosurfaces", "3", "-o", str(iso))
     assert status == 0 and "3 isosurfaces" in out, err
 
 
@@ -209,7 +186,7 @@ def test_render_3d_up_axis_and_isosurfaces(capsys, tmp_path):
         (["figure", "--family", "bilinear"], "invalid choice: 'bilinear'"),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, message):
+def test_bad_input_is_one_line_and_exit_2(capsys, run_cli, tmp_path, argv, message):
     (tmp_path / "bad_cage.csv").write_text("0, 0\n1, x\n")
     (tmp_path / "few.csv").write_text("0, 0\n1, 0\n1, 1\n")
     argv = [a.replace("CAGE_BAD", str(tmp_path / "bad_cage.csv"))
@@ -217,7 +194,7 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, message):
              .replace("AIRPLANE", data(os.path.join("3d", "airplane.json"))) for a in argv]
     out_path = tmp_path / "out.png"
     try:
-        status, out, err = run(capsys, "render", *argv, "-o", str(out_path))
+        status, out, err = run_cli("render", *argv, "-o", str(out_path))
     except SystemExit as exc:  # argparse's own errors
         status = exc.code
         err = capsys.readouterr().err
@@ -232,22 +209,22 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, message):
     ("output", "message"),
     [("out.jpg", "written as .png"), ("missing/out.png", "does not exist")],
 )
-def test_bad_output_fails_before_any_work(capsys, tmp_path, output, message):
-    status, out, err = run(capsys, "render", "figure", "-o", str(tmp_path / output))
+def test_bad_output_fails_before_any_work(run_cli, tmp_path, output, message):
+    status, out, err = run_cli("render", "figure", "-o", str(tmp_path / output))
     assert status == 2 and message in err and len(err.strip().splitlines()) == 1
     assert os.listdir(tmp_path) == []
 
 
-def test_demo_into_a_missing_folder(capsys, tmp_path):
-    status, out, err = run(capsys, "demo", "--no-window", "-o", str(tmp_path / "nope"))
+def test_demo_into_a_missing_folder(run_cli, tmp_path):
+    status, out, err = run_cli("demo", "--no-window", "-o", str(tmp_path / "nope"))
     assert status == 2 and "no such folder" in err
 
 
-def test_render_colours_the_mesh_by_a_deformation_figure(capsys, tmp_path):
+def test_render_colours_the_mesh_by_a_deformation_figure(run_cli, tmp_path):
     plain, coloured = tmp_path / "plain.png", tmp_path / "area.png"
     common = ["--level", "4", "--size", "320x240", "--moved", data("figure_moved.csv")]
-    assert run(capsys, "render", "figure", *common, "-o", str(plain))[0] == 0
-    status, out, err = run(capsys, "render", "figure", *common, "--mesh-colouring",
+    assert run_cli("render", "figure", *common, "-o", str(plain))[0] == 0
+    status, out, err = run_cli("render", "figure", *common, "--mesh-colouring",
                            "area_ratio", "-o", str(coloured))
     assert status == 0, err
     changed = np.abs(picture(plain) - picture(coloured)).sum(axis=2) > 30

@@ -40,10 +40,8 @@ def _model(field: hcvis.CoordinateField, **view) -> Model:
 
 
 @pytest.fixture
-def plotter():
-    pl = pv.Plotter(off_screen=True, window_size=SIZE)
-    yield pl
-    pl.close()
+def plotter(make_plotter):
+    return make_plotter(window_size=SIZE)
 
 
 @pytest.fixture(autouse=True)

@@ -21,14 +21,13 @@ SQUARE = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]
 
 
 @pytest.fixture
-def plotter():
-    pl = pv.Plotter(off_screen=True, window_size=(600, 400))
+def plotter(make_plotter):
+    pl = make_plotter(window_size=(600, 400))
     pl.add_mesh(pv.Plane(center=(1, 0.5, 0), i_size=2, j_size=1), color="gray")
     pl.view_xy()
     pl.enable_parallel_projection()
     pl.render()
-    yield pl
-    pl.close()
+    return pl
 
 
 def _pixel_size(pl: pv.Plotter) -> float:
