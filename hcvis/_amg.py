@@ -138,7 +138,8 @@ class BlockVCycle:
     * the coarsest by a dense Cholesky solve.
 
     The fine-level unknowns are reordered red first: apply the cycle to vectors in
-    ``perm`` order (``b[perm]``).
+    ``perm`` order (``b[perm]``). ``A`` is the reordered float64 matrix, None when set
+    up with ``keep_float64=False`` (float32 solves need only :attr:`fine_matrix32`).
     """
 
     def __init__(
@@ -148,6 +149,7 @@ class BlockVCycle:
         coarse_sweeps: int = 2,
         max_coarse: int = 500,
         dtype=np.float32,
+        keep_float64: bool = True,
     ):
         import scipy.linalg as sla
 
@@ -197,6 +199,10 @@ class BlockVCycle:
             self._fine32 = _RedBlackMatrix(a32.diagonal()[:, None], self._a_rb, self._a_br)
             fine.A = None
             fine.R = None
+            if not keep_float64:
+                # float32 solves check their residual with the splits: the float64
+                # matrix (level 8: 0.7 GB) is needed only by float64 refinement
+                self.A = None
         self.coarse = sla.cho_factor(matrices[-1].toarray())
         self.n_levels = len(matrices)
         self.operator_complexity = float(sum(m.nnz for m in matrices) / matrices[0].nnz)

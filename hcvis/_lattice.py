@@ -237,16 +237,22 @@ def solve_harmonic(
     if column_solver is not None:
         column_solver(A, B, out=store.values, out_rows=rows_unknown, block=block,
                       progress=progress)
+        del A
     elif cage.dim == 3 and solver == "auto":
-        from ._solvers3d import solve_spd_3d
+        from ._solvers3d import BlockSolver, solve_spd_3d
 
-        solve_spd_3d(A, B, progress=progress, out=store.values, out_rows=rows_unknown, block=block)
+        system = BlockSolver(A, keep_float64=np.dtype(dtype) != np.float32,
+                             progress=None if progress is None
+                             else (lambda stage: progress(0.15, stage)))
+        del A  # the solver keeps what it needs: the assembled matrix goes (level 8: 0.7 GB)
+        solve_spd_3d(system, B, progress=progress, out=store.values, out_rows=rows_unknown,
+                     block=block)
     else:
         X = solve_spd(A, B.toarray(), method=solver, progress=progress,
                       progress_range=(0.15, 1.0))
         store.values[rows_unknown] = X
-        del X
-    del A, B
+        del X, A
+    del B
     n_points = int(np.prod(dims))
     if on.size:
         rows_on = np.searchsorted(node_ids, on)

@@ -106,7 +106,7 @@ def _check_memory(need: int, what: str) -> None:
 
 
 def solve_spd_3d(
-    A: sp.spmatrix,
+    A: "sp.spmatrix | BlockSolver",
     B: NDArray[np.float64] | sp.spmatrix,
     *,
     method: str = "auto",
@@ -127,14 +127,16 @@ def solve_spd_3d(
 
     Parameters
     ----------
-    A : (n, n) sparse, symmetric positive definite
+    A : (n, n) sparse, symmetric positive definite, or a :class:`BlockSolver`
+        A solver already set up (then the caller need not keep the matrix: at level 8
+        it is 0.7 GB).
     B : (n, k) float, dense or sparse
     method : {"auto", "cholmod", "superlu", "amg"}, keyword-only
         ``"auto"`` picks by size (see the module docstring).
     rtol : float, keyword-only
         Relative residual the iterative method reaches in every column. Default:
         ``RTOL`` (1e-12, float64 refinement) for a float64 ``out``, ``RTOL32`` (1e-6,
-        float32 CG and a float64 check) for a float32 one.
+        float32 CG, the true residual checked) for a float32 one.
     progress : callable, keyword-only
         ``progress(fraction, stage)``, called between stages and blocks; it may raise
         :class:`hcvis.Cancelled`.
@@ -161,7 +163,10 @@ def solve_spd_3d(
     """
     n = A.shape[0]
     k = B.shape[1]
-    if method == "auto":
+    solver = A if isinstance(A, BlockSolver) else None
+    if solver is not None:
+        method = solver.method
+    elif method == "auto":
         method = choose_method(n)
     if method not in ("cholmod", "superlu", "amg"):
         raise ValueError(f"unknown 3D solver {method!r}: choose auto, cholmod, superlu or amg")
@@ -182,10 +187,13 @@ def solve_spd_3d(
         if progress is not None:
             progress(lo + (hi - lo) * fraction, stage)
 
+    if solver is None:
+        solver = BlockSolver(A, method=method, keep_float64=out.dtype != np.float32,
+                             progress=lambda stage: report(0.0, stage))
     if method in ("cholmod", "superlu"):
-        _solve_direct(A, B, method, report, out, out_rows, block, first, last)
+        _solve_direct(solver, B, report, out, out_rows, block, first, last)
     else:
-        _solve_amg(A, B, rtol, report, out, out_rows, block or BLOCK, first, last)
+        _solve_amg(solver.vcycle, B, rtol, report, out, out_rows, block or BLOCK, first, last)
     return out
 
 
@@ -195,6 +203,13 @@ def _dense_columns(B, start: int, stop: int) -> NDArray[np.float64]:
     return np.ascontiguousarray(B[:, start:stop], dtype=np.float64)
 
 
+def _permuted_columns(B, perm: NDArray[np.int64], start: int, stop: int, dtype) -> NDArray:
+    """``B[perm, start:stop]`` dense in ``dtype``, made without a float64 (n, k) copy."""
+    if sp.issparse(B):
+        return sp.csr_matrix(B[:, start:stop])[perm].astype(dtype).toarray()
+    return np.ascontiguousarray(np.asarray(B)[perm, start:stop], dtype=dtype)
+
+
 def _store_block(out, out_rows, start: int, stop: int, X: NDArray[np.float64]) -> None:
     """Write a solved block into the store's columns ``start:stop`` (its precision)."""
     if out.dtype != X.dtype:
@@ -202,9 +217,7 @@ def _store_block(out, out_rows, start: int, stop: int, X: NDArray[np.float64]) -
     out[out_rows, start:stop] = X
 
 
-def _solve_direct(A, B, method: str, report, out, out_rows, block, first, last) -> None:
-    report(0.0, f"factoring ({method})")
-    solve = factor(A, method, metis=True)
+def _solve_direct(solver: "BlockSolver", B, report, out, out_rows, block, first, last) -> None:
     k = last - first
     # CHOLMOD's supernodal solve gains from many columns at once, given column-major:
     # 162 columns at level 6 took 5.6 s in blocks of 32, 3.6 s in 81, 2.5 s in one
@@ -215,7 +228,7 @@ def _solve_direct(A, B, method: str, report, out, out_rows, block, first, last) 
     for start in range(first, last, max(1, block)):
         stop = min(last, start + block)
         report(0.4 + 0.6 * (start - first) / max(k, 1), f"solving {start + 1}-{stop} of {last}")
-        X = solve(np.asfortranarray(_dense_columns(B, start, stop)))
+        X = solver._solve(np.asfortranarray(_dense_columns(B, start, stop)))
         _store_block(out, out_rows, start, stop, np.asarray(X))
     report(1.0, "solved")
 
@@ -239,7 +252,8 @@ def block_pcg(
     Each column has its own step lengths (the columns are independent problems sharing
     the matrix and the preconditioner); the Polak-Ribiere form of beta keeps it stable
     under a slightly inexact (float32) preconditioner. Stops when every column's
-    residual is below ``rtol`` times its right-hand side's norm.
+    residual is below ``rtol`` times its right-hand side's norm. Holds at most five (n, k)
+    arrays besides ``B`` (X, R, P, Z and A P; four while the preconditioner runs).
 
     ``check()``, when given, is called every iteration (it may raise to stop).
 
@@ -253,8 +267,7 @@ def block_pcg(
     if np.all(b_norm == 0):
         return X, 0
     Z = precondition(R)
-    P = Z.copy()
-    step = np.empty_like(P)  # reused: fewer passes over (n, k) memory per iteration
+    P = Z  # the same array: P changes in place only once this Z is no longer read
     rz = np.einsum("ij,ij->j", R, Z)
     for it in range(1, max_iterations + 1):
         if check is not None:
@@ -262,17 +275,18 @@ def block_pcg(
         AP = A @ P
         pap = np.einsum("ij,ij->j", P, AP)
         alpha = np.where(pap > 0, rz / np.where(pap > 0, pap, 1), 0).astype(dtype)
-        np.multiply(P, alpha, out=step)
-        X += step
-        R_old_z = Z  # for Polak-Ribiere
         np.multiply(AP, alpha, out=AP)
         R -= AP
+        np.multiply(P, alpha, out=AP)  # AP's memory reused for the step
+        X += AP
+        del AP
         res = np.sqrt(np.einsum("ij,ij->j", R, R))
         if np.all(res <= target):
             return X, it
+        rz_mixed = np.einsum("ij,ij->j", R, Z)  # r_new . z_old, for Polak-Ribiere
+        del Z
         Z = precondition(R)
         rz_new = np.einsum("ij,ij->j", R, Z)
-        rz_mixed = np.einsum("ij,ij->j", R, R_old_z)
         beta = np.where(rz > 0, (rz_new - rz_mixed) / np.where(rz > 0, rz, 1), 0)
         beta = np.maximum(beta, 0).astype(dtype)
         P *= beta
@@ -298,6 +312,9 @@ def _refined_block(
     ``b`` (n, k) and the result are in the cycle's (red-black) order.
     """
     A64, A32 = vcycle.A, vcycle.fine_matrix32
+    if A64 is None:
+        raise ValueError("this multigrid hierarchy was set up without its float64 matrix "
+                         "(keep_float64=False): it solves float32 blocks only")
     b_norm = np.linalg.norm(b, axis=0)
     scale = np.where(b_norm > 0, b_norm, 1.0)
     x = np.zeros_like(b)
@@ -321,36 +338,37 @@ class _Stopped(Exception):
 
 def _float32_block(
     vcycle: "BlockVCycle",
-    b: NDArray[np.float64],
+    b: NDArray[np.float32],
     rtol: float,
     check: Callable[[], None] | None = None,
 ) -> NDArray[np.float32]:
-    """Float32 multigrid CG to ``rtol``, checked (and if need be refined) in float64.
+    """Float32 multigrid CG to ``rtol``; the true residual ``b - A x`` checked after.
 
     For a float32 store: its own rounding (6e-8 relative) is what the field keeps, so
-    solving to 1e-12 would be thrown away. ``b`` and the result in the cycle's order.
+    solving to 1e-12 would be thrown away. ``b`` (n, k) float32 and the result in the
+    cycle's order. The check computes the true residual with the float32 matrix (no
+    float64 copy of it is kept): at level 7 it agrees with the float64 residual to 1 %
+    of its value (5.82e-7 against 5.88e-7), i.e. to 1e-8 of ``b``.
     """
-    b32 = b.astype(np.float32)
-    x, _ = block_pcg(vcycle.fine_matrix32, b32, vcycle, rtol=rtol, check=check)
-    b_norm = np.linalg.norm(b, axis=0)
+    A32 = vcycle.fine_matrix32
+    x, _ = block_pcg(A32, b, vcycle, rtol=rtol, check=check)
+    b_norm = np.linalg.norm(b.astype(np.float64), axis=0)
     scale = np.where(b_norm > 0, b_norm, 1.0)
     for _ in range(4):
-        r = b - vcycle.A @ x.astype(np.float64)
-        res = float((np.linalg.norm(r, axis=0) / scale).max())
+        r = A32 @ x
+        np.subtract(b, r, out=r)
+        res = float((np.linalg.norm(r.astype(np.float64), axis=0) / scale).max())
         if res <= 4 * rtol:
             return x
-        d, _ = block_pcg(vcycle.fine_matrix32, r.astype(np.float32), vcycle,
-                         rtol=max(INNER_RTOL, rtol / res), check=check)
+        d, _ = block_pcg(A32, r, vcycle, rtol=max(INNER_RTOL, rtol / res), check=check)
+        del r
         x += d
     raise RuntimeError(f"multigrid CG did not converge (relative residual {res:.1e})")
 
 
-def _solve_amg(A, B, rtol: float, report, out, out_rows, block: int, first: int, last: int,
-               vcycle: "BlockVCycle | None" = None) -> None:
+def _solve_amg(vcycle: BlockVCycle, B, rtol: float, report, out, out_rows, block: int,
+               first: int, last: int) -> None:
     k = last - first
-    if vcycle is None:
-        report(0.0, "setting up multigrid")
-        vcycle = BlockVCycle(A)
     report(0.1, f"multigrid ready ({vcycle.n_levels} levels)")
     perm = vcycle.perm
     rows_perm = out_rows[perm]
@@ -369,12 +387,12 @@ def _solve_amg(A, B, rtol: float, report, out, out_rows, block: int, first: int,
 
     def one_block(start: int) -> int:
         stop = min(last, start + block)
-        b = _dense_columns(B, start, stop)[perm]
         if single:
-            x = _float32_block(vcycle, b, rtol, check)
+            x = _float32_block(vcycle, _permuted_columns(B, perm, start, stop, np.float32),
+                               rtol, check)
         else:
-            x = _refined_block(vcycle, b, rtol, check)
-        del b
+            x = _refined_block(vcycle, _permuted_columns(B, perm, start, stop, np.float64),
+                               rtol, check)
         with lock:  # fancy-index writes into one array from two threads: one at a time
             _store_block(out, rows_perm, start, stop, x)
         return stop - start
@@ -401,24 +419,37 @@ def _solve_amg(A, B, rtol: float, report, out, out_rows, block: int, first: int,
 class BlockSolver:
     """The matrix's factor or multigrid hierarchy, set up once, solving column ranges.
 
-    What a Dask worker keeps between blocks (:mod:`hcvis._dask`); the arithmetic of a
-    block is the in-process solver's (:func:`solve_spd_3d` with the same blocks gives
-    the same bits).
+    What a Dask worker keeps between blocks (:mod:`hcvis._dask`), and what
+    :func:`hcvis._lattice.solve_harmonic` sets up before it lets the matrix go; the
+    arithmetic of a block is the in-process solver's (:func:`solve_spd_3d` with the same
+    blocks gives the same bits).
 
     Parameters
     ----------
     A : (n, n) sparse SPD
     method : {"auto", "cholmod", "superlu", "amg"}, keyword-only
+    keep_float64 : bool, keyword-only
+        Multigrid: keep the float64 matrix that float64 solves refine against (level
+        8: 0.7 GB); float32 solves do not need it.
+    progress : callable, keyword-only
+        ``progress(stage)`` before the set-up starts (it may raise to cancel).
     """
 
-    def __init__(self, A: sp.spmatrix, *, method: str = "auto") -> None:
+    def __init__(self, A: sp.spmatrix, *, method: str = "auto", keep_float64: bool = True,
+                 progress: Callable[[str], None] | None = None) -> None:
         n = A.shape[0]
+        self.shape = A.shape
+        self.nnz = A.nnz
         self.method = choose_method(n) if method == "auto" else method
         if self.method in ("cholmod", "superlu"):
+            if progress is not None:
+                progress(f"factoring ({self.method})")
             self._solve = factor(A, self.method, metis=True)
             self.vcycle = None
         else:
-            self.vcycle = BlockVCycle(A)
+            if progress is not None:
+                progress("setting up multigrid")
+            self.vcycle = BlockVCycle(A, keep_float64=keep_float64)
 
     def solve(self, B, start: int, stop: int, *, dtype=np.float64,
               rtol: float | None = None) -> NDArray:
@@ -430,11 +461,12 @@ class BlockSolver:
             X = np.asarray(self._solve(np.asfortranarray(_dense_columns(B, start, stop))))
             return X.astype(dtype, copy=False)
         perm = self.vcycle.perm
-        b = _dense_columns(B, start, stop)[perm]
         if dtype == np.float32:
-            x = _float32_block(self.vcycle, b, rtol)
+            x = _float32_block(self.vcycle, _permuted_columns(B, perm, start, stop, np.float32),
+                               rtol)
         else:
-            x = _refined_block(self.vcycle, b, rtol)
+            x = _refined_block(self.vcycle, _permuted_columns(B, perm, start, stop, np.float64),
+                               rtol)
         out = np.empty((len(perm), stop - start), dtype=dtype)
         out[perm] = x
         return out

@@ -168,6 +168,54 @@ def test_blocks_solved_straight_into_the_store_equal_the_whole_solve():
     assert np.abs(amg32 - whole).max() < 1e-4
 
 
+
+def test_the_assembled_matrix_is_released_before_the_multigrid_blocks_are_solved(monkeypatch):
+    """Level 8 holds 0.7 GB of assembled matrix and 0.7 GB of float64 copy that a
+    float32 solve does not need: neither is alive while the blocks are solved."""
+    import gc
+    import weakref
+
+    from hcvis import _lattice, _solvers3d
+
+    monkeypatch.setattr(_solvers3d, "DIRECT_MAX_UNKNOWNS", 0)  # multigrid at level 4
+    assembled = []
+    real_assemble = _lattice.assemble
+
+    def assemble(*args):
+        unknown, A, B, near = real_assemble(*args)
+        assembled.append(weakref.ref(A))
+        return unknown, A, B, near
+
+    monkeypatch.setattr(_lattice, "assemble", assemble)
+    alive_while_solving = []
+
+    def progress(fraction, stage):
+        if stage.startswith("multigrid ready"):
+            gc.collect()
+            alive_while_solving.append(assembled[0]() is not None)
+
+    cage = icosphere(1)
+    field = hcvis.harmonic_field(cage, level=4, progress=progress)
+    assert alive_while_solving == [False]
+    points = inside_points(cage, 300)
+    assert_identities(field.weights(points), points, cage)
+
+
+def test_a_float32_hierarchy_keeps_no_float64_matrix_and_solves_the_same_bits():
+    from hcvis._solvers3d import BlockSolver
+
+    A, B = lattice_system(icosphere(1), 4)
+    lean = BlockSolver(A, method="amg", keep_float64=False)
+    full = BlockSolver(A, method="amg")
+    assert lean.vcycle.A is None and full.vcycle.A is not None
+    x = lean.solve(B, 0, 7, dtype=np.float32)
+    assert np.array_equal(x, full.solve(B, 0, 7, dtype=np.float32))
+    Bd = B[:, :7].toarray()
+    res = np.linalg.norm(A @ x.astype(np.float64) - Bd, axis=0) / np.linalg.norm(Bd, axis=0)
+    assert res.max() <= 4e-6  # RTOL32 = 1e-6, the true residual accepted up to 4 times it
+    with pytest.raises(ValueError, match="float32 blocks only"):
+        lean.solve(B, 0, 2, dtype=np.float64)
+
 # -- memory -------------------------------------------------------------------------
 def test_available_memory_honours_a_cgroup_limit(tmp_path, monkeypatch):
     from hcvis import _limits
