@@ -26,7 +26,10 @@ workers of a ``dask.distributed.Client``:
   another worker (Dask reruns the tasks of a lost worker; ``allowed-failures``); a zarr
   block rewritten by the rerun replaces its chunks whole (zarr writes a chunk to a
   temporary file and renames it);
-* the zarr store is removed when the solve ends: done, cancelled or failed.
+* the zarr store is removed when the solve ends: done, cancelled or failed;
+* before any block is sent, every machine's workers are checked to fit in its memory
+  together (:func:`worker_bytes`, the in-process estimate's constants without the store):
+  :class:`hcvis.ResourceError` otherwise.
 
 Settings (Dask's configuration, so also ``DASK_HCVIS__ZARR_THRESHOLD=64MB`` in the
 environment, or keywords of :func:`dask_column_solver`): ``hcvis.zarr-threshold``
@@ -49,7 +52,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["dask_column_solver", "local_client", "solve_block_task", "BlockStore",
-           "ZARR_THRESHOLD"]
+           "ZARR_THRESHOLD", "worker_bytes"]
 
 #: A block whose result is larger than this (bytes) goes through the zarr store instead
 #: of being returned. Measured (benchmarks/bench_dask_blocks.py, docs/3d.md "Dask"):
@@ -64,6 +67,10 @@ CANCEL_WAIT = 30.0
 # one entry per worker process: (key, unknowns, B, BlockSolver)
 _CACHE: dict[str, Any] = {}
 _CACHE_LOCK = threading.Lock()
+# a worker with several threads solves multigrid blocks side by side (as the in-process
+# solve does), but one direct (CHOLMOD / SuperLU) solve at a time: a factor's workspace
+# is not shared between threads; its BLAS uses the worker's cores instead
+_DIRECT_LOCK = threading.Lock()
 
 
 def _require_distributed():
@@ -254,6 +261,65 @@ def _wait_dropped(client, keys: list[str], timeout: float = CANCEL_WAIT) -> None
         time.sleep(0.02)
 
 
+def worker_bytes(cage, level: int, *, itemsize: int, block: int, threads: int,
+                 returned: bool) -> dict[str, int]:
+    """Peak memory of one worker process (bytes), by the in-process estimate's constants.
+
+    A worker labels and assembles the grid (``assembly``), then holds the labels, the
+    matrix and its factor or hierarchy (``solver``), ``threads`` blocks in flight
+    (``blocks``; one at a time for a direct solver) and, when blocks are returned,
+    up to ``threads`` finished blocks waiting to be fetched (``held``). It holds no
+    store. ``peak`` is the larger of assembling and solving.
+    """
+    from . import _memory as m
+
+    plan = m.plan_field(cage, level, itemsize=itemsize)
+    amg = plan.method == "amg"
+    per_column = (m.PER_UNKNOWN_COLUMN[itemsize] if amg else m.DIRECT_PER_COLUMN) * plan.n_unknowns
+    assembly = m.PER_POINT * plan.n_points + m.PER_UNKNOWN_ASSEMBLY * plan.n_unknowns
+    blocks = (threads if amg else 1) * block * per_column
+    held = threads * block * plan.n_unknowns * itemsize if returned else 0
+    solving = m.PER_POINT_SOLVING * plan.n_points + plan.solver + blocks + held
+    return {"assembly": int(assembly), "solver": int(plan.solver), "blocks": int(blocks),
+            "held": int(held), "peak": int(max(assembly, solving))}
+
+
+def _check_workers_memory(client, cage, level: int, *, itemsize: int, block: int,
+                          returned: bool) -> None:
+    """:class:`hcvis.ResourceError` unless every machine's workers fit in its memory.
+
+    Workers on one host share its memory (their estimates are added); what a host has is
+    the least that its workers report (:func:`hcvis._limits.available_bytes`).
+    """
+    from urllib.parse import urlsplit
+
+    from ._limits import USABLE_FRACTION, available_bytes
+    from .errors import ResourceError
+
+    have = client.run(available_bytes)
+    threads = client.nthreads()
+    hosts: dict[str, list[str]] = {}
+    for address in have:
+        hosts.setdefault(urlsplit(address).hostname or address, []).append(address)
+    for host, addresses in sorted(hosts.items()):
+        needs = [worker_bytes(cage, level, itemsize=itemsize, block=block,
+                              threads=threads.get(a, 1), returned=returned) for a in addresses]
+        known = [have[a] for a in addresses if have[a] is not None]
+        if not known:
+            continue
+        need = sum(n["peak"] for n in needs)
+        room = USABLE_FRACTION * min(known)
+        if need > room:
+            one = needs[0]
+            gb = lambda b: f"{b / 1e9:.1f}"  # noqa: E731
+            raise ResourceError(
+                f"level {level} needs about {gb(one['peak'])} GB on each Dask worker "
+                f"(assembly {gb(one['assembly'])} GB, solver {gb(one['solver'])} GB, blocks "
+                f"{gb(one['blocks'] + one['held'])} GB), {gb(need)} GB for the "
+                f"{len(addresses)} workers on {host}, but only {gb(min(known))} GB are "
+                f"available there: use fewer workers a machine, or a lower level")
+
+
 def solve_block_task(vertices, faces, level: int, method: str, start: int, stop: int,
                      dtype: str, store: BlockStore | None = None
                      ) -> tuple[int, int, NDArray | None]:
@@ -265,7 +331,11 @@ def solve_block_task(vertices, faces, level: int, method: str, start: int, stop:
     if store is not None and not store.live():
         return start, stop, None
     B, solver = _worker_system(vertices, faces, level, method)
-    X = solver.solve(B, start, stop, dtype=np.dtype(dtype))
+    if solver.vcycle is None:
+        with _DIRECT_LOCK:
+            X = solver.solve(B, start, stop, dtype=np.dtype(dtype))
+    else:
+        X = solver.solve(B, start, stop, dtype=np.dtype(dtype))
     if store is None:
         return start, stop, X
     store.write(start, X)
@@ -344,6 +414,8 @@ def dask_column_solver(client, cage, level: int, *, output: str | None = None,
                             f"the Dask workers {', '.join(blind)}: set hcvis.zarr-directory "
                             f"to a directory they all share")
                     spill = dict.fromkeys(spill, False)  # the default: return blocks
+            _check_workers_memory(client, cage, level, itemsize=itemsize, block=block,
+                                  returned=not all(spill.values()))
             # the cage goes with every task (a few kB): data scattered to the workers is
             # lost with the worker that holds it, and Dask cannot make it again
             # keys unique to this solve: an earlier solve's may still be known
@@ -384,11 +456,25 @@ def dask_column_solver(client, cage, level: int, *, output: str | None = None,
     return solve
 
 
-def local_client(n_workers: int):
-    """A ``Client`` of a new local cluster of ``n_workers`` processes, one thread each."""
+def local_client(n_workers: int, *, threads_per_worker: int | None = None):
+    """A ``Client`` of a new local cluster of ``n_workers`` processes.
+
+    ``threads_per_worker`` (default: the cores this process may use, shared out among
+    the workers, at least 1) threads run blocks side by side in each worker, which sets
+    up its solver once for all of them; its BLAS gets as many threads (Dask's nanny sets
+    1 otherwise), for the direct solver's one-at-a-time solves.
+    """
     distributed = _require_distributed()
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    threads = int(threads_per_worker or max(1, cores // max(1, int(n_workers))))
+    blas = {name: str(threads) for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS",
+                                            "OPENBLAS_NUM_THREADS")}
     cluster = distributed.LocalCluster(
-        n_workers=int(n_workers), threads_per_worker=1, processes=True,
+        n_workers=int(n_workers), threads_per_worker=threads, processes=True,
         dashboard_address=":0", memory_limit=0,  # any free port: never a clash
+        env=blas,  # the nanny's environment for its worker, over its pre-spawn default
     )
     return distributed.Client(cluster)

@@ -272,3 +272,32 @@ def test_compute_with_two_local_workers_writes_the_same_field(tmp_path, monkeypa
     assert main(["compute", str(tmp_path / "ball.vtp"), "--level", "4", "-q",
                  "--scheduler", "tcp://127.0.0.1:1", "-o", str(tmp_path / "x.vtkhdf")]) == 2
     assert not (tmp_path / "x.vtkhdf").exists()
+
+
+def test_workers_that_cannot_fit_are_refused_before_any_block_is_sent(client, small_blocks):
+    """Workers on one machine share its memory: their estimates add up."""
+    from hcvis._dask import worker_bytes
+
+    cage = icosphere(1)
+    threads = max(client.nthreads().values())
+    need = worker_bytes(cage, 4, itemsize=4, block=4, threads=threads, returned=True)["peak"]
+
+    def report(available):
+        def patch():
+            import hcvis._limits as limits
+
+            limits._saved = getattr(limits, "_saved", limits.available_bytes)
+            limits.available_bytes = (lambda: available) if available else limits._saved
+        return patch
+
+    try:
+        client.run(report(int(1.5 * need)))  # one worker would fit, two do not
+        with pytest.raises(hcvis.ResourceError, match=r"for the 2 workers on 127\.0\.0\.1"):
+            hcvis.harmonic_field(cage, level=4, client=client)
+        assert _ours_on_the_scheduler(client) == []  # nothing was sent
+        client.run(report(int(3 * need)))
+        local = hcvis.harmonic_field(cage, level=4)
+        remote = hcvis.harmonic_field(cage, level=4, client=client)
+        np.testing.assert_array_equal(remote.store.values, local.store.values)
+    finally:
+        client.run(report(None))
