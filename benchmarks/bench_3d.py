@@ -190,15 +190,23 @@ def _child_hcvis(name: str, level: int, precision: str, memory: float, save: str
     return result
 
 
-def _child_dask(name: str, level: int, workers: int) -> dict:
-    """harmonic_field on a LocalCluster of ``workers`` processes (start-up not counted)."""
+def _worker_peak(dask_worker=None) -> int:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def _child_dask(name: str, level: int, workers: int, threads: int = 0) -> dict:
+    """harmonic_field on a LocalCluster of ``workers`` processes of ``threads`` threads
+    each (0: hcvis._dask.local_client's default; start-up not counted)."""
     import numpy as np
 
     import hcvis
     from hcvis._dask import local_client
 
     cage = make_cage(name)
-    client = local_client(workers)
+    client = local_client(workers, threads_per_worker=threads or None)
+    threads = sum(client.nthreads().values()) // workers
     try:
         client.run(lambda: __import__("hcvis._lattice"))  # imports are start-up too
         blocks: list[float] = []
@@ -210,14 +218,19 @@ def _child_dask(name: str, level: int, workers: int) -> dict:
 
         field = hcvis.harmonic_field(cage, level=level, client=client, progress=progress)
         seconds = time.perf_counter() - start
+        worker_peak = max(client.run(_worker_peak).values())
     finally:
         cluster = client.cluster
         client.close()
         cluster.close()
+    start = time.perf_counter()
     local = hcvis.harmonic_field(cage, level=level)
+    local_seconds = time.perf_counter() - start
     n_blocks = len(blocks)
     return {
-        "cage": name, "level": level, "workers": workers, "seconds": seconds,
+        "cage": name, "level": level, "workers": workers, "threads": threads,
+        "seconds": seconds, "in_process_seconds": local_seconds,
+        "worker_peak_gb": worker_peak / 1e9,
         "blocks": n_blocks, "first_block": blocks[0] if blocks else None,
         "bytes_per_block": int(field.store.n_stored * field.store.values.itemsize
                                * -(-cage.n_vertices // max(n_blocks, 1))),
@@ -356,6 +369,9 @@ def main(argv: list[str] | None = None) -> int:
                         "levels compared (default 7 3 4 5 6)")
     parser.add_argument("--dask", nargs="*", type=int, default=None, metavar="N",
                         help="run the cases on local Dask clusters of N workers each")
+    parser.add_argument("--dask-threads", nargs="*", type=int, default=[0], metavar="T",
+                        help="with --dask: threads per worker (0: hcvis._dask.local_client's "
+                        "default, the cores shared out among the workers)")
     args = parser.parse_args(argv)
 
     if args.child:
@@ -366,7 +382,7 @@ def main(argv: list[str] | None = None) -> int:
         elif kind == "load":
             result = _child_load(rest[0])
         elif kind == "dask":
-            result = _child_dask(rest[0], int(rest[1]), int(rest[2]))
+            result = _child_dask(rest[0], int(rest[1]), int(rest[2]), int(rest[3]))
         elif kind == "baseline":
             result = _child_baseline(rest[0], int(rest[1]))
         else:
@@ -397,20 +413,30 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.dask:
         print(f"Dask, {time.strftime('%Y-%m-%d %H:%M')}, load average "
-              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-        print("| cage | level | workers | time | blocks | first block done | bytes per block "
-              "returned | max difference to in-process |")
-        print("|---|---|---|---|---|---|---|---|")
+              f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; medians of {args.repeat}")
+        print("| cage | level | workers x threads | time (runs) | in-process, same child | "
+              "ratio | blocks | first block done | bytes per block returned | worker peak | "
+              "max difference to in-process |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for case in args.cases:
             name, level = case.split(":")
             for workers in args.dask:
-                r = _run_child("dask", name, level, workers, timeout=args.timeout)
-                if "error" in r:
-                    print(f"| {name} | {level} | {workers} | {r['error']} | | | | |", flush=True)
-                    continue
-                print(f"| {name} | {level} | {workers} | {r['seconds']:.1f} s | {r['blocks']} | "
-                      f"{r['first_block']:.1f} s | {r['bytes_per_block'] / 1e6:.0f} MB | "
-                      f"{r['max_difference']:.0e} |", flush=True)
+                for threads in args.dask_threads:
+                    runs = [_run_child("dask", name, level, workers, threads, timeout=args.timeout)
+                            for _ in range(args.repeat)]
+                    good = [r for r in runs if "error" not in r]
+                    if not good:
+                        print(f"| {name} | {level} | {workers} | {runs[0]['error']} | | | | | | | |",
+                              flush=True)
+                        continue
+                    med = lambda key: statistics.median(r[key] for r in good)  # noqa: E731
+                    times = ", ".join(f"{r['seconds']:.1f}" for r in good)
+                    print(f"| {name} | {level} | {workers} x {good[0]['threads']} | "
+                          f"{med('seconds'):.1f} s ({times}) | {med('in_process_seconds'):.1f} s | "
+                          f"{med('seconds') / med('in_process_seconds'):.2f} | {good[0]['blocks']} | "
+                          f"{med('first_block'):.1f} s | {good[0]['bytes_per_block'] / 1e6:.0f} MB | "
+                          f"{max(r['worker_peak_gb'] for r in good):.2f} GB | "
+                          f"{max(r['max_difference'] for r in good):.0e} |", flush=True)
         print(f"(load average {os.getloadavg()[0]:.1f} at the end)")
         return 0
 
