@@ -98,18 +98,19 @@ def _zarr():
     return zarr
 
 
-def _key(vertices: NDArray, faces: NDArray | None, level: int, method: str) -> str:
+def _key(vertices: NDArray, faces: NDArray | None, level: int, method: str, dtype: str) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
     if faces is not None:
         h.update(np.ascontiguousarray(faces, dtype=np.int64).tobytes())
-    h.update(f"{level}:{method}".encode())
+    h.update(f"{level}:{method}:{dtype}".encode())
     return h.hexdigest()
 
 
-def _worker_system(vertices, faces, level: int, method: str):
-    """(B, BlockSolver) for this cage and level, built once per worker process."""
-    key = _key(vertices, faces, level, method)
+def _worker_system(vertices, faces, level: int, method: str, dtype: str = "float64"):
+    """(B, BlockSolver) for this cage, level and store precision, built once per worker
+    process (a float32 store's hierarchy keeps no float64 matrix, as in-process)."""
+    key = _key(vertices, faces, level, method, dtype)
     with _CACHE_LOCK:
         if _CACHE.get("key") == key:
             return _CACHE["B"], _CACHE["solver"]
@@ -123,7 +124,7 @@ def _worker_system(vertices, faces, level: int, method: str):
         ras, _, _, dims = _rasterize(cage, grid)
         _, A, B, _ = assemble(cage, ras, dims)
         del ras
-        solver = BlockSolver(A, method=method)
+        solver = BlockSolver(A, method=method, keep_float64=np.dtype(dtype) != np.float32)
         _CACHE.clear()
         _CACHE.update(key=key, B=B, solver=solver)
         return B, solver
@@ -330,7 +331,7 @@ def solve_block_task(vertices, faces, level: int, method: str, start: int, stop:
     """
     if store is not None and not store.live():
         return start, stop, None
-    B, solver = _worker_system(vertices, faces, level, method)
+    B, solver = _worker_system(vertices, faces, level, method, dtype)
     if solver.vcycle is None:
         with _DIRECT_LOCK:
             X = solver.solve(B, start, stop, dtype=np.dtype(dtype))
