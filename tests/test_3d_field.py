@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import pyvista as pv
 import scipy.sparse as sp
 
 import hcvis
@@ -25,60 +24,11 @@ from hcvis._solvers3d import (
     solve_spd_3d,
 )
 
-TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
-TET_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+from shapes import TET_F, TET_V, dented_cube, icosphere, inside_points, l_prism, near_cage
+
 #: The README's figure for partition of unity, linear reproduction and the exact cases
 #: (about 1e-13, rounding); measured at most 5e-16 on these unit-sized cages.
 TOL = 1e-13
-
-
-def icosphere(nsub: int = 1) -> Cage:
-    s = pv.Icosphere(nsub=nsub)
-    return Cage(s.points, s.regular_faces)
-
-
-def l_prism() -> Cage:
-    poly = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=float)
-    n = len(poly)
-    v = np.r_[np.c_[poly, np.zeros(n)], np.c_[poly, np.ones(n)]]
-    fan = [(3, 4, 5), (3, 5, 0), (3, 0, 1), (3, 1, 2)]
-    faces = [(a, c, b) for a, b, c in fan] + [(a + n, b + n, c + n) for a, b, c in fan]
-    for i in range(n):
-        j = (i + 1) % n
-        faces += [(i, j, j + n), (i, j + n, i + n)]
-    return Cage(v, faces)
-
-
-def dented_cube() -> Cage:
-    box = pv.Cube(x_length=2, y_length=2, z_length=2).triangulate().subdivide(1).clean()
-    v = np.asarray(box.points).copy()
-    top = np.flatnonzero(np.all(np.isclose(v, [0, 0, 1]), axis=1))[0]
-    v[top] = [0, 0, 0.2]
-    rot = pv.transformations.axis_angle_rotation([1, 2, 3], 25)[:3, :3]
-    return Cage(v @ rot.T + [0.3, -0.2, 0.1], box.regular_faces)
-
-
-def random_inside(cage: Cage, count: int, seed: int = 0) -> np.ndarray:
-    from hcvis._surface import contains
-
-    rng = np.random.default_rng(seed)
-    lower, upper = cage.bounds
-    pts = rng.uniform(lower, upper, size=(count * 4, 3))
-    pts = pts[contains(cage, pts)]
-    return pts[:count]
-
-
-def near_cage(cage: Cage, spacing: float, count: int, seed: int = 1) -> np.ndarray:
-    """Points on the cage and up to one cell inside it (and a few on edges/vertices)."""
-    rng = np.random.default_rng(seed)
-    v, f = cage.vertices, cage.faces
-    face = rng.integers(0, len(f), size=count)
-    bary = rng.dirichlet([1, 1, 1], size=count)
-    on = np.einsum("kd,kdj->kj", bary, v[f[face]])
-    normal = np.cross(v[f[face, 1]] - v[f[face, 0]], v[f[face, 2]] - v[f[face, 0]])
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    depth = rng.uniform(0, spacing, size=count)
-    return np.r_[on - depth[:, None] * normal, on, v]
 
 
 def check_coordinates(field, points, *, tol=TOL) -> None:
@@ -113,8 +63,8 @@ def test_tetrahedron_gives_barycentric_coordinates(level):
 def test_partition_of_unity_linear_reproduction_and_bounds(make_cage, level):
     cage = make_cage()
     field = hcvis.harmonic_field(cage, level=level)
-    check_coordinates(field, random_inside(cage, 400))
-    check_coordinates(field, near_cage(cage, field.spacing, 300))
+    check_coordinates(field, inside_points(cage, 400))
+    check_coordinates(field, near_cage(cage, field.spacing, 300, with_vertices=True))
     d = field.diagnostics()
     assert d.partition_of_unity_error <= TOL and d.linear_reproduction_error <= TOL
     assert d.min_coordinate >= -1e-12 and d.max_coordinate <= 1 + 1e-12
@@ -153,7 +103,7 @@ def test_interior_locality_in_the_l_prism():
 def test_second_order_convergence():
     """Errors against a finer reference fall by about 4 per level (measured: see docs/3d.md)."""
     cage = icosphere(1)
-    pts = random_inside(cage, 200, seed=7)
+    pts = inside_points(cage, 200, seed=7)
     pts = pts[np.linalg.norm(pts, axis=1) < 0.7]
     reference = hcvis.harmonic_field(cage, level=5).weights(pts)
     errors = [
@@ -173,7 +123,7 @@ def test_field_round_trips_through_a_vti_file(tmp_path):
     field.save(path)
     loaded = hcvis.CoordinateField.load(path)
     assert loaded.cage == cage and loaded.dim == 3
-    p = random_inside(cage, 50)
+    p = inside_points(cage, 50)
     np.testing.assert_allclose(loaded.weights(p), field.weights(p), atol=1e-14)
 
 

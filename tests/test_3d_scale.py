@@ -19,42 +19,10 @@ import pyvista as pv
 import hcvis
 from hcvis import Cage
 
+from shapes import dented_cube, icosphere, inside_points, near_cage
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-
-
-def icosphere(nsub: int = 1) -> Cage:
-    s = pv.Icosphere(nsub=nsub)
-    return Cage(s.points, s.regular_faces)
-
-
-def dented_cube() -> Cage:
-    box = pv.Cube(x_length=2, y_length=2, z_length=2).triangulate().subdivide(1).clean()
-    v = np.asarray(box.points).copy()
-    top = np.flatnonzero(np.all(np.isclose(v, [0, 0, 1]), axis=1))[0]
-    v[top] = [0, 0, 0.2]
-    rot = pv.transformations.axis_angle_rotation([1, 2, 3], 25)[:3, :3]
-    return Cage(v @ rot.T + [0.3, -0.2, 0.1], box.regular_faces)
-
-
-def inside_points(cage: Cage, count: int, seed: int = 0) -> np.ndarray:
-    from hcvis._surface import contains
-
-    rng = np.random.default_rng(seed)
-    lower, upper = cage.bounds
-    pts = rng.uniform(lower, upper, size=(count * 4, 3))
-    return pts[contains(cage, pts)][:count]
-
-
-def near_cage(cage: Cage, spacing: float, count: int, seed: int = 1) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    v, f = cage.vertices, cage.faces
-    face = rng.integers(0, len(f), size=count)
-    bary = rng.dirichlet([1, 1, 1], size=count)
-    on = np.einsum("kd,kdj->kj", bary, v[f[face]])
-    normal = np.cross(v[f[face, 1]] - v[f[face, 0]], v[f[face, 2]] - v[f[face, 0]])
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    return np.r_[on - rng.uniform(0, spacing, size=(count, 1)) * normal, on]
 
 
 def assert_identities(w: np.ndarray, points: np.ndarray, cage: Cage, *, tol: float = 1e-12):

@@ -15,23 +15,13 @@ import pyvista as pv
 
 import hcvis
 import hcvis.field as hcvis_labels
-from hcvis import Cage, HcvisInputError
+from hcvis import HcvisInputError
 from hcvis._surface import contains
 from hcvis.model import Model
 from hcvis.scene import Scene
 from hcvis.scene3d import INFLUENCE_SHARE, Scene3D
 
-
-def l_prism() -> Cage:
-    poly = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=float)
-    n = len(poly)
-    v = np.r_[np.c_[poly, np.zeros(n)], np.c_[poly, np.ones(n)]]
-    fan = [(3, 4, 5), (3, 5, 0), (3, 0, 1), (3, 1, 2)]
-    faces = [(a, c, b) for a, b, c in fan] + [(a + n, b + n, c + n) for a, b, c in fan]
-    for i in range(n):
-        j = (i + 1) % n
-        faces += [(i, j, j + n), (i, j + n, i + n)]
-    return Cage(v, faces)
+from shapes import l_prism
 
 
 @pytest.fixture

@@ -24,8 +24,7 @@ from hcvis._surface import (
 from hcvis._surface_checks import validate_surface
 from hcvis.field import make_grid
 
-TET_V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
-TET_F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+from shapes import TET_F, TET_V
 
 
 def icosphere(nsub: int = 2) -> Cage:
