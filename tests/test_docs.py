@@ -28,3 +28,23 @@ def test_the_readmes_layout_names_every_module():
     missing = [p.name for p in sorted((root / "hcvis").glob("*.py"))
                if p.name not in named and p.stem not in named and p.name != "__init__.py"]
     assert not missing, f"README's Layout section does not name {missing}"
+
+
+def test_the_window_docs_describe_every_menu():
+    # docs/window.md's Menus section had no Cage menu after the menu was added
+    from pathlib import Path
+
+    from hcvis.actions import MENUS
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "docs" / "window.md").read_text(encoding="utf-8")
+    section = text.split("## Menus", 1)[1].split("\n## ", 1)[0]
+    bullets = {m.group(1): m.group(2) for m in re.finditer(r"^\* \*\*(\w+)\*\*:(.*?)(?=^\* |\Z)",
+                                                            section, re.M | re.S)}
+    for path, title, _ in MENUS:
+        name = title.replace("&", "").replace(" (3D)", "")
+        top, _, sub = path.partition("/")
+        assert top in bullets, f"docs/window.md's Menus section has no bullet for {top}"
+        if sub:
+            described = " ".join(bullets[top].lower().split())
+            assert name.lower() in described, f"the {top} menu's bullet does not mention {name!r}"
