@@ -44,6 +44,7 @@ import os
 from typing import TYPE_CHECKING, Any
 
 from .errors import HcvisInputError
+from .mesh_alone import MeshAlone, mesh_dimension
 from .mesh_colouring import MeshColouring
 from .model import Model, ModelEvent
 from .painter import COLORS, LABEL_COLORS
@@ -91,7 +92,8 @@ class Scene:
         ``None`` leaves the plotter's setting alone).
     painter : object or None
         What draws the current cage: the 2D painter, ``hcvis.scene3d.Scene3D`` for a
-        3D cage, or ``None`` while the model has no cage.
+        3D cage; while the model has a mesh and no cage, ``hcvis.mesh_alone.MeshAlone``
+        (the mesh on its own); ``None`` while it has neither.
 
     Examples
     --------
@@ -121,23 +123,37 @@ class Scene:
         # Registered before any painter's callbacks, so a painter is swapped before
         # the old one would see the new cage.
         model.on("cage", self._on_cage)
+        model.on("mesh", self._on_mesh)
         self._make_painter()
 
+    def _painter_kind(self) -> tuple[str, int] | None:
+        """What draws the model now: ("cage", its dimension), ("mesh", the mesh's
+        dimension) while there is a mesh and no cage, or None (nothing to draw)."""
+        if self.model.dim is not None:
+            return ("cage", self.model.dim)
+        mesh_dim = mesh_dimension(self.model.mesh)
+        return None if mesh_dim is None else ("mesh", mesh_dim)
+
     def _make_painter(self) -> None:
-        dim = self.model.dim
-        if dim is None:
+        kind = self._painter_kind()
+        self.mesh_colouring = None
+        if kind is None:
             self.painter = None
-            self.mesh_colouring = None
+        elif kind[0] == "mesh":
+            self.painter = MeshAlone(self.plotter, self.model)
         else:
-            self.painter = PAINTERS[dim](self.plotter, self.model)
+            self.painter = PAINTERS[kind[1]](self.plotter, self.model)
             # after the painter, so it recolours the mesh the painter has just drawn
             self.mesh_colouring = MeshColouring(self.plotter, self.model, self.painter)
-        self._painter_dim = dim
+        self._kind = kind
 
     def _on_cage(self, event: ModelEvent) -> None:
-        if self.model.dim != self._painter_dim:
+        if self._painter_kind() != self._kind:
             self._drop_painter()
             self._make_painter()
+
+    def _on_mesh(self, event: ModelEvent) -> None:
+        self._on_cage(event)
 
     def _drop_painter(self) -> None:
         painter = self.painter
@@ -160,7 +176,8 @@ class Scene:
 
         The one framing of the picture: the window's R key and an off-screen render
         frame alike (2D: from above, parallel projection, room left for the scalar bar;
-        3D: an oblique view). Without a cage, a 2D view from above of the mesh, if any.
+        3D: an oblique view). A mesh with no cage: its own framing
+        (:meth:`hcvis.mesh_alone.MeshAlone.reset_camera`). Nothing: a 2D view from above.
         """
         if self.painter is not None:
             self.painter.reset_camera()

@@ -88,6 +88,7 @@ __all__ = [
     "Scene3D",
     "front_view",
     "polygon_edges",
+    "shade_mesh",
 ]
 
 #: In the coordinate view, slice points where the selected coordinate is below this
@@ -156,7 +157,6 @@ class Scene3D(Painter):
         slice_origin: ArrayLike | None = None,
     ) -> None:
         import pyvista as pv
-        from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
 
         if model.cage is None or model.cage.dim != 3:
             raise HcvisInputError("Scene3D draws 3D cages; this model's cage is not 3D")
@@ -189,24 +189,7 @@ class Scene3D(Painter):
         surf.mapper.interpolate_before_map = True
         self._add_labels()
         mesh = self._add("mesh", pv.PolyData())
-        # smooth shading: point normals of the current (deformed) shape, made by VTK at
-        # each draw (a few ms for a million points); sharp edges stay sharp
-        normals = vtkPolyDataNormals()
-        normals.SetInputData(self.datasets["mesh"])
-        normals.ComputePointNormalsOn()
-        normals.ComputeCellNormalsOff()
-        normals.SplittingOn()
-        normals.SetFeatureAngle(MESH_FEATURE_ANGLE)
-        normals.ConsistencyOff()
-        normals.AutoOrientNormalsOff()
-        mesh.mapper.SetInputConnection(normals.GetOutputPort())
-        self._mesh_normals = normals
-        mesh.prop.color = COLORS_3D["mesh"]
-        mesh.prop.edge_color = COLORS_3D["mesh_edges"]
-        mesh.prop.opacity = 1.0
-        mesh.prop.interpolation = "phong"
-        mesh.prop.specular = 0.15
-        mesh.prop.specular_power = 20.0
+        self._mesh_normals = shade_mesh(mesh, self.datasets["mesh"])
         for name, colour, width in (
             ("cage", COLORS_3D["cage"], 1.0),
             ("rest_cage", COLORS["rest_cage"], 1.0),
@@ -655,6 +638,33 @@ class Scene3D(Painter):
             self.actors[name].visibility = view.show_cage
         self.actors["rest_cage"].visibility = view.show_cage and moved
 
+
+
+def shade_mesh(actor: Any, dataset: "pv.PolyData") -> Any:
+    """Draw ``dataset`` with ``actor`` opaque and smooth-shaded, as the 3D scene's mesh.
+
+    Point normals of the current (deformed) shape are made by VTK at each draw (a few ms
+    for a million points; edges sharper than :data:`MESH_FEATURE_ANGLE` stay sharp).
+    Returns the ``vtkPolyDataNormals`` filter between the dataset and the actor.
+    """
+    from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
+
+    normals = vtkPolyDataNormals()
+    normals.SetInputData(dataset)
+    normals.ComputePointNormalsOn()
+    normals.ComputeCellNormalsOff()
+    normals.SplittingOn()
+    normals.SetFeatureAngle(MESH_FEATURE_ANGLE)
+    normals.ConsistencyOff()
+    normals.AutoOrientNormalsOff()
+    actor.mapper.SetInputConnection(normals.GetOutputPort())
+    actor.prop.color = COLORS_3D["mesh"]
+    actor.prop.edge_color = COLORS_3D["mesh_edges"]
+    actor.prop.opacity = 1.0
+    actor.prop.interpolation = "phong"
+    actor.prop.specular = 0.15
+    actor.prop.specular_power = 20.0
+    return normals
 
 
 def polygon_edges(faces: ArrayLike, vertices: ArrayLike) -> NDArray[np.int64]:

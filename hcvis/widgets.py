@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 from ._polygon_checks import crossing_edges
 from .drawing import CROSSING_COLOR, DRAFT_COLOR, DrawingTool, polygon_problem, subdivided_polygon
 from .handles import DRAGGED_HANDLE_COLOR, HANDLE_COLOR, SELECTED_HANDLE_COLOR, HandleSet
+from .mesh_alone import mesh_dimension
 from .messages import MessageCallback, plain_message, warnings_to_messages
 from .picking import display_to_world, world_to_display
 
@@ -100,6 +101,7 @@ class Tools:
         self.mode = "handles"
         self._style_dim: int | None = None
         model.on("cage", self._on_cage)
+        model.on("mesh", self._on_cage)
         self.apply_style()
         self.set_mode("handles")
 
@@ -145,8 +147,9 @@ class Tools:
         self.plotter.render()
 
     def apply_style(self) -> None:
-        """Pick the camera style for the model's dimension (2D: pan/zoom only)."""
-        dim = self.model.dim or 2
+        """Pick the camera style for the model's dimension (2D: pan/zoom only); without a
+        cage, for the mesh's (a 3D mesh alone rotates)."""
+        dim = self.model.dim or mesh_dimension(self.model.mesh) or 2
         if dim == self._style_dim:
             return
         self._style_dim = dim

@@ -300,3 +300,69 @@ def test_slices_follow_a_long_drag_as_a_fresh_product(model, plotter):
             expected = painter._slice_weights @ np.asarray(model.current_vertices)
             np.testing.assert_allclose(np.asarray(ds.points), expected, rtol=0, atol=1e-12)
     model.end_drag()
+
+
+def _ink(image, background=(255, 255, 255)):
+    """(H, W) bool: pixels that are not the background."""
+    return np.abs(image[:, :, :3].astype(int) - np.array(background)).sum(axis=2) > 30
+
+
+def test_a_3d_mesh_with_no_cage_is_drawn_from_the_front_until_a_cage_comes(plotter):
+    # The main window drew nothing for a mesh opened before its cage (the painter was
+    # chosen from the cage alone); now the mesh alone is drawn as the 3D scene draws it.
+    from character import character_cage, character_mesh
+
+    from hcvis.mesh_alone import MeshAlone
+
+    model = Model()
+    scene = Scene(plotter, model)
+    assert scene.painter is None
+    mesh = character_mesh()
+    model.set_mesh(mesh)
+    painter = scene.painter
+    assert isinstance(painter, MeshAlone) and painter.dim == 3
+    assert painter.datasets["mesh"].n_points == mesh.n_points
+    camera = plotter.renderer.camera
+    np.testing.assert_allclose(camera.direction, [0.0, 0.0, -1.0], atol=1e-12)  # up y: front
+    np.testing.assert_allclose(camera.up, [0.0, 1.0, 0.0], atol=1e-12)
+    image = plotter.screenshot(return_img=True)
+    ink = _ink(image)
+    rows, cols = np.nonzero(ink)
+    # the figure (2 units tall, 1.6 wide) fills most of the frame's height, centred
+    assert rows.max() - rows.min() > 0.8 * image.shape[0]
+    assert abs(0.5 * (cols.min() + cols.max()) - image.shape[1] / 2) < 0.05 * image.shape[1]
+    # shaded: a range of greys-browns, not one flat colour
+    assert len(np.unique(image[ink][:, :3] // 8, axis=0)) > 20
+    model.set_view(show_mesh=False)
+    plotter.render()
+    assert not _ink(plotter.screenshot(return_img=True)).any()
+    model.set_view(show_mesh=True)
+    model.set_cage(character_cage())  # the cage's painter takes over, the lone mesh goes
+    assert isinstance(scene.painter, Scene3D)
+    assert not painter.actors and painter.datasets["mesh"] is not scene.painter.datasets["mesh"]
+    model.undo()  # no cage again: the mesh alone once more
+    assert isinstance(scene.painter, MeshAlone)
+    model.set_mesh(None)
+    assert scene.painter is None
+    scene.detach()
+    assert len(plotter.renderer.actors) == 0
+
+
+def test_a_flat_mesh_with_no_cage_is_drawn_from_above(plotter):
+    from hcvis.mesh_alone import MeshAlone
+
+    model = Model()
+    scene = Scene(plotter, model)
+    model.set_mesh(pv.Plane(i_size=2.0, j_size=1.0, i_resolution=8, j_resolution=4).triangulate())
+    assert isinstance(scene.painter, MeshAlone) and scene.painter.dim == 2
+    camera = plotter.renderer.camera
+    assert camera.parallel_projection
+    np.testing.assert_allclose(camera.direction, [0.0, 0.0, -1.0], atol=1e-12)
+    ink = _ink(plotter.screenshot(return_img=True))
+    rows, cols = np.nonzero(ink)
+    # the 2 x 1 plane seen straight down (framed as the 2D painter frames): centred,
+    # its sides in the ratio 2 : 1, well inside the 400 x 300 frame
+    width, height = cols.max() - cols.min() + 1, rows.max() - rows.min() + 1
+    assert 0.4 * 400 < width < 0.95 * 400
+    assert abs(width / height - 2.0) < 0.05
+    assert abs(0.5 * (cols.min() + cols.max()) - 200) < 4 and abs(0.5 * (rows.min() + rows.max()) - 150) < 4

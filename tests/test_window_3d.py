@@ -108,3 +108,40 @@ def test_the_window_shows_the_character_like_the_off_screen_picture(window):
     finally:
         scene.detach()
         pl.close()
+
+
+def test_a_3d_mesh_opened_before_its_cage_is_drawn_and_turns_with_the_left_button(qtbot, tmp_path):
+    # The window drew nothing for a 3D mesh opened with no cage (File > Open mesh, then
+    # Cage > Make cage around mesh...), and its camera only panned.
+    from qtpy.QtCore import QPoint, Qt
+
+    from hcvis.app import MainWindow
+    from hcvis.io import write_mesh
+    from hcvis.mesh_alone import MeshAlone
+
+    path = tmp_path / "figure.vtp"
+    write_mesh(character_mesh(), str(path))
+    win = MainWindow(Model())
+    win.confirm_close = False
+    qtbot.addWidget(win)
+    win.resize(900, 700)
+    win.show()
+    qtbot.waitExposed(win)
+    assert win.open_mesh(str(path))
+    assert isinstance(win.scene.painter, MeshAlone) and win.scene.painter.dim == 3
+    win.plotter.render()
+    image = win.plotter.screenshot(return_img=True)
+    ink = np.abs(image[:, :, :3].astype(int) - 255).sum(axis=2) > 30
+    rows, _ = np.nonzero(ink)
+    assert ink.mean() > 0.05 and rows.max() - rows.min() > 0.8 * image.shape[0]
+    camera = win.plotter.renderer.camera
+    before = np.array(camera.direction)
+    plotter = win.plotter
+    start = QPoint(plotter.width() // 4, plotter.height() // 2)
+    qtbot.mousePress(plotter, Qt.MouseButton.LeftButton, pos=start)
+    for step in range(1, 6):
+        qtbot.mouseMove(plotter, pos=start + QPoint(20 * step, 0))
+    qtbot.mouseRelease(plotter, Qt.MouseButton.LeftButton, pos=start + QPoint(100, 0))
+    assert np.degrees(np.arccos(np.clip(before @ np.array(camera.direction), -1, 1))) > 5
+    assert win.slot_errors == [] and win.tools.errors == []
+    win.shutdown()
