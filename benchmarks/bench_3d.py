@@ -196,6 +196,14 @@ def _worker_peak(dask_worker=None) -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
+def _client_estimate(cage, level: int) -> int:
+    """hcvis's memory check's estimate for this field (what harmonic_field checks), plus
+    what Python and the libraries hold (``_memory.BASELINE_BYTES``)."""
+    from hcvis import _memory
+
+    return _memory.plan_field(cage, level).peak + _memory.BASELINE_BYTES
+
+
 def _child_dask(name: str, level: int, workers: int, threads: int = 0) -> dict:
     """harmonic_field on a LocalCluster of ``workers`` processes of ``threads`` threads
     each (0: hcvis._dask.local_client's default; start-up not counted)."""
@@ -219,6 +227,7 @@ def _child_dask(name: str, level: int, workers: int, threads: int = 0) -> dict:
         field = hcvis.harmonic_field(cage, level=level, client=client, progress=progress)
         seconds = time.perf_counter() - start
         worker_peak = max(client.run(_worker_peak).values())
+        client_peak = _worker_peak()  # this process: the client, before the in-process run
     finally:
         cluster = client.cluster
         client.close()
@@ -230,7 +239,8 @@ def _child_dask(name: str, level: int, workers: int, threads: int = 0) -> dict:
     return {
         "cage": name, "level": level, "workers": workers, "threads": threads,
         "seconds": seconds, "in_process_seconds": local_seconds,
-        "worker_peak_gb": worker_peak / 1e9,
+        "worker_peak_gb": worker_peak / 1e9, "client_peak_gb": client_peak / 1e9,
+        "client_estimate_gb": _client_estimate(cage, level) / 1e9,
         "blocks": n_blocks, "first_block": blocks[0] if blocks else None,
         "bytes_per_block": int(field.store.n_stored * field.store.values.itemsize
                                * -(-cage.n_vertices // max(n_blocks, 1))),
@@ -415,9 +425,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"Dask, {time.strftime('%Y-%m-%d %H:%M')}, load average "
               f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; medians of {args.repeat}")
         print("| cage | level | workers x threads | time (runs) | in-process, same child | "
-              "ratio | blocks | first block done | bytes per block returned | worker peak | "
-              "max difference to in-process |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+              "ratio | blocks | first block done | bytes per block | worker peak | "
+              "client peak (its estimate) | max difference to in-process |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for case in args.cases:
             name, level = case.split(":")
             for workers in args.dask:
@@ -436,6 +446,8 @@ def main(argv: list[str] | None = None) -> int:
                           f"{med('seconds') / med('in_process_seconds'):.2f} | {good[0]['blocks']} | "
                           f"{med('first_block'):.1f} s | {good[0]['bytes_per_block'] / 1e6:.0f} MB | "
                           f"{max(r['worker_peak_gb'] for r in good):.2f} GB | "
+                          f"{max(r['client_peak_gb'] for r in good):.2f} GB "
+                          f"({good[0]['client_estimate_gb']:.2f} GB) | "
                           f"{max(r['max_difference'] for r in good):.0e} |", flush=True)
         print(f"(load average {os.getloadavg()[0]:.1f} at the end)")
         return 0

@@ -262,15 +262,26 @@ def _wait_dropped(client, keys: list[str], timeout: float = CANCEL_WAIT) -> None
         time.sleep(0.02)
 
 
+#: A worker's resident memory per unknown while it sets up the multigrid hierarchy (the
+#: assembled matrix, the hierarchy being built, the right-hand sides), bytes; measured
+#: (benchmarks/bench_dask_worker.py, one-thread worker, 162-vertex icosphere, float32):
+#: level 7, 0.94 GB for 1.06 M unknowns; level 8, 6.13 GB for 8.49 M: 720 B an unknown
+#: (less the 0.17 GB a process starts with). Above the in-process constants' solver
+#: (420 B an unknown), which leave this phase to the store that dominates in-process.
+WORKER_SETUP_PER_UNKNOWN = 720
+
+
 def worker_bytes(cage, level: int, *, itemsize: int, block: int, threads: int,
                  returned: bool) -> dict[str, int]:
-    """Peak memory of one worker process (bytes), by the in-process estimate's constants.
+    """Peak memory of one worker process (bytes).
 
-    A worker labels and assembles the grid (``assembly``), then holds the labels, the
-    matrix and its factor or hierarchy (``solver``), ``threads`` blocks in flight
-    (``blocks``; one at a time for a direct solver) and, when blocks are returned,
-    up to ``threads`` finished blocks waiting to be fetched (``held``). It holds no
-    store. ``peak`` is the larger of assembling and solving.
+    A worker labels and assembles the grid (``assembly``), sets up the factor or
+    hierarchy (``setup``; multigrid: :data:`WORKER_SETUP_PER_UNKNOWN`, measured), then
+    holds the labels, the matrix and its factor or hierarchy (``solver``), ``threads``
+    blocks in flight (``blocks``; one at a time for a direct solver) and, when blocks are
+    returned, up to ``threads`` finished blocks waiting to be fetched (``held``); the
+    in-process estimate's constants (:mod:`hcvis._memory`). It holds no store.
+    ``peak`` is the largest of the three phases.
     """
     from . import _memory as m
 
@@ -278,11 +289,14 @@ def worker_bytes(cage, level: int, *, itemsize: int, block: int, threads: int,
     amg = plan.method == "amg"
     per_column = (m.PER_UNKNOWN_COLUMN[itemsize] if amg else m.DIRECT_PER_COLUMN) * plan.n_unknowns
     assembly = m.PER_POINT * plan.n_points + m.PER_UNKNOWN_ASSEMBLY * plan.n_unknowns
+    setup = m.PER_POINT_SOLVING * plan.n_points + (
+        WORKER_SETUP_PER_UNKNOWN * plan.n_unknowns if amg else plan.solver)
     blocks = (threads if amg else 1) * block * per_column
     held = threads * block * plan.n_unknowns * itemsize if returned else 0
     solving = m.PER_POINT_SOLVING * plan.n_points + plan.solver + blocks + held
-    return {"assembly": int(assembly), "solver": int(plan.solver), "blocks": int(blocks),
-            "held": int(held), "peak": int(max(assembly, solving))}
+    return {"assembly": int(assembly), "setup": int(setup), "solver": int(plan.solver),
+            "blocks": int(blocks), "held": int(held),
+            "peak": int(max(assembly, setup, solving))}
 
 
 def _check_workers_memory(client, cage, level: int, *, itemsize: int, block: int,
