@@ -178,6 +178,8 @@ def _child_hcvis(name: str, level: int, precision: str, memory: float, save: str
         "max": diag.max_coordinate,
         "stages": stages[:: max(1, len(stages) // 40)],
     }
+    if os.environ.get("BENCH_3D_WEIGHTS"):  # for --against-float64: the sampled weights
+        np.save(os.environ["BENCH_3D_WEIGHTS"], field.weights(pts))
     if path:
         t = time.perf_counter()
         field.save(path)
@@ -326,9 +328,11 @@ def _child_convergence(levels: list[int], reference: int) -> dict:
     return {"reference": reference, "n_vertices": cage.n_vertices, "rows": rows}
 
 
-def _run_child(kind: str, *args: object, timeout: float, tree: str | None = None) -> dict:
+def _run_child(kind: str, *args: object, timeout: float, tree: str | None = None,
+               env: dict | None = None) -> dict:
     cmd = [sys.executable, os.path.abspath(__file__), "--child", kind, *map(str, args)]
-    env = dict(os.environ, PYTHONPATH=os.path.abspath(tree or os.path.join(HERE, "..")))
+    env = dict(os.environ, **(env or {}),
+               PYTHONPATH=os.path.abspath(tree or os.path.join(HERE, "..")))
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False,
                              env=env)
@@ -377,6 +381,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--convergence", nargs="*", type=int, default=None, metavar="LEVEL",
                         help="the error table of docs/3d.md: reference level, then the "
                         "levels compared (default 7 3 4 5 6)")
+    parser.add_argument("--against-float64", action="store_true",
+                        help="also solve each case with precision='float64' (not timed) and "
+                        "report the largest difference of the weights at the sampled points")
     parser.add_argument("--dask", nargs="*", type=int, default=None, metavar="N",
                         help="run the cases on local Dask clusters of N workers each")
     parser.add_argument("--dask-threads", nargs="*", type=int, default=[0], metavar="T",
@@ -454,7 +461,7 @@ def main(argv: list[str] | None = None) -> int:
 
     workdir = args.workdir or tempfile.gettempdir()
     print(f"3D binding, {time.strftime('%Y-%m-%d %H:%M')}, load average "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (uptime: {_uptime()})")
     print("| cage | level | grid | nodes stored | code | store | time (median) | peak memory | "
           "PoU error | file | target | today | Blender (issue 6) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -469,7 +476,10 @@ def main(argv: list[str] | None = None) -> int:
     for kind, name, level, tree in rows:
         child_args = (name, level) if kind == "baseline" else (
             name, level, f"@{args.precision}", args.memory, f"@{args.save}", workdir)
-        results = [_run_child(kind, *child_args, timeout=args.timeout, tree=tree)
+        weights = os.path.join(workdir, f"bench_3d_{os.getpid()}_weights.npy")
+        compare = args.against_float64 and kind == "hcvis" and tree is None
+        results = [_run_child(kind, *child_args, timeout=args.timeout, tree=tree,
+                              env={"BENCH_3D_WEIGHTS": weights} if compare else None)
                    for _ in range(args.repeat)]
         good = [r for r in results if "error" not in r]
         code = "baseline" if kind == "baseline" else ("today" if tree else "this")
@@ -505,8 +515,30 @@ def main(argv: list[str] | None = None) -> int:
               f"{_fmt_blender(name, level)} |", flush=True)
         if kind == "hcvis" and r.get("stages"):
             print(f"<!-- stages: {r['stages']} -->", flush=True)
-    print(f"(load average {os.getloadavg()[0]:.1f} at the end)")
+        if compare and os.path.exists(weights):
+            f64 = _run_child("hcvis", name, level, "@float64", 0.0, "@", workdir,
+                             timeout=args.timeout, env={"BENCH_3D_WEIGHTS": weights + ".64.npy"})
+            if "error" in f64:
+                print(f"<!-- float64 solve: {f64['error']} -->", flush=True)
+            else:
+                import numpy as np
+
+                diff = np.abs(np.load(weights) - np.load(weights + ".64.npy"))
+                print(f"<!-- against a float64 solve of the same level ({f64['seconds']:.0f} s, "
+                      f"{f64['peak_gb']:.1f} GB, PoU {f64['pou']:.1e}): weights at the "
+                      f"{len(diff)} sampled points differ by at most {diff.max():.1e} "
+                      f"(rms {np.sqrt(np.mean(diff ** 2)):.1e}) -->", flush=True)
+                os.remove(weights + ".64.npy")
+            os.remove(weights)
+    print(f"(load average {os.getloadavg()[0]:.1f} at the end; uptime: {_uptime()})")
     return 0
+
+
+def _uptime() -> str:
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return "unknown"
 
 
 if __name__ == "__main__":

@@ -46,6 +46,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["Lattice", "solve_harmonic", "assemble"]
 
+#: Cells whose corners are looked at together when cut cells and cell kinds are made
+#: (bounds those temporaries to a few tens of MB at any level).
+CELLS_PER_SLAB = 1 << 20
+
 def backend(cage: Cage) -> ModuleType:
     """The geometry module for the cage's dimension."""
     if cage.dim == 2:
@@ -231,7 +235,9 @@ def solve_harmonic(
         progress(0.1, "assembling")
     unknown, A, B, near = assemble(cage, ras, dims)
     on = np.flatnonzero(ras.on_cage)
-    node_ids = np.union1d(unknown, on)  # disjoint: on the cage is not strictly inside
+    # disjoint (on the cage is not strictly inside), so the stored nodes are one mask
+    # (np.union1d sorts them again: 8 s at level 8)
+    node_ids = np.flatnonzero(ras.inside | ras.on_cage)
     store = NodeStore.empty(dims, origin, spacing, cage.vertices, node_ids, dtype=dtype)
     rows_unknown = np.searchsorted(node_ids, unknown)
     if column_solver is not None:
@@ -331,6 +337,30 @@ class Lattice:
         corners = np.array(np.meshgrid(*[[0, 1]] * self.dim, indexing="ij")).reshape(self.dim, -1).T
         return corners  # (2**d, d)
 
+    def _cell_slabs(self):
+        """Cells a slab of planes of the slowest axis at a time: ``(cells, lower)``.
+
+        ``cells`` is the slice of flat cell indices (x fastest) of the slab, ``lower``
+        (n,) int64 the flat node index of each of its cells' lower corner, made by
+        broadcasting one axis at a time: no (n_cells, d) index arrays (at level 8 those
+        were about 1 GB of temporaries at the first binding).
+        """
+        cell_dims = [int(c) for c in self.dims - 1]
+        plane = int(np.prod(cell_dims[:-1]))
+        # lower corners of one plane of cells (x fastest), as a sum of per-axis terms
+        in_plane = np.zeros(cell_dims[-2::-1] if self.dim > 1 else (), dtype=np.int64)
+        for axis in range(self.dim - 1):
+            shape = [1] * (self.dim - 1)
+            shape[self.dim - 2 - axis] = cell_dims[axis]
+            in_plane = in_plane + (np.arange(cell_dims[axis]) * self.strides[axis]).reshape(shape)
+        in_plane = in_plane.ravel()
+        planes = max(1, CELLS_PER_SLAB // max(plane, 1))
+        slow = self.strides[self.dim - 1]
+        for first in range(0, cell_dims[-1], planes):
+            last = min(cell_dims[-1], first + planes)
+            lower = (np.arange(first, last, dtype=np.int64)[:, None] * slow + in_plane).ravel()
+            yield slice(first * plane, last * plane), lower
+
     def _cut_cells(self, ras) -> NDArray[np.bool_]:
         """(n_cells,) bool: cells where plain multilinear interpolation is not valid."""
         dims, dim = self.dims, self.dim
@@ -343,16 +373,15 @@ class Lattice:
         # 2**(d-1) cells; mark them all.
         known = self.store.known  # inside or on the cage
         strict = ras.inside
-        cell_idx = np.arange(n_cells)
-        cc = np.stack(np.unravel_index(cell_idx, tuple(cell_dims), order="F"), axis=1)
-        lower = cc @ self.strides
-        all_strict = np.ones(n_cells, dtype=bool)
-        any_known = np.zeros(n_cells, dtype=bool)
-        for off in self._corner_offsets():
-            node = lower + off @ self.strides
-            all_strict &= strict[node]
-            any_known |= known[node]
-        cut |= any_known & ~all_strict
+        corners = self._corner_offsets() @ self.strides
+        for cells, lower in self._cell_slabs():
+            all_strict = np.ones(lower.size, dtype=bool)
+            any_known = np.zeros(lower.size, dtype=bool)
+            for offset in corners:
+                node = lower + offset
+                all_strict &= strict[node]
+                any_known |= known[node]
+            cut[cells] |= any_known & ~all_strict
         # arms with crossings
         if ras.arm_node.size:
             an = np.stack(np.unravel_index(ras.arm_node, tuple(dims), order="F"), axis=1)
@@ -381,11 +410,10 @@ class Lattice:
         corner tells which.
         """
         if self._cell_kinds is None:
-            cell_dims = self.dims - 1
-            cells = np.arange(int(np.prod(cell_dims)))
-            lower = np.stack(np.unravel_index(cells, tuple(cell_dims), order="F"), axis=1) @ self.strides
-            known = self.store.known[lower]
-            kinds = np.where(known, CELL_MULTILINEAR, CELL_OUTSIDE).astype(np.int8)
+            kinds = np.empty(int(np.prod(self.dims - 1)), dtype=np.int8)
+            known = self.store.known
+            for cells, lower in self._cell_slabs():
+                kinds[cells] = np.where(known[lower], CELL_MULTILINEAR, CELL_OUTSIDE)
             kinds[self.cut] = CELL_OTHER
             kinds.setflags(write=False)
             self._cell_kinds = kinds

@@ -43,13 +43,18 @@ PER_POINT = 48
 PER_POINT_SOLVING = 8
 #: Per unknown while assembling (COO triplets of about 7 entries, the CSC matrix).
 PER_UNKNOWN_ASSEMBLY = 260
-#: Per unknown held by the multigrid solver (float64 and float32 matrices, red-black
-#: splits, hierarchy), fitted to level 6 and 7 peaks.
-PER_UNKNOWN_AMG = 420
-#: Per unknown and right-hand side in flight (level 7: 1.3 GB for 2 x 16 columns of 1.06 M
-#: unknowns, i.e. 40 B in float32): float32 block (CG vectors, V-cycle
-#: temporaries, a float64 right-hand side and residual).
-PER_UNKNOWN_COLUMN = {4: 48, 8: 80}
+#: Per unknown held by the multigrid solver and what stays of the assembly while it
+#: solves (float32 red-black splits and prolongators, coarse levels, index maps):
+#: measured at level 7 (162 vertices) 190 B traced plus heap that glibc keeps, so that
+#: plan and peak agree there (2.02 + 0.15 GB against 2.19 GB); at level 8 the real
+#: figure is lower (large arrays go back to the system when freed).
+PER_UNKNOWN_AMG = 200
+#: Per unknown and right-hand side in flight, by store itemsize: float32 CG (X, R, P,
+#: Z, A P), the V-cycle's temporaries and the float32 right-hand side, measured at level
+#: 7 as (peak with blocks of 16 - peak with blocks of 4) / (2 threads x 12 columns x
+#: 1.06 M unknowns) = 26 B; the float64 path also holds float64 right-hand side,
+#: solution and residual.
+PER_UNKNOWN_COLUMN = {4: 28, 8: 80}
 #: The direct solver's dense right-hand-side block and its solution (float64, twice).
 DIRECT_PER_COLUMN = 32
 

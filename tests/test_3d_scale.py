@@ -184,6 +184,37 @@ def test_a_float32_hierarchy_keeps_no_float64_matrix_and_solves_the_same_bits():
     with pytest.raises(ValueError, match="float32 blocks only"):
         lean.solve(B, 0, 2, dtype=np.float64)
 
+
+@pytest.mark.parametrize("slab", [5, 1 << 20])
+def test_cut_cells_and_cell_kinds_made_a_slab_at_a_time_are_those_of_every_corner(
+        monkeypatch, dented_fields, slab):
+    """The cell kinds a binding reads come a slab of planes at a time (no (n_cells, 3)
+    index arrays); slabs of 5 cells (one plane each) give what all corners of every
+    cell, indexed at once, give."""
+    from hcvis import _lattice
+    from hcvis._typing import CELL_MULTILINEAR, CELL_OTHER, CELL_OUTSIDE
+
+    monkeypatch.setattr(_lattice, "CELLS_PER_SLAB", slab)
+    from hcvis import examples
+
+    horseshoe = hcvis.harmonic_field(examples.load("horseshoe").cage, level=5)
+    for field in (dented_fields[0], horseshoe):
+        lattice = field._lattice
+        lattice._cut = lattice._cell_kinds = None
+        kinds = lattice.cell_kinds()
+        cell_dims = lattice.dims - 1
+        cells = np.arange(int(np.prod(cell_dims)))
+        lower = np.stack(np.unravel_index(cells, tuple(cell_dims), order="F"), axis=1) @ lattice.strides
+        corners = lower[:, None] + lattice._corner_offsets() @ lattice.strides
+        known = lattice.store.known[corners]
+        strict = lattice._ras.inside[corners]
+        straddles = known.any(axis=1) & ~strict.all(axis=1)
+        assert np.all(lattice.cut[straddles])
+        expected = np.where(known[:, 0], CELL_MULTILINEAR, CELL_OUTSIDE)
+        expected[lattice.cut] = CELL_OTHER
+        np.testing.assert_array_equal(kinds, expected)
+        assert (kinds == CELL_MULTILINEAR).any() and (kinds == CELL_OTHER).any()
+
 # -- memory -------------------------------------------------------------------------
 def test_available_memory_honours_a_cgroup_limit(tmp_path, monkeypatch):
     from hcvis import _limits
