@@ -91,6 +91,7 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         self._camera_dim: int | None = None
         self._shut_down = False
         self._syncing = False
+        self._framed_on_show = False
 
         self.setWindowTitle("hcvis")
         # off_screen=False whatever pyvista.OFF_SCREEN says: an off-screen QtInteractor
@@ -365,7 +366,21 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
             "(DeRose & Meyer 2006; Joshi et al. 2007).",
         )
 
-    # -- closing --------------------------------------------------------------------
+    # -- showing and closing ---------------------------------------------------------
+    def showEvent(self, event: QtGui.QShowEvent) -> None:  # noqa: N802 (Qt's name)
+        """Frame the view again once the window first shows at its real size.
+
+        The framing made in ``__init__`` used the plotter's size before the window was
+        laid out (the 3D camera then stood too far, the 2D picture sat off centre)."""
+        super().showEvent(event)
+        if not self._framed_on_show:
+            self._framed_on_show = True
+            QtCore.QTimer.singleShot(0, self.guarded(self._frame_first_view))
+
+    def _frame_first_view(self) -> None:
+        if not self._shut_down:
+            self.reset_view()
+
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:  # noqa: N802 (Qt's name)
         if self.confirm_close and self.model.dirty:
             answer = QtWidgets.QMessageBox.question(

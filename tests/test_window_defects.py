@@ -489,3 +489,27 @@ def test_binding_the_mesh_runs_in_the_worker_with_progress(make_window, qtbot, m
     assert threads and all(t is not threading.main_thread() for t in threads)
     assert window.model.deformer is not None and window.model.deformer.mesh is window.model.mesh
     assert any("binding" in stage for stage in stages)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_first_view_is_framed_at_the_windows_real_size_as_the_r_key_frames_it(qtbot, dim):
+    # The window framed its first view in __init__, before it was laid out: in 3D the
+    # camera stood too far (the model filled less of the frame), in 2D the picture sat
+    # off centre, until the user pressed R.
+    from hcvis.app import MainWindow, example_model
+
+    model = _model_3d() if dim == 3 else example_model("figure", level=5)
+    window = MainWindow(model)
+    window.confirm_close = False
+    qtbot.addWidget(window)
+    window.resize(900, 700)
+    window.show()
+    qtbot.waitExposed(window)
+    qtbot.wait(50)  # the events of showing
+    camera = window.plotter.renderer.camera
+    first = [np.array(camera.position), np.array(camera.focal_point), camera.parallel_scale]
+    window.reset_view()  # what R does
+    np.testing.assert_allclose(camera.position, first[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(camera.focal_point, first[1], rtol=1e-12, atol=1e-12)
+    assert camera.parallel_scale == pytest.approx(first[2], rel=1e-12)
+    window.shutdown()
