@@ -7,8 +7,9 @@ with ``process=False`` 24 as well, trimesh with ``maintain_order=True`` 8 points
 12 triangles and one UV per point (the seams are lost), and meshio refuses the file
 (``len(points) = 8, but len(point_data["obj:vt"]) = 14``). None keeps the file's
 records, so this module parses them itself, vectorised with numpy (a 1,000,000-vertex
-OBJ with ``vt``/``vn`` in about 2 s: ``benchmarks/bench_io.py``), and is memory-safe:
-the bytes never reach a C++ reader.
+OBJ with ``vt``/``vn`` in 3-5 s of CPU, about a third of it the kernel's page faults
+for the large temporary arrays: ``benchmarks/results/bench_io.txt``), and is
+memory-safe: the bytes never reach a C++ reader.
 
 What a file's records become (:func:`parse_obj`):
 
