@@ -27,6 +27,9 @@ workers of a ``dask.distributed.Client``:
   block rewritten by the rerun replaces its chunks whole (zarr writes a chunk to a
   temporary file and renames it);
 * the zarr store is removed when the solve ends: done, cancelled or failed;
+* a worker with several threads sets up once and solves multigrid blocks side by side
+  (direct solves one at a time, with that many BLAS threads); :func:`local_client` shares
+  the cores out among its workers;
 * before any block is sent, every machine's workers are checked to fit in its memory
   together (:func:`worker_bytes`, the in-process estimate's constants without the store):
   :class:`hcvis.ResourceError` otherwise.
@@ -55,8 +58,11 @@ __all__ = ["dask_column_solver", "local_client", "solve_block_task", "BlockStore
            "ZARR_THRESHOLD", "worker_bytes"]
 
 #: A block whose result is larger than this (bytes) goes through the zarr store instead
-#: of being returned. Measured (benchmarks/bench_dask_blocks.py, docs/3d.md "Dask"):
-#: see the docs for the figures it rests on.
+#: of being returned. Measured on a LocalCluster (benchmarks/bench_dask_blocks.py,
+#: benchmarks/results/dask_blocks.txt, quiet machine): returning is faster up to 256 MB
+#: (0.66 s against 0.85 s), zarr from 512 MB (1.76 s against 3.05 s), and a returned
+#: block costs the client twice its size (Dask's frames, then the array), zarr one chunk
+#: of rows (67 MB).
 ZARR_THRESHOLD = 256_000_000
 #: Rows of a zarr chunk (a chunk is ZARR_ROWS x block columns; the client reads a block
 #: back this many rows at a time).
