@@ -71,6 +71,7 @@ from .slices3d import (
     isosurfaces,
     label_planes,
     region_of_influence,
+    slice_weights,
     weights_up_to_the_cage,
 )
 
@@ -457,7 +458,7 @@ class Scene3D(Painter):
         at = self.slice_origin
         merged = cut_slices(field, at)
         rest = np.array(merged.points, dtype=np.float64)
-        weights = weights_up_to_the_cage(field, rest) if len(rest) else np.zeros((0, field.n_vertices))
+        weights = slice_weights(field, rest) if len(rest) else np.zeros((0, field.n_vertices))
         self._slice_rest = rest
         self._slice_weights = weights
         self._slice_field = field

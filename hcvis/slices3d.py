@@ -30,6 +30,7 @@ __all__ = [
     "label_planes",
     "nice_ceiling",
     "region_of_influence",
+    "slice_weights",
     "weights_up_to_the_cage",
 ]
 
@@ -37,6 +38,9 @@ __all__ = [
 #: least this share of its largest value inside the cage. The slices that follow the
 #: selection cross at the node of that region farthest from its border.
 INFLUENCE_SHARE = 0.1
+#: A point within this share of a cell of a grid node is read as that node
+#: (:func:`slice_weights`): a slice's points are the grid's nodes up to rounding.
+NODE_TOLERANCE = 1e-9
 
 
 def region_of_influence(field: Any, index: int) -> tuple[NDArray[np.float64] | None, float]:
@@ -161,6 +165,44 @@ def label_planes(field: Any, at: ArrayLike) -> "pv.PolyData":
     cloud = pv.PolyData(np.concatenate(points))
     cloud.point_data["label"] = np.concatenate(values).astype(np.float64)
     return cloud
+
+
+def slice_weights(field: Any, points: ArrayLike) -> NDArray[np.float64]:
+    """(M, N) float: :func:`weights_up_to_the_cage` at ``points`` (M, 3), reading the rows
+    of points that are grid nodes straight from the field's node store.
+
+    The slices lie on grid planes, so most of their points are grid nodes. Where every
+    cell around such a node is one the cage does not cut, the field's weights there are
+    the node's own stored values (the multilinear blend at a corner), so the row is
+    read (``field.node_values``) instead of evaluated: the same numbers to rounding
+    (within 1e-14), without the point location and the inside test. The other points
+    (on the cage, in cut cells) are evaluated as before. A field that does not say how
+    its cells behave (``cell_kinds()`` is None: mean value coordinates) is evaluated
+    everywhere.
+    """
+    from ._typing import CELL_MULTILINEAR
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    kinds = field.cell_kinds()
+    if kinds is None or not len(points):
+        return weights_up_to_the_cage(field, points)
+    origin, spacing, dims = field.grid_geometry()
+    relative = (points - origin) / spacing
+    ijk = np.rint(relative).astype(np.int64)
+    at_node = np.all(np.abs(relative - ijk) <= NODE_TOLERANCE, axis=1)
+    cells = dims - 1
+    for corner in np.ndindex(2, 2, 2):
+        cell = ijk - np.asarray(corner)
+        valid = np.all((cell >= 0) & (cell < cells), axis=1)
+        index = cell[:, 0] + cells[0] * (cell[:, 1] + cells[1] * cell[:, 2])
+        at_node &= valid & (kinds[np.where(valid, index, 0)] == CELL_MULTILINEAR)
+    weights = np.empty((len(points), field.n_vertices))
+    if at_node.any():
+        nodes = ijk[at_node]
+        weights[at_node] = field.node_values(nodes[:, 0] + dims[0] * (nodes[:, 1] + dims[1] * nodes[:, 2]))
+    if not at_node.all():
+        weights[~at_node] = weights_up_to_the_cage(field, points[~at_node])
+    return weights
 
 
 def nice_ceiling(value: float) -> float:

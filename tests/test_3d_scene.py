@@ -366,3 +366,26 @@ def test_a_flat_mesh_with_no_cage_is_drawn_from_above(plotter):
     assert 0.4 * 400 < width < 0.95 * 400
     assert abs(width / height - 2.0) < 0.05
     assert abs(0.5 * (cols.min() + cols.max()) - 200) < 4 and abs(0.5 * (rows.min() + rows.max()) - 150) < 4
+
+
+def test_slice_points_at_grid_nodes_read_the_stored_rows_with_the_same_values(monkeypatch):
+    # Selecting a vertex re-cuts the slices and reads every coordinate at their points;
+    # most points are grid nodes, whose rows are now read from the store, not evaluated.
+    from character import character_cage
+
+    from hcvis import slices3d
+
+    model = Model(character_cage(), level=5)
+    model.compute()
+    field = model.field
+    origin, _ = slices3d.region_of_influence(field, 40)
+    points = np.array(slices3d.cut_slices(field, origin).points, dtype=np.float64)
+    expected = slices3d.weights_up_to_the_cage(field, points)
+    evaluated = []
+    weights = type(field).weights
+    monkeypatch.setattr(type(field), "weights",
+                        lambda self, p: evaluated.append(len(p)) or weights(self, p))
+    got = slices3d.slice_weights(field, points)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
+    assert not np.isnan(got).any()
+    assert len(points) - sum(evaluated) > 0.25 * len(points)  # rows read from the store
