@@ -85,7 +85,7 @@ def _polygon_signed_distance(
 
     The sign comes from hcvis's polygon inside test.
     """
-    from ._polygon import _point_edge_distance, contains
+    from ._polygon import point_edge_distance, contains
 
     a, b = v, np.roll(v, -1, axis=0)
     n = len(points)
@@ -94,7 +94,7 @@ def _polygon_signed_distance(
     where = np.empty(n)
     step = max(1, 2_000_000 // len(v))
     for lo in range(0, n, step):
-        d, s = _point_edge_distance(points[lo : lo + step], a, b)
+        d, s = point_edge_distance(points[lo : lo + step], a, b)
         k = d.argmin(axis=1)
         rows = np.arange(len(k))
         dist[lo : lo + step] = d[rows, k]
@@ -113,7 +113,7 @@ def _surface_signed_distance(
 
     The distance is exact (VTK's :class:`vtkImplicitPolyDataDistance`, closest points on
     the triangles through a cell locator). The sign is hcvis's winding-number inside
-    test (:func:`hcvis._surface._winding_numbers`), evaluated on a covering subset: a
+    test (:func:`hcvis._surface.winding_numbers`), evaluated on a covering subset: a
     point ``p`` within the open ball of radius ``d(q)`` around a tested point ``q``
     (``d`` its exact distance to the surface) is joined to ``q`` by a segment that
     meets no triangle, so it has ``q``'s winding number.
@@ -122,7 +122,7 @@ def _surface_signed_distance(
     from vtkmodules.vtkCommonCore import vtkDoubleArray
     from vtkmodules.vtkFiltersCore import vtkImplicitPolyDataDistance
 
-    from ._surface import _winding_numbers
+    from ._surface import winding_numbers
 
     surface = pv.PolyData(v, faces=np.column_stack([np.full(len(f), 3), f]).ravel())
     function = vtkImplicitPolyDataDistance()
@@ -135,7 +135,7 @@ def _surface_signed_distance(
     winding = np.empty(len(reps))
     step = max(1, 1_000_000 // len(f))
     for lo in range(0, len(reps), step):
-        winding[lo : lo + step] = _winding_numbers(points[reps[lo : lo + step]], ta, tb, tc)
+        winding[lo : lo + step] = winding_numbers(points[reps[lo : lo + step]], ta, tb, tc)
     inside = (winding > 0.5)[rep_of]
     return np.where(inside, unsigned, -unsigned)
 
@@ -182,14 +182,14 @@ def _nearest_triangles(
     """
     from scipy.spatial import cKDTree
 
-    from ._surface import _closest_pairs, closest_points
+    from ._surface import closest_pairs, closest_points
 
     ta, tb, tc = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
     k = min(len(f), 12)
     _, near = cKDTree((ta + tb + tc) / 3.0).query(points, k=k)
     near = near.reshape(len(points), k)
     rows = np.repeat(np.arange(len(points)), k)
-    d2, w = _closest_pairs(points[rows], ta[near.ravel()], tb[near.ravel()], tc[near.ravel()])
+    d2, w = closest_pairs(points[rows], ta[near.ravel()], tb[near.ravel()], tc[near.ravel()])
     d2 = d2.reshape(len(points), k)
     j = d2.argmin(axis=1)
     r = np.arange(len(points))
@@ -343,12 +343,12 @@ def _distance_to_mesh(
         signed = probe.compute_implicit_distance(surface)["implicit_distance"]
         return np.minimum(dist, np.abs(np.asarray(signed)))
     # 2D: distance to the nearest edge, among those near the nearest point
-    from ._polygon import _point_edge_distance
+    from ._polygon import point_edge_distance
 
     best = dist.copy()
     a, b = cells[:, 0], cells[:, 1]
     step = max(1, 2_000_000 // len(cells))
     for lo in range(0, len(probes), step):
-        d, _ = _point_edge_distance(probes[lo : lo + step], a, b)
+        d, _ = point_edge_distance(probes[lo : lo + step], a, b)
         best[lo : lo + step] = np.minimum(best[lo : lo + step], d.min(axis=1))
     return best

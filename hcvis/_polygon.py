@@ -21,7 +21,7 @@ from ._raster import Rasterization
 from ._sweep import first_of_each, overlapping
 from .cage import Cage
 
-__all__ = ["rasterize", "first_crossing", "contains", "ON_CAGE_TOLERANCE"]
+__all__ = ["rasterize", "first_crossing", "contains", "point_edge_distance", "ON_CAGE_TOLERANCE"]
 
 #: Nodes closer to the cage than this fraction of a cell are *on* it (they take the
 #: cage's value directly instead of an arm crossing at theta < 1e-9).
@@ -199,7 +199,7 @@ def _parity_inside(a, b, origin, spacing, nx, ny) -> NDArray[np.bool_]:
     return parity.astype(bool).reshape(-1)  # row-major (j, i) == flat i + nx * j
 
 
-def _point_edge_distance(points, a, b):
+def point_edge_distance(points, a, b):
     """(M, E) distances and edge parameters s of the closest points."""
     d = b - a
     dd = np.einsum("ij,ij->i", d, d)
@@ -321,6 +321,6 @@ def contains(
             x = ax + (py - ay) * (bx - ax) / (by - ay)
         crossings = np.count_nonzero(straddle & (x > px), axis=1)
         inside = (crossings & 1).astype(bool)
-        dist, _ = _point_edge_distance(p, a, b)
+        dist, _ = point_edge_distance(p, a, b)
         out[lo : lo + step] = inside | (dist.min(axis=1) <= tol)
     return out

@@ -52,6 +52,8 @@ __all__ = [
     "first_crossing",
     "contains",
     "closest_points",
+    "closest_pairs",
+    "winding_numbers",
 ]
 
 #: Nodes closer to the cage than this fraction of a cell are *on* it.
@@ -500,7 +502,7 @@ def first_crossing(
     return t_out, faces[face_out].astype(np.int64), w_out
 
 
-def _winding_numbers(
+def winding_numbers(
     points: NDArray[np.float64],
     ta: NDArray[np.float64],
     tb: NDArray[np.float64],
@@ -564,7 +566,7 @@ def _near_surface(
             continue
         for s in range(0, pi.size, _CHUNK):
             pp, ff = pi[s : s + _CHUNK], fi[s : s + _CHUNK]
-            d2, w = _closest_pairs(p[pp], ta[ff], tb[ff], tc[ff])
+            d2, w = closest_pairs(p[pp], ta[ff], tb[ff], tc[ff])
             gi = lo + pp
             # keep the nearest triangle per point (unbuffered minimum over pairs)
             sel = first_of_each(gi, d2)
@@ -578,7 +580,7 @@ def _near_surface(
     return near, face, weights
 
 
-def _closest_pairs(
+def closest_pairs(
     p: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Squared distances (K,) and barycentric weights (K, 3): point k to triangle k."""
@@ -623,7 +625,7 @@ def contains(cage, points: ArrayLike, *, tol: float | None = None) -> NDArray[np
     wn = np.empty(len(p))
     step = max(1, _WINDING_CHUNK // max(len(faces), 1))
     for lo in range(0, len(p), step):
-        wn[lo : lo + step] = _winding_numbers(p[lo : lo + step], ta, tb, tc)
+        wn[lo : lo + step] = winding_numbers(p[lo : lo + step], ta, tb, tc)
     res = wn > 0.5
     if tol > 0:
         res |= _near_surface(p, ta, tb, tc, tol)[0]

@@ -34,7 +34,7 @@ def _margins_2d(cage: hcvis.Cage, points: np.ndarray) -> np.ndarray:
     """Signed distance of each point to the polygon (positive inside), brute force."""
     a = cage.vertices
     b = np.roll(a, -1, axis=0)
-    dist, _ = _polygon._point_edge_distance(points, a, b)
+    dist, _ = _polygon.point_edge_distance(points, a, b)
     inside = _polygon.contains(cage, points, tol=0.0)
     return np.where(inside, dist.min(axis=1), -dist.min(axis=1))
 

@@ -112,9 +112,9 @@ def test_grid_nodes_have_the_properties_and_labels():
     np.testing.assert_array_equal(label == hcvis.LABEL_OUTSIDE, ~inside)
     assert np.isnan(values[~inside]).all() and not np.isnan(values[inside]).any()
     # boundary-labelled nodes are within one cell of the cage; inside ones farther
-    from hcvis._polygon import _point_edge_distance
+    from hcvis._polygon import point_edge_distance
 
-    dist, _ = _point_edge_distance(nodes, cage.vertices, np.roll(cage.vertices, -1, 0))
+    dist, _ = point_edge_distance(nodes, cage.vertices, np.roll(cage.vertices, -1, 0))
     dist = dist.min(axis=1)
     assert dist[label == hcvis.LABEL_BOUNDARY].max() <= field.spacing * (1 + 1e-9)
     assert dist[label == hcvis.LABEL_INSIDE].min() >= field.spacing * (1 - 1e-9) * 0.5

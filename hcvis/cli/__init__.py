@@ -20,7 +20,7 @@ from .. import __version__
 from ..errors import Cancelled, HcvisInputError
 from ._common import (  # noqa: F401 (the sub-commands' helpers: hcvis.cli.parse_size, ...)
     Terminated,
-    _signals_raise,
+    signals_raise,
     add_common_options,
     check_not_input,
     check_output,
@@ -79,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.print_help()
             return EXIT_USAGE
     try:
-        with _signals_raise(enabled=args.command not in _WINDOW_COMMANDS):
+        with signals_raise(enabled=args.command not in _WINDOW_COMMANDS):
             return int(args.func(args) or EXIT_OK)
     except HcvisInputError as exc:
         print(f"hcvis {args.command}: error: {one_line(str(exc))}", file=sys.stderr)

@@ -25,6 +25,7 @@ __all__ = [
     "progress_printer",
     "parse_size",
     "say",
+    "signals_raise",
 ]
 
 
@@ -66,7 +67,7 @@ class Terminated(BaseException):
 
 
 @contextlib.contextmanager
-def _signals_raise(*, enabled: bool = True):
+def signals_raise(*, enabled: bool = True):
     """While the block runs, SIGTERM and SIGHUP raise :class:`Terminated`.
 
     A second signal while the first unwinds is ignored, so the clean-up finishes.

@@ -13,7 +13,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
-from ._common import _signals_raise, add_common_options, import_window, progress_printer, say
+from ._common import signals_raise, add_common_options, import_window, progress_printer, say
 from ._common import parse_size
 from .render_cmd import use_offscreen_rendering_without_display
 
@@ -119,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
         model = demo_model(level=args.level, posed=False)
         return int(app.run(model) or 0)
     # off screen: SIGTERM/SIGHUP unwind like Ctrl+C, so no half-written file is left
-    with _signals_raise():
+    with signals_raise():
         return _run_off_screen(args, size, folder)
 
 
