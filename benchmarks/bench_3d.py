@@ -303,6 +303,33 @@ def _child_baseline(name: str, level: int) -> dict:
     }
 
 
+def _child_columns(name: str, level: int, count: int) -> dict:
+    """The first ``count`` columns solved in float32 (the store's solve) and in float64
+    (refined to 1e-12) with one hierarchy: what float32 costs, at every unknown."""
+    import numpy as np
+
+    from hcvis._lattice import _rasterize, assemble
+    from hcvis._solvers3d import BlockSolver
+    from hcvis.grid import make_grid
+
+    cage = make_cage(name)
+    grid = make_grid(cage, level)
+    ras, _, _, dims = _rasterize(cage, grid)
+    _, A, B, _ = assemble(cage, ras, dims)
+    del ras
+    solver = BlockSolver(A, method="amg")
+    t = time.perf_counter()
+    x32 = solver.solve(B, 0, count, dtype=np.float32)
+    t32 = time.perf_counter() - t
+    t = time.perf_counter()
+    x64 = solver.solve(B, 0, count, dtype=np.float64)
+    t64 = time.perf_counter() - t
+    diff = np.abs(x32 - x64)
+    return {"cage": name, "level": level, "columns": count, "unknowns": int(A.shape[0]),
+            "max_difference": float(diff.max()), "rms_difference": float(np.sqrt(np.mean(diff ** 2))),
+            "largest_value": float(x64.max()), "seconds32": t32, "seconds64": t64}
+
+
 def _child_convergence(levels: list[int], reference: int) -> dict:
     import numpy as np
     import pyvista as pv
@@ -384,6 +411,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--against-float64", action="store_true",
                         help="also solve each case with precision='float64' (not timed) and "
                         "report the largest difference of the weights at the sampled points")
+    parser.add_argument("--float64-columns", type=int, default=0, metavar="K",
+                        help="instead of the cases' fields: solve their first K columns in "
+                        "float32 and in float64 with one hierarchy (multigrid levels; no store, "
+                        "so it fits where a float64 field does not) and compare at every unknown")
     parser.add_argument("--dask", nargs="*", type=int, default=None, metavar="N",
                         help="run the cases on local Dask clusters of N workers each")
     parser.add_argument("--dask-threads", nargs="*", type=int, default=[0], metavar="T",
@@ -400,6 +431,8 @@ def main(argv: list[str] | None = None) -> int:
             result = _child_load(rest[0])
         elif kind == "dask":
             result = _child_dask(rest[0], int(rest[1]), int(rest[2]), int(rest[3]))
+        elif kind == "columns":
+            result = _child_columns(rest[0], int(rest[1]), int(rest[2]))
         elif kind == "baseline":
             result = _child_baseline(rest[0], int(rest[1]))
         else:
@@ -427,6 +460,24 @@ def main(argv: list[str] | None = None) -> int:
 
     import statistics
     import tempfile
+
+    if args.float64_columns:
+        print(f"float32 against float64 solves, {time.strftime('%Y-%m-%d %H:%M')} (uptime: "
+              f"{_uptime()})")
+        print("| cage | level | unknowns | columns | max difference | rms difference | largest "
+              "value | float32 s | float64 s |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for case in args.cases:
+            name, level = case.split(":")
+            r = _run_child("columns", name, level, args.float64_columns, timeout=args.timeout)
+            if "error" in r:
+                print(f"| {name} | {level} | {r['error']} | | | | | | |", flush=True)
+                continue
+            print(f"| {name} | {level} | {r['unknowns']:,} | {r['columns']} | "
+                  f"{r['max_difference']:.1e} | {r['rms_difference']:.1e} | "
+                  f"{r['largest_value']:.2f} | {r['seconds32']:.0f} | {r['seconds64']:.0f} |",
+                  flush=True)
+        return 0
 
     if args.dask:
         print(f"Dask, {time.strftime('%Y-%m-%d %H:%M')}, load average "

@@ -39,8 +39,10 @@ DIRECT_BLOCK = 96
 # ----------------------------------------------------------------------------------
 #: Per grid node while labelling and assembling (masks, index maps, cut cells), bytes.
 PER_POINT = 48
-#: Per grid node still held while solving (the cage's cut masks, the labels).
-PER_POINT_SOLVING = 8
+#: Per grid node still held while solving (the cage's cut masks, the labels, what the
+#: allocator keeps of labelling): fitted to the 110-vertex character at level 8 (6.2 M
+#: nodes, 0.42 M unknowns), whose peak 1.02 GB was 0.1 GB above the estimate with 8.
+PER_POINT_SOLVING = 24
 #: Per unknown while assembling (COO triplets of about 7 entries, the CSC matrix).
 PER_UNKNOWN_ASSEMBLY = 260
 #: Per unknown held by the multigrid solver and what stays of the assembly while it

@@ -18,8 +18,9 @@ project's 2-core machine, 162-vertex icosphere cage:
 
 The right-hand sides are solved in blocks (sized by :func:`hcvis._memory.plan_field` from
 the memory available) straight into the field's lean store (float32 by default in 3D:
-then the float32 CG stops at a relative residual of ``RTOL32`` = 1e-6, checked in
-float64, instead of refining to 1e-12; :mod:`hcvis._store` corrects each row read).
+then the float32 CG stops at a relative residual of ``RTOL32`` = 1e-6, the true
+residual checked with the float32 matrix, instead of refining to 1e-12;
+:mod:`hcvis._store` corrects each row read).
 :func:`hcvis._memory.check_field` refuses, before the grid is labelled, a field whose
 store, solver, blocks and file write cannot fit.
 """
@@ -51,7 +52,7 @@ DIRECT_MAX_UNKNOWNS = 400_000
 #: Relative residual ||b - A x|| / ||b|| reached in every column by the iterative solver
 #: for a float64 store (float64 iterative refinement).
 RTOL = 1e-12
-#: The same for a float32 store: float32 CG, checked in float64 (see _float32_block).
+#: The same for a float32 store: float32 CG, its true residual checked (_float32_block).
 RTOL32 = 1e-6
 #: Right-hand sides per block of the iterative solver (float32 (n, k) blocks).
 BLOCK = 16
