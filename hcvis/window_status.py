@@ -15,6 +15,8 @@ os.environ.setdefault("QT_API", "pyqt6")
 
 from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 
+from .mesh_alone import mesh_dimension  # noqa: E402
+
 __all__ = ["ElidedLabel", "StatusBar"]
 
 
@@ -59,6 +61,8 @@ class StatusBar:
         if self.tools.drawing.problem is not None:
             return "drawing: not a valid cage yet (5 computes once it is)"
         if model.cage is None:
+            if mesh_dimension(model.mesh) == 3:  # drawing is 2D only
+                return "no cage: Cage > Make cage around mesh... makes one"
             return "no cage: press 2 and click to draw one"
         if model.field is None:
             return f"{model.cage.n_vertices} vertices, {model.family} - not computed: press 5"
