@@ -6,18 +6,25 @@ on it; every other node is outside (NaN). :class:`NodeStore` keeps exactly those
 solve writes its blocks straight in) or float64 (2D, and 3D on request).
 
 Every row read from the store is corrected in float64 (:meth:`NodeStore.rows`): the
-least-norm change that makes it sum to one and reproduce its node's position,
+change that makes it sum to one and reproduce its node's position, each weight changed in
+proportion to itself,
 
-    w' = w + A^T (A A^T)^-1 (t - A w),   A = [1; C^T] (dim + 1, N),  t = [1, x],
+    w' = w + W A^T (A W A^T)^-1 (t - A w),   W = diag(w),  A = [1; C^T] (dim + 1, N),  t = [1, x],
 
 so partition of unity and linear reproduction hold to float64 rounding whatever the
-storage precision. ``(A A^T)^-1 (t - A w)`` is (dim + 1) numbers a node; they are computed
-once for all stored nodes (two passes, like :func:`hcvis.deform._exact_affine`) and kept
-(:attr:`NodeStore.multipliers`, K x (dim + 1) float64), so a corrected row costs one small
-product. Stored values are clipped at 0 when written (harmonic coordinates are
-non-negative; an iterative solve can undershoot by its tolerance), and the correction
-moves a coordinate by about the storage rounding (1e-8 in float32), so corrected
-coordinates stay above -1e-7.
+storage precision, and a weight stays non-negative: a zero stays zero and a positive one
+changes by a relative amount of the solve's residual (1e-6 for the float32 multigrid
+solve). A least-norm change (W = I) would spread that residual over every weight and push
+the zeros of a non-convex cage's shadowed vertices below zero (-2.4e-7 on the 110-vertex
+character cage at level 7, -1.3e-6 at level 8). A row whose weights do not span the space
+(its weighted (dim + 1)^2 system is singular, e.g. a node on a cage face) gets the
+least-norm change, whose size is then the storage rounding. ``(A W A^T)^-1 (t - A w)`` is
+(dim + 1) numbers a node; they are computed once for all stored nodes and kept
+(:attr:`NodeStore.multipliers`, K x (dim + 1) float64, with :attr:`NodeStore.weighted`
+saying which kind of change each row gets), so a corrected row costs one small product.
+Stored values are clipped at 0 when written (harmonic coordinates are non-negative; an
+iterative solve can undershoot by its tolerance), so corrected coordinates are >= 0 in
+every weighted row and above -1e-7 in the others.
 
 Optionally (:meth:`NodeStore.sparsified`) weights below a threshold are dropped and each
 node's remaining weights are corrected the same way, restricted to the kept entries
@@ -36,6 +43,10 @@ __all__ = ["NodeStore", "project_rows"]
 
 #: Rows corrected per block (bounds the float64 temporaries to BLOCK x N).
 _ROW_BLOCK = 1 << 16
+#: A row's weighted system is used when its determinant is at least this share of the
+#: product of its diagonal (its weights span the space); below, the row gets the
+#: least-norm change.
+_SPAN_RATIO = 1e-10
 
 
 def _affine_matrix(cage_vertices: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -107,6 +118,7 @@ class NodeStore:
             )
         self._row_of: NDArray[np.int32] | None = None
         self.multipliers: NDArray[np.float64] | None = None
+        self.weighted: NDArray[np.bool_] | None = None
         self._centre = self.cage_vertices.mean(axis=0)
         self._a = _affine_matrix(self.cage_vertices - self._centre)
 
@@ -147,14 +159,14 @@ class NodeStore:
             v = self.values.data.nbytes + self.values.indices.nbytes + self.values.indptr.nbytes
         else:
             v = self.values.nbytes
-        extra = 0 if self.multipliers is None else self.multipliers.nbytes
+        extra = 0 if self.multipliers is None else self.multipliers.nbytes + self.weighted.nbytes
         index = 0 if self._row_of is None else self._row_of.nbytes
         return int(v + self.node_ids.nbytes + extra + index)
 
     @staticmethod
     def bytes_for(n_points: int, n_stored: int, n_vertices: int, dim: int, itemsize: int) -> int:
         """What :attr:`nbytes` will be for a dense store of these sizes."""
-        return int(n_stored * (n_vertices * itemsize + 8 + 8 * (dim + 1)) + 4 * n_points)
+        return int(n_stored * (n_vertices * itemsize + 9 + 8 * (dim + 1)) + 4 * n_points)
 
     # -- lookup ----------------------------------------------------------------------
     @property
@@ -189,13 +201,16 @@ class NodeStore:
 
         Call once after the values are written; blocks of ``_ROW_BLOCK`` rows, so no
         float64 copy of the store is made. The affine matrix is centred on the cage's
-        centroid, which keeps its (dim + 1)^2 Gram matrix well conditioned, so one
-        float64 solve per row is exact to rounding.
+        centroid, which keeps the (dim + 1)^2 systems well conditioned, so one float64
+        solve per row is exact to rounding.
         """
         k = self.dim + 1
         mult = np.zeros((self.n_stored, k), dtype=np.float64)
+        weighted = np.zeros(self.n_stored, dtype=bool)
         gram = self._a @ self._a.T
-        a_t = np.ascontiguousarray(self._a.T)
+        # a_n and a_n a_n^T of every cage vertex side by side: one product of a block of
+        # rows gives both A w and the rows' weighted (dim + 1)^2 systems A W A^T
+        both = np.hstack([self._a.T, np.einsum("in,jn->nij", self._a, self._a).reshape(-1, k * k)])
         dense = not sp.issparse(self.values)
         for start in range(0, self.n_stored, _ROW_BLOCK):
             stop = min(self.n_stored, start + _ROW_BLOCK)
@@ -208,15 +223,36 @@ class NodeStore:
             target = np.empty((stop - start, k))
             target[:, 0] = 1.0
             target[:, 1:] = self.positions(self.node_ids[start:stop]) - self._centre
-            mult[start:stop] = np.linalg.solve(gram, (target - rows @ a_t).T).T
+            product = rows @ both
+            resid = target - product[:, :k]
+            systems = product[:, k:].reshape(-1, k, k)
+            # det / product of the diagonal is in (0, 1] for a positive definite system
+            # and near 0 when the row's weights do not span the space
+            diag = np.einsum("mii->mi", systems).prod(axis=1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ok = np.linalg.det(systems) > _SPAN_RATIO * diag
+            if ok.any():
+                mult[start:stop][ok] = np.linalg.solve(systems[ok], resid[ok][:, :, None])[:, :, 0]
+            if (~ok).any():
+                mult[start:stop][~ok] = np.linalg.solve(gram, resid[~ok].T).T
+            weighted[start:stop] = ok
         self.multipliers = mult
+        self.weighted = weighted
+
+    def _change(self, rows, raw: NDArray[np.float64], columns=slice(None)) -> NDArray[np.float64]:
+        """What the correction adds to ``raw`` (stored rows ``rows``, cage columns ``columns``)."""
+        change = self.multipliers[rows] @ self._a[:, columns]
+        weighted = self.weighted[rows]
+        if change.ndim == 2:
+            weighted = weighted[:, None]
+        return np.where(weighted, raw * change, change)
 
     def corrected(self, rows: NDArray[np.int64]) -> NDArray[np.float64]:
         """(len(rows), N) float64: stored rows ``rows`` (store row numbers), corrected."""
         if self.multipliers is None:
             raise RuntimeError("NodeStore.finish() was not called")
         out = self._raw(rows)
-        out += self.multipliers[rows] @ self._a
+        out += self._change(rows, out)
         return out
 
     def rows(self, node_ids: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -239,7 +275,7 @@ class NodeStore:
             raw = np.asarray(self.values[:, index].toarray()).ravel()
         else:
             raw = np.asarray(self.values[:, index], dtype=np.float64)
-        out[self.node_ids] = raw + self.multipliers @ self._a[:, index]
+        out[self.node_ids] = raw + self._change(slice(None), raw, index)
         return out
 
     def blocks(self, block: int = _ROW_BLOCK) -> Iterator[tuple[NDArray[np.int64], NDArray[np.float64]]]:

@@ -72,6 +72,30 @@ def test_float32_rows_keep_partition_of_unity_and_linear_reproduction_to_1e12(de
     assert np.abs(raw.sum(axis=1) - 1).max() > 1e-9
 
 
+def test_the_row_correction_keeps_the_multigrid_solves_zeros_non_negative(monkeypatch):
+    # The float32 multigrid solve leaves a residual of about 1e-6 in every row; a
+    # least-norm correction spread it over all weights and pushed the zero weights of the
+    # dented cube's shadowed vertices to -2.5e-8 here (-1.3e-6 on a character cage at
+    # level 8). Each weight now changes in proportion to itself: zeros stay zero.
+    import hcvis._solvers3d as solvers3d
+
+    monkeypatch.setattr(solvers3d, "DIRECT_MAX_UNKNOWNS", 0)
+    cage = dented_cube()
+    field = hcvis.harmonic_field(cage, level=5)
+    store = field.store
+    assert store.dtype == np.float32
+    assert (store.values == 0).any()  # shadowed weights the solve undershot, clipped
+    label = np.asarray(field.grid.point_data["label"])
+    ids = np.flatnonzero(label != hcvis.LABEL_OUTSIDE)
+    rows = field.node_values(ids)
+    assert_identities(rows, store.positions(ids), cage)
+    assert field.diagnostics().min_coordinate >= 0.0
+    # every row here spans the space, so each got the change in proportion to its weights
+    assert store.weighted.all() and rows.min() >= 0.0
+    column = store.column(int(np.argmin(store.values.min(axis=0))))
+    np.testing.assert_array_equal(column[ids], rows[:, int(np.argmin(store.values.min(axis=0)))])
+
+
 def test_float32_costs_little_against_a_float64_solve(dented_fields):
     field, field64 = dented_fields
     pts = inside_points(field.cage, 500)
