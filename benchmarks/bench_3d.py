@@ -277,13 +277,17 @@ def _child_baseline(name: str, level: int) -> dict:
     import scipy.sparse.linalg as spla
 
     import hcvis
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis import _lattice
+    from hcvis._lattice import assemble
+
+    # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
+    rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
     from hcvis.field import make_grid
 
     cage = make_cage(name)
     start = time.perf_counter()
     grid = make_grid(cage, level)
-    ras, _, _, dims = _rasterize(cage, grid)
+    ras, _, _, dims = rasterize_cage(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     B = B.toarray()  # Blender keeps dense right-hand sides too
     lu = spla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
@@ -308,13 +312,17 @@ def _child_columns(name: str, level: int, count: int) -> dict:
     (refined to 1e-12) with one hierarchy: what float32 costs, at every unknown."""
     import numpy as np
 
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis import _lattice
+    from hcvis._lattice import assemble
+
+    # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
+    rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
     from hcvis._solvers3d import BlockSolver
     from hcvis.grid import make_grid
 
     cage = make_cage(name)
     grid = make_grid(cage, level)
-    ras, _, _, dims = _rasterize(cage, grid)
+    ras, _, _, dims = rasterize_cage(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     del ras
     solver = BlockSolver(A, method="amg")

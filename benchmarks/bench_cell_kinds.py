@@ -5,13 +5,17 @@ Usage: PYTHONPATH=<checkout> python benchmarks/bench_cell_kinds.py LEVEL (162-ve
 import sys, time, tracemalloc, resource
 import numpy as np, pyvista as pv
 import hcvis
-from hcvis._lattice import Lattice, _rasterize
+from hcvis import _lattice
+from hcvis._lattice import Lattice
+
+# rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
+rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
 from hcvis._store import NodeStore
 from hcvis.grid import make_grid
 level = int(sys.argv[1])
 s = pv.Icosphere(nsub=2); cage = hcvis.Cage(s.points, s.regular_faces)
 grid = make_grid(cage, level)
-ras, origin, spacing, dims = _rasterize(cage, grid)
+ras, origin, spacing, dims = rasterize_cage(cage, grid)
 ids = np.union1d(np.flatnonzero(ras.inside), np.flatnonzero(ras.on_cage))
 store = NodeStore(dims, origin, spacing, cage.vertices, ids, np.empty((ids.size, cage.n_vertices), np.float32))
 lat = Lattice(cage, store, origin, spacing, dims, ras)

@@ -5,7 +5,7 @@
 
 Each level runs in a fresh process with one BLAS thread (``OPENBLAS_NUM_THREADS=1``, as
 Dask's nanny starts a one-thread worker) doing what ``hcvis._dask.solve_block_task``
-does on a worker: label the grid and assemble (``_rasterize``, ``assemble``), set up the
+does on a worker: label the grid and assemble (``rasterize_cage``, ``assemble``), set up the
 multigrid hierarchy (``BlockSolver``, method forced to ``amg`` so that every level uses
 the solver level 9 would; float32 store, no float64 matrix kept), then solve ``--blocks``
 blocks of ``--block`` columns of the 162-vertex icosphere cage. Printed: the unknowns,
@@ -43,7 +43,11 @@ def child(level: int, block: int, blocks: int) -> dict:
 
     import hcvis
     from hcvis._dask import worker_bytes
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis import _lattice
+    from hcvis._lattice import assemble
+
+    # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
+    rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
     from hcvis._solvers3d import BlockSolver
     from hcvis.grid import make_grid
 
@@ -52,7 +56,7 @@ def child(level: int, block: int, blocks: int) -> dict:
     before = _peak()
     t0, c0 = time.perf_counter(), _cpu()
     grid = make_grid(cage, level)
-    ras, _, _, dims = _rasterize(cage, grid)
+    ras, _, _, dims = rasterize_cage(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     del ras
     t1, c1 = time.perf_counter(), _cpu()

@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["dask_column_solver", "local_client", "solve_block_task", "BlockStore",
-           "ZARR_THRESHOLD", "worker_bytes"]
+           "ZARR_THRESHOLD", "worker_bytes", "require_distributed"]
 
 #: A block whose result is larger than this (bytes) goes through the zarr store instead
 #: of being returned. Measured on a LocalCluster (benchmarks/bench_dask_blocks.py,
@@ -79,7 +79,8 @@ _CACHE_LOCK = threading.Lock()
 _DIRECT_LOCK = threading.Lock()
 
 
-def _require_distributed():
+def require_distributed():
+    """The ``distributed`` module, or a clear error naming the extra to install."""
     try:
         import distributed
     except ImportError:
@@ -120,14 +121,14 @@ def _worker_system(vertices, faces, level: int, method: str, dtype: str = "float
     with _CACHE_LOCK:
         if _CACHE.get("key") == key:
             return _CACHE["B"], _CACHE["solver"]
-        from ._lattice import _rasterize, assemble
+        from ._lattice import rasterize_cage, assemble
         from ._solvers3d import BlockSolver
         from .cage import Cage
         from .grid import make_grid
 
         cage = Cage(vertices, faces)
         grid = make_grid(cage, level)
-        ras, _, _, dims = _rasterize(cage, grid)
+        ras, _, _, dims = rasterize_cage(cage, grid)
         _, A, B, _ = assemble(cage, ras, dims)
         del ras
         solver = BlockSolver(A, method=method, keep_float64=np.dtype(dtype) != np.float32)
@@ -393,7 +394,7 @@ def dask_column_solver(client, cage, level: int, *, output: str | None = None,
         When the default is not seen by the workers, blocks are returned instead; a
         directory given here or in the config that they do not see is an error.
     """
-    _require_distributed()
+    require_distributed()
     from ._solvers3d import choose_method
 
     vertices = np.asarray(cage.vertices, dtype=np.float64)
@@ -485,7 +486,7 @@ def local_client(n_workers: int, *, threads_per_worker: int | None = None):
     up its solver once for all of them; its BLAS gets as many threads (Dask's nanny sets
     1 otherwise), for the direct solver's one-at-a-time solves.
     """
-    distributed = _require_distributed()
+    distributed = require_distributed()
     try:
         cores = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):

@@ -44,7 +44,7 @@ from .cage import Cage
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-__all__ = ["Lattice", "solve_harmonic", "assemble"]
+__all__ = ["Lattice", "solve_harmonic", "assemble", "rasterize_cage"]
 
 #: Cells whose corners are looked at together when cut cells and cell kinds are made
 #: (bounds those temporaries to a few tens of MB at any level).
@@ -197,7 +197,8 @@ def _fix_stray(cage, ras, dims, strides, nodes, axis, sign, r, diag, near,
     # where nothing is found at all the arm is dropped (zero flux); never seen in tests
 
 
-def _rasterize(cage: Cage, grid: "pv.ImageData"):
+def rasterize_cage(cage: Cage, grid: "pv.ImageData"):
+    """The cage against the grid: (Rasterization, origin, spacing, dims)."""
     origin, spacing, dims = grid_geometry(grid, cage.dim)
     ras = backend(cage).rasterize(cage, origin, spacing, dims)
     ras._origin = origin  # type: ignore[attr-defined]
@@ -230,7 +231,7 @@ def solve_harmonic(
 
     if progress is not None:
         progress(0.0, "finding where the cage cuts the grid")
-    ras, origin, spacing, dims = _rasterize(cage, grid)
+    ras, origin, spacing, dims = rasterize_cage(cage, grid)
     if progress is not None:
         progress(0.1, "assembling")
     unknown, A, B, near = assemble(cage, ras, dims)
@@ -315,7 +316,7 @@ class Lattice:
         """From a grid whose point data holds ``coordinates`` (a loaded ``.vti``)."""
         from ._store import NodeStore
 
-        ras, origin, spacing, dims = _rasterize(cage, grid)
+        ras, origin, spacing, dims = rasterize_cage(cage, grid)
         values = np.asarray(grid.point_data["coordinates"])
         dtype = np.float32 if values.dtype == np.float32 else np.float64
         store = NodeStore.from_dense(dims, origin, spacing, cage.vertices, values, dtype=dtype)
@@ -329,7 +330,7 @@ class Lattice:
         grid = pv.ImageData(dimensions=tuple(int(d) for d in store.dims) + (1,) * (3 - store.dim),
                             origin=tuple(store.origin) + (0.0,) * (3 - store.dim),
                             spacing=(store.spacing,) * 3)
-        ras, origin, spacing, dims = _rasterize(cage, grid)
+        ras, origin, spacing, dims = rasterize_cage(cage, grid)
         return cls(cage, store, origin, spacing, dims, ras)
 
     # -- cells ---------------------------------------------------------------------

@@ -11,9 +11,9 @@ def dense_solution(cage, level: int) -> tuple[np.ndarray, np.ndarray]:
     ``hcvis._solvers`` / ``hcvis._solvers3d``."""
     import scipy.linalg
 
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis._lattice import rasterize_cage, assemble
     from hcvis.field import make_grid
 
-    ras, _, _, dims = _rasterize(cage, make_grid(cage, level))
+    ras, _, _, dims = rasterize_cage(cage, make_grid(cage, level))
     unknown, A, B, _ = assemble(cage, ras, dims)
     return unknown, scipy.linalg.solve(A.toarray(), B.toarray(), assume_a="pos")

@@ -133,11 +133,11 @@ def test_field_round_trips_through_a_vti_file(tmp_path):
 
 
 def lattice_system(cage: Cage, level: int):
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis._lattice import rasterize_cage, assemble
     from hcvis.field import make_grid
 
     grid = make_grid(cage, level)
-    ras, _, _, dims = _rasterize(cage, grid)
+    ras, _, _, dims = rasterize_cage(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     return A, B.toarray()  # assemble gives the right-hand sides sparse
 

@@ -132,11 +132,11 @@ def test_a_sparsified_store_drops_small_weights_and_keeps_the_identities(dented_
 
 # -- column blocks ------------------------------------------------------------------
 def lattice_system(cage: Cage, level: int):
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis._lattice import rasterize_cage, assemble
     from hcvis.field import make_grid
 
     grid = make_grid(cage, level)
-    ras, _, _, dims = _rasterize(cage, grid)
+    ras, _, _, dims = rasterize_cage(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     return A, B
 
@@ -265,7 +265,7 @@ def test_a_cube_at_level_8_is_refused_before_labelling_naming_a_level_that_fits(
     have = 2_000_000_000
     monkeypatch.setattr(_memory, "available_bytes", lambda: have)
     called = []
-    monkeypatch.setattr(_lattice, "_rasterize", lambda *a: called.append(a))
+    monkeypatch.setattr(_lattice, "rasterize_cage", lambda *a: called.append(a))
     with pytest.raises(hcvis.ResourceError) as info:
         hcvis.harmonic_field(cage, level=8)
     assert not called  # refused before the grid was labelled

@@ -23,10 +23,10 @@ def icosphere(nsub: int = 1) -> Cage:
 
 
 def _unknowns(cage: Cage, level: int) -> int:
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis._lattice import rasterize_cage, assemble
     from hcvis.grid import make_grid
 
-    ras, _, _, dims = _rasterize(cage, make_grid(cage, level))
+    ras, _, _, dims = rasterize_cage(cage, make_grid(cage, level))
     return assemble(cage, ras, dims)[1].shape[0]
 
 
@@ -60,13 +60,13 @@ def test_a_dask_field_equals_the_in_process_one(client, small_blocks):
 
 
 def test_the_block_solver_workers_use_is_the_in_process_arithmetic():
-    from hcvis._lattice import _rasterize, assemble
+    from hcvis._lattice import rasterize_cage, assemble
     from hcvis._solvers3d import BlockSolver, solve_spd_3d
     from hcvis.field import make_grid
 
     cage = icosphere(1)
     grid = make_grid(cage, 4)
-    ras, _, _, dims = _rasterize(cage, grid)
+    ras, _, _, dims = rasterize_cage(cage, grid)
     _, A, B, _ = assemble(cage, ras, dims)
     for method, dtype in (("amg", np.float32), ("amg", np.float64), ("auto", np.float64)):
         whole = solve_spd_3d(A, B, method=method, block=5,

@@ -69,9 +69,9 @@ def _dask_client(args: argparse.Namespace, cage):
         return
     if cage.dim != 3:
         raise HcvisInputError("--workers and --scheduler solve 3D cages; 2D solves in-process")
-    from .._dask import _require_distributed, local_client
+    from .._dask import require_distributed, local_client
 
-    distributed = _require_distributed()
+    distributed = require_distributed()
     if args.workers is not None:
         if args.workers < 1:
             raise HcvisInputError(f"--workers must be at least 1, got {args.workers}")
