@@ -78,6 +78,24 @@ def project_rows(
     return out
 
 
+def _outer_products(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, k * k): a_n a_n^T of every column of ``a`` (k, N), flattened, so that a block
+    of rows W (M, N) gives its weighted systems A W A^T as ``(W @ outer).reshape(M, k, k)``."""
+    k = a.shape[0]
+    return np.einsum("in,jn->nij", a, a).reshape(-1, k * k)
+
+
+def _spans(systems: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(M,) whether each weighted system A W A^T (M, k, k) is safely invertible.
+
+    det / product of the diagonal is in (0, 1] for a positive definite system and near 0
+    when the row's weights do not span the space.
+    """
+    diag = np.einsum("mii->mi", systems).prod(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.linalg.det(systems) > _SPAN_RATIO * diag
+
+
 class NodeStore:
     """Values of the stored grid nodes, (K, N), and their float64 corrections.
 
@@ -210,7 +228,7 @@ class NodeStore:
         gram = self._a @ self._a.T
         # a_n and a_n a_n^T of every cage vertex side by side: one product of a block of
         # rows gives both A w and the rows' weighted (dim + 1)^2 systems A W A^T
-        both = np.hstack([self._a.T, np.einsum("in,jn->nij", self._a, self._a).reshape(-1, k * k)])
+        both = np.hstack([self._a.T, _outer_products(self._a)])
         dense = not sp.issparse(self.values)
         for start in range(0, self.n_stored, _ROW_BLOCK):
             stop = min(self.n_stored, start + _ROW_BLOCK)
@@ -226,11 +244,7 @@ class NodeStore:
             product = rows @ both
             resid = target - product[:, :k]
             systems = product[:, k:].reshape(-1, k, k)
-            # det / product of the diagonal is in (0, 1] for a positive definite system
-            # and near 0 when the row's weights do not span the space
-            diag = np.einsum("mii->mi", systems).prod(axis=1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ok = np.linalg.det(systems) > _SPAN_RATIO * diag
+            ok = _spans(systems)
             if ok.any():
                 mult[start:stop][ok] = np.linalg.solve(systems[ok], resid[ok][:, :, None])[:, :, 0]
             if (~ok).any():
@@ -295,11 +309,11 @@ class NodeStore:
     def sparsified(self, threshold: float) -> "NodeStore":
         """A CSR copy without weights below ``threshold``, each row corrected on its support.
 
-        The kept entries w_i of a row change by w_i (lambda . a_i), with lambda the
-        (dim + 1) numbers that restore partition of unity and linear reproduction (a
-        least-norm change weighted by the weights themselves: dropped entries stay
-        zero, small ones stay non-negative); rows whose kept vertices do not span the
-        space keep all entries.
+        The kept entries are corrected as every stored row is (:meth:`finish`): each w_i
+        changes by w_i (lambda . a_i), with lambda the (dim + 1) numbers that restore
+        partition of unity and linear reproduction, so dropped entries stay zero and
+        small ones stay non-negative; rows whose kept vertices do not span the space
+        keep all entries.
 
         Returns
         -------
@@ -307,30 +321,21 @@ class NodeStore:
         """
         n, k = self.n_vertices, self.dim + 1
         dtype = self.values.dtype
+        outer = _outer_products(self._a)
         pieces = []
         for start in range(0, self.n_stored, _ROW_BLOCK):
             rows = np.arange(start, min(self.n_stored, start + _ROW_BLOCK))
             w = self.corrected(rows)
             kept = np.where(w >= threshold, w, 0.0)
-            pos = self.positions(self.node_ids[rows]) - self._centre
-            target = np.column_stack([np.ones(len(rows)), pos])
-            # change proportional to each kept weight (w_i (lambda . a_i)): dropped
-            # entries stay zero, and small ones change little (they stay >= 0)
-            gram = np.einsum("in,mn,jn->mij", self._a, kept, self._a)
-            ok = np.linalg.cond(gram) < 1e12
-            for _ in range(2):
-                resid = target - kept @ self._a.T
-                lam = np.zeros((len(rows), k))
-                if ok.any():
-                    lam[ok] = np.linalg.solve(gram[ok], resid[ok][:, :, None])[:, :, 0]
-                kept += kept * (lam @ self._a)
-            kept[~ok] = w[~ok]
+            # a row whose kept vertices do not span the space keeps all its entries
+            spans = _spans((kept @ outer).reshape(-1, k, k))
+            kept[~spans] = w[~spans]
             pieces.append(sp.csr_matrix(kept.astype(dtype)))
         values = sp.vstack(pieces, format="csr") if pieces else sp.csr_matrix((0, n), dtype=dtype)
         store = NodeStore(self.dims, self.origin, self.spacing, self.cage_vertices,
                           self.node_ids, values)
         store._row_of = self._row_of
-        # no clipping (it would break the corrected sparse rows): multipliers of the
-        # rounding only
+        # finish() corrects each kept weight in proportion to itself: dropped entries
+        # stay zero, small ones stay non-negative
         store.finish()
         return store
