@@ -36,7 +36,7 @@ def star_cage(n_tips: int = 16, inner: float = 0.45):
 
 def sample_points(n=20_000, seed=0):
     import hcvis
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     cage = hcvis.Cage(star_cage())
     rng = np.random.default_rng(seed)
@@ -110,7 +110,7 @@ def main() -> None:
         return
 
     import hcvis
-    from hcvis._solvers import available_methods
+    from hcvis._engine.solvers import available_methods
 
     levels = [6, 7, 8] if args.quick else [6, 7, 8, 9, 10]
     ref_level = 10 if args.quick else 11

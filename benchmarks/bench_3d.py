@@ -114,7 +114,7 @@ def make_cage(name: str):
 def _inside_sample(cage, count: int = 2000):
     import numpy as np
 
-    from hcvis._surface import contains
+    from hcvis._engine.surface import contains
 
     rng = np.random.default_rng(0)
     lower, upper = cage.bounds
@@ -130,7 +130,7 @@ def _child_hcvis(name: str, level: int, precision: str, memory: float, save: str
     import numpy as np
 
     import hcvis
-    from hcvis._solvers3d import choose_method
+    from hcvis._engine.solvers3d import choose_method
 
     cage = make_cage(name)
     stages: list[tuple[float, str]] = []
@@ -201,24 +201,24 @@ def _worker_peak(dask_worker=None) -> int:
 def _client_estimate(cage, level: int) -> int:
     """hcvis's memory check's estimate for this field (what harmonic_field checks), plus
     what Python and the libraries hold (``_memory.BASELINE_BYTES``)."""
-    from hcvis import _memory
+    from hcvis._engine import memory as _memory
 
     return _memory.plan_field(cage, level).peak + _memory.BASELINE_BYTES
 
 
 def _child_dask(name: str, level: int, workers: int, threads: int = 0) -> dict:
     """harmonic_field on a LocalCluster of ``workers`` processes of ``threads`` threads
-    each (0: hcvis._dask.local_client's default; start-up not counted)."""
+    each (0: hcvis._engine.dask.local_client's default; start-up not counted)."""
     import numpy as np
 
     import hcvis
-    from hcvis._dask import local_client
+    from hcvis._engine.dask import local_client
 
     cage = make_cage(name)
     client = local_client(workers, threads_per_worker=threads or None)
     threads = sum(client.nthreads().values()) // workers
     try:
-        client.run(lambda: __import__("hcvis._lattice"))  # imports are start-up too
+        client.run(lambda: __import__("hcvis._engine.lattice"))  # imports are start-up too
         blocks: list[float] = []
         start = time.perf_counter()
 
@@ -277,8 +277,8 @@ def _child_baseline(name: str, level: int) -> dict:
     import scipy.sparse.linalg as spla
 
     import hcvis
-    from hcvis import _lattice
-    from hcvis._lattice import assemble
+    from hcvis._engine import lattice as _lattice
+    from hcvis._engine.lattice import assemble
 
     # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
     rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
@@ -312,12 +312,12 @@ def _child_columns(name: str, level: int, count: int) -> dict:
     (refined to 1e-12) with one hierarchy: what float32 costs, at every unknown."""
     import numpy as np
 
-    from hcvis import _lattice
-    from hcvis._lattice import assemble
+    from hcvis._engine import lattice as _lattice
+    from hcvis._engine.lattice import assemble
 
     # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
     rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
-    from hcvis._solvers3d import BlockSolver
+    from hcvis._engine.solvers3d import BlockSolver
     from hcvis.grid import make_grid
 
     cage = make_cage(name)
@@ -426,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dask", nargs="*", type=int, default=None, metavar="N",
                         help="run the cases on local Dask clusters of N workers each")
     parser.add_argument("--dask-threads", nargs="*", type=int, default=[0], metavar="T",
-                        help="with --dask: threads per worker (0: hcvis._dask.local_client's "
+                        help="with --dask: threads per worker (0: hcvis._engine.dask.local_client's "
                         "default, the cores shared out among the workers)")
     args = parser.parse_args(argv)
 

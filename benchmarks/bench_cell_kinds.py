@@ -5,12 +5,12 @@ Usage: PYTHONPATH=<checkout> python benchmarks/bench_cell_kinds.py LEVEL (162-ve
 import sys, time, tracemalloc, resource
 import numpy as np, pyvista as pv
 import hcvis
-from hcvis import _lattice
-from hcvis._lattice import Lattice
+from hcvis._engine import lattice as _lattice
+from hcvis._engine.lattice import Lattice
 
 # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
 rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
-from hcvis._store import NodeStore
+from hcvis._engine.store import NodeStore
 from hcvis.grid import make_grid
 level = int(sys.argv[1])
 s = pv.Icosphere(nsub=2); cage = hcvis.Cage(s.points, s.regular_faces)

@@ -1,5 +1,5 @@
 """How a solved column block gets from a Dask worker to the client: returned, or through
-the zarr store (hcvis._dask.BlockStore). Chooses hcvis._dask.ZARR_THRESHOLD.
+the zarr store (hcvis._engine.dask.BlockStore). Chooses hcvis._engine.dask.ZARR_THRESHOLD.
 
     python benchmarks/bench_dask_blocks.py [--sizes MB ...] [--repeat 3]
 
@@ -56,7 +56,7 @@ def child(way: str, megabytes: float, directory: str) -> dict:
     import numpy as np
     from distributed import Client, LocalCluster
 
-    from hcvis._dask import BlockStore
+    from hcvis._engine.dask import BlockStore
 
     n = int(megabytes * 1e6 / 4 / COLUMNS)
     out = np.full((n, COLUMNS), np.nan, dtype=np.float32)  # the client's store, touched

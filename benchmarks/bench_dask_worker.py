@@ -4,14 +4,14 @@
     python benchmarks/bench_dask_worker.py [--levels 6 7 8] [--block 4] [--blocks 2]
 
 Each level runs in a fresh process with one BLAS thread (``OPENBLAS_NUM_THREADS=1``, as
-Dask's nanny starts a one-thread worker) doing what ``hcvis._dask.solve_block_task``
+Dask's nanny starts a one-thread worker) doing what ``hcvis._engine.dask.solve_block_task``
 does on a worker: label the grid and assemble (``rasterize_cage``, ``assemble``), set up the
 multigrid hierarchy (``BlockSolver``, method forced to ``amg`` so that every level uses
 the solver level 9 would; float32 store, no float64 matrix kept), then solve ``--blocks``
 blocks of ``--block`` columns of the 162-vertex icosphere cage. Printed: the unknowns,
 the wall and CPU seconds of each stage, a block's seconds and CPU-seconds per column,
 the bytes a block returns (n x k x 4), the process's peak resident memory after the
-set-up and after the blocks, and ``hcvis._dask.worker_bytes``' estimate beside it. The
+set-up and after the blocks, and ``hcvis._engine.dask.worker_bytes``' estimate beside it. The
 figures the level-9 estimate of docs/3d.md is scaled from.
 """
 
@@ -42,13 +42,13 @@ def child(level: int, block: int, blocks: int) -> dict:
     import pyvista as pv
 
     import hcvis
-    from hcvis._dask import worker_bytes
-    from hcvis import _lattice
-    from hcvis._lattice import assemble
+    from hcvis._engine.dask import worker_bytes
+    from hcvis._engine import lattice as _lattice
+    from hcvis._engine.lattice import assemble
 
     # rasterize_cage was _rasterize before 2026-12-15 (a --tree baseline may be older)
     rasterize_cage = getattr(_lattice, "rasterize_cage", None) or _lattice._rasterize
-    from hcvis._solvers3d import BlockSolver
+    from hcvis._engine.solvers3d import BlockSolver
     from hcvis.grid import make_grid
 
     sphere = pv.Icosphere(nsub=2)

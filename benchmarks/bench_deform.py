@@ -42,7 +42,7 @@ def star_cage(n_vertices: int = 64, inner: float = 0.6):
 
 
 def points_inside(cage, n: int, seed: int = 0):
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     rng = np.random.default_rng(seed)
     found = []

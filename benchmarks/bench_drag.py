@@ -44,7 +44,7 @@ def figure_mesh(cage, min_points: int = MIN_POINTS):
     """A triangulated grid clipped to ``cage``, with at least ``min_points`` points inside."""
     import pyvista as pv
 
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     lower, upper = cage.bounds
     resolution = 300
@@ -68,7 +68,7 @@ def polyline_mesh(cage, n_points: int = MIN_POINTS):
     """A closed polyline of ``n_points`` points: a wavy loop inside ``cage``."""
     import pyvista as pv
 
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     lower, upper = cage.bounds
     centre = 0.5 * (lower + upper)
@@ -214,7 +214,7 @@ def bench_window(model, handle: int, frames: int) -> dict[str, float]:
     from qtpy import QtCore, QtWidgets
     from qtpy.QtTest import QTest
 
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
     from hcvis.widgets import world_to_display
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])

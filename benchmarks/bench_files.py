@@ -38,7 +38,7 @@ def main(argv: list[str]) -> int:
 
     import bench_3d
     import hcvis
-    from hcvis import _fieldfile
+    from hcvis._files import field_file as _fieldfile
 
     name, level = (argv[0], int(argv[1])) if argv else ("ico2", 6)
     field = hcvis.harmonic_field(bench_3d.make_cage(name), level=level)

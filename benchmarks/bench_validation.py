@@ -1,5 +1,5 @@
 """Cage validation time (issue #11 item 14): the box-overlap candidates of the 2D
-edge-crossing and 3D edge-through-face tests, by the grid of hcvis._sweep, against the
+edge-crossing and 3D edge-through-face tests, by the grid of hcvis._checks.sweep, against the
 all-pairs search it replaced (measured in the same run, same exact tests after it).
 
     python benchmarks/bench_validation.py
@@ -7,7 +7,7 @@ all-pairs search it replaced (measured in the same run, same exact tests after i
 2D: star-shaped polygons (smooth, and jagged by 5% radial noise) of N vertices,
 validate_polygon end to end; baseline: the pair test on all N(N-1)/2 pairs.
 3D: icospheres, validate_surface end to end; baseline: the old (edges x faces) box
-filter against the grid search (hcvis._sweep) alone, and validate_surface whole. Median of 3 runs (1 for the slow baselines).
+filter against the grid search (hcvis._checks.sweep) alone, and validate_surface whole. Median of 3 runs (1 for the slow baselines).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def _median_time(fn, runs):
 
 
 def _all_pairs_2d(v):
-    from hcvis._polygon_checks import _pair_test
+    from hcvis._checks.polygon import _pair_test
 
     n = len(v)
     d = np.roll(v, -1, axis=0) - v
@@ -61,8 +61,8 @@ def _all_pairs_3d(v, tri):
 
 
 def _grid_search_3d(v, tri):
-    """The new search: edge and face boxes through hcvis._sweep.candidate_pairs."""
-    from hcvis._sweep import candidate_pairs
+    """The new search: edge and face boxes through hcvis._checks.sweep.candidate_pairs."""
+    from hcvis._checks.sweep import candidate_pairs
 
     edges = np.unique(np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
     a, b = v[edges[:, 0]], v[edges[:, 1]]
@@ -76,8 +76,8 @@ def _grid_search_3d(v, tri):
 def main() -> None:
     import pyvista as pv
 
-    from hcvis._polygon_checks import validate_polygon
-    from hcvis._surface_checks import validate_surface
+    from hcvis._checks.polygon import validate_polygon
+    from hcvis._checks.surface import validate_surface
 
     rng = np.random.default_rng(0)
     print(f"2D validate_polygon (load average {os.getloadavg()[0]:.1f} at start)")

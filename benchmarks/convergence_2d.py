@@ -18,7 +18,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import hcvis  # noqa: E402
-from hcvis._polygon import contains  # noqa: E402
+from hcvis._engine.polygon import contains  # noqa: E402
 from shapes import trefoil  # noqa: E402
 
 

@@ -8,7 +8,7 @@
 1.0
 
 The numerical core (this package's top level) needs no display and never imports Qt;
-the scene (:mod:`hcvis.scene`) and the window (:mod:`hcvis.app`) import lazily.
+the scene (:mod:`hcvis.scene`) and the window (:mod:`hcvis.window.main`) import lazily.
 """
 
 from __future__ import annotations

@@ -19,13 +19,13 @@ The route (the same in 2D and 3D, on one voxel grid):
    normals until every point is inside with at least the margin;
 6. **checks**: :class:`hcvis.Cage` (simple polygon; closed, manifold, oriented,
    non-self-intersecting surface) and a final exact containment test with hcvis's own
-   inside test (:mod:`hcvis._polygon` / :mod:`hcvis._surface`) and exact distances.
+   inside test (:mod:`hcvis._engine.polygon` / :mod:`hcvis._engine.surface`) and exact distances.
 
 Where ``n_vertices`` is too few for a valid cage, :class:`CageTooSmallError` names the
 smallest vertex count that worked.
 
-The stages live in their own modules: :mod:`hcvis._autocage_voxels` (steps 1-3),
-:mod:`hcvis._autocage_simplify` (step 4) and :mod:`hcvis._autocage_fit` (steps 5-6 and
+The stages live in their own modules: :mod:`hcvis._autocage.voxels` (steps 1-3),
+:mod:`hcvis._autocage.simplify` (step 4) and :mod:`hcvis._autocage.fit` (steps 5-6 and
 :func:`cage_quality`); this module holds :func:`make_cage`, which runs them and tries
 vertex counts.
 """
@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._autocage_fit import CageQuality, cage_quality, inflate
-from ._autocage_simplify import simplify_polygon, simplify_surface
-from ._autocage_voxels import contour_2d, contour_3d, mesh_points, offset_field, sample_cells
+from ._autocage.fit import CageQuality, cage_quality, inflate
+from ._autocage.simplify import simplify_polygon, simplify_surface
+from ._autocage.voxels import contour_2d, contour_3d, mesh_points, offset_field, sample_cells
 from ._typing import ProgressCallback
 from .cage import Cage
 from .errors import CageError, HcvisInputError

@@ -12,9 +12,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._polygon_checks import format_point
-from ._polygon_checks import validate_polygon
-from ._surface_checks import validate_surface
+from ._checks.polygon import format_point
+from ._checks.polygon import validate_polygon
+from ._checks.surface import validate_surface
 from .errors import CageError
 
 __all__ = ["Cage"]

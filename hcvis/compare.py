@@ -528,7 +528,7 @@ def render_comparison_png(
 
 def _signed_distance(points: NDArray[np.float64], cage: Cage) -> NDArray[np.float64]:
     """(P,) float: distance of (P, 2) points to the 2D cage, positive inside."""
-    from ._polygon import contains
+    from ._engine.polygon import contains
 
     points = np.asarray(points, dtype=np.float64)[:, :2]
     a = cage.vertices

@@ -59,7 +59,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from ._meshfiles import recompute_normals
+from ._files.mesh_files import recompute_normals
 from ._typing import CELL_MULTILINEAR, CELL_OTHER, CELL_OUTSIDE
 from .errors import HcvisInputError
 
@@ -467,7 +467,7 @@ class Deformer:
         """A copy of the mesh (same connectivity and arrays) with the deformed points.
 
         Point and cell ``Normals`` are recomputed for the deformed shape
-        (:func:`hcvis._meshfiles.recompute_normals`); a mesh read from an OBJ keeps its
+        (:func:`hcvis._files.mesh_files.recompute_normals`); a mesh read from an OBJ keeps its
         records, so :func:`hcvis.io.write_mesh` writes it back line for line.
 
         Points are ``(M, 3)``; for a 2D cage the mesh's ``z`` is kept. When an array was

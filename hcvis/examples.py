@@ -230,7 +230,7 @@ def _fill(outline: NDArray[np.float64], *, spacing: float) -> "pv.PolyData":
     """
     import pyvista as pv
 
-    from ._polygon import contains
+    from ._engine.polygon import contains
 
     k = len(outline)
     lower, upper = outline.min(axis=0), outline.max(axis=0)

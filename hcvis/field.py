@@ -270,7 +270,7 @@ class CoordinateField:
         (VTK's HDF5 image, written a slab at a time, only the chunks inside the cage:
         the format for large 3D fields, see docs/3d.md). ParaView opens both.
         """
-        from ._atomic import atomic_write_vtk, check_writable
+        from ._files.atomic import atomic_write_vtk, check_writable
 
         path = os.fspath(path)
         ext = os.path.splitext(path)[1].lower()
@@ -303,8 +303,8 @@ class CoordinateField:
         """
         import pyvista as pv
 
-        from ._text import check_regular_file, shown_path, shown_value
-        from ._vtkguard import read_vtk_file
+        from ._files.text import check_regular_file, shown_path, shown_value
+        from ._files.vtkguard import read_vtk_file
 
         path = os.fspath(path)
         check_regular_file(path)  # names a folder, a FIFO, a missing file as such
@@ -343,7 +343,7 @@ class CoordinateField:
                 f"{path}: 'coordinates' has shape {coords.shape}, expected "
                 f"(n_points, {cage.n_vertices})"
             )
-        from ._field_checks import check_loaded_field
+        from ._files.field_checks import check_loaded_field
 
         check_loaded_field(
             path, cage=cage, level=level, family=family, origin=grid.origin,
@@ -370,7 +370,7 @@ class CoordinateField:
 def _stored_value(path: str, grid: "pv.ImageData", key: str, kind: type):
     """The one value of field-data array ``key``, as ``kind``; FileFormatError if it is
     empty or not of that kind (a level of 'abc')."""
-    from ._text import shown_value
+    from ._files.text import shown_value
 
     values = np.asarray(grid.field_data[key]).ravel()
     if values.size != 1:
@@ -403,7 +403,7 @@ class HarmonicField(CoordinateField):
     the grid (ghost-value scheme of Gibou et al. 2002), so coordinates converge at
     second order, reproduce linear functions exactly at the nodes, and stay in [0, 1].
 
-    The coordinates live in a lean store (:mod:`hcvis._store`: the nodes inside the cage
+    The coordinates live in a lean store (:mod:`hcvis._engine.store`: the nodes inside the cage
     and on it, float32 by default in 3D); every row read (:meth:`weights`,
     :meth:`node_values`, :meth:`coordinate`, ``grid``) is corrected in float64 so that
     partition of unity and linear reproduction hold to 1e-12.
@@ -416,7 +416,7 @@ class HarmonicField(CoordinateField):
     ) -> None:
         super().__init__(cage, grid, level)
         if _lattice is None:
-            from ._lattice import Lattice
+            from ._engine.lattice import Lattice
 
             _lattice = Lattice.from_grid(cage, grid)
         self._lattice = _lattice
@@ -424,7 +424,7 @@ class HarmonicField(CoordinateField):
 
     @property
     def store(self):
-        """The :class:`hcvis._store.NodeStore` holding the coordinates."""
+        """The :class:`hcvis._engine.store.NodeStore` holding the coordinates."""
         return self._lattice.store
 
     @property
@@ -460,7 +460,7 @@ class HarmonicField(CoordinateField):
         return self.store.column(self._check_vertex_index(index))
 
     def _save_vtkhdf(self, path: str, progress) -> None:
-        from ._fieldfile import write_field
+        from ._files.field_file import write_field
 
         write_field(path, self.store, np.asarray(self._grid.point_data["label"]),
                     family=self.family, level=self.level,
@@ -471,8 +471,8 @@ class HarmonicField(CoordinateField):
     def _load_vtkhdf(cls, path: str) -> "HarmonicField":
         import pyvista as pv
 
-        from ._fieldfile import read_field
-        from ._lattice import Lattice
+        from ._files.field_file import read_field
+        from ._engine.lattice import Lattice
 
         family, level, vertices, faces, store, label = read_field(path)
         if family != "harmonic":
@@ -556,7 +556,7 @@ def harmonic_field(
         The file the field will be saved to, so that the memory check counts the write.
     client : dask.distributed.Client, keyword-only
         Solve the column blocks on this cluster's workers (3D; each worker rebuilds the
-        matrix from the cage and level, see :mod:`hcvis._dask`). The result equals the
+        matrix from the cage and level, see :mod:`hcvis._engine.dask`). The result equals the
         in-process solve. Blocks too large to return (Dask config
         ``hcvis.zarr-threshold``) go through a zarr store made beside ``output``.
         Default: in-process, no Dask needed.
@@ -574,9 +574,9 @@ def harmonic_field(
         Before any work, if the estimate (store, solver, blocks, file write) does not fit
         in the memory available; the message names the largest level that does.
     """
-    from ._lattice import solve_harmonic
-    from ._memory import check_field
-    from ._solvers import check_method
+    from ._engine.lattice import solve_harmonic
+    from ._engine.memory import check_field
+    from ._engine.solvers import check_method
 
     check_method(solver)
     if not isinstance(cage, Cage):
@@ -594,7 +594,7 @@ def harmonic_field(
     if client is not None:
         if cage.dim != 3:
             raise HcvisInputError("a Dask client solves 3D fields; 2D fields solve in-process")
-        from ._dask import dask_column_solver
+        from ._engine.dask import dask_column_solver
 
         column_solver = dask_column_solver(client, cage, level, output=output)
     lattice = solve_harmonic(cage, grid, solver=solver, progress=progress, dtype=dtype,

@@ -14,20 +14,20 @@ Formats (see ``DESIGN.md``):
 Every error caused by a file is a :class:`hcvis.FileFormatError` (or a
 :class:`hcvis.CageError` for a well-formed file holding an invalid cage) whose message
 names the file and, for text formats, the line. Every write goes through
-:mod:`hcvis._atomic`: a failed write leaves no file behind and never half a file.
+:mod:`hcvis._files.atomic`: a failed write leaves no file behind and never half a file.
 
 The code lives in one module an idea, and this module gathers their public names:
-:mod:`hcvis._pointfiles` (text and JSON point lists), :mod:`hcvis._cagefiles` (cages,
-moved cages, point lists), :mod:`hcvis._mesh_io` (meshes in every format) and
-:mod:`hcvis._scenefile` (scene files).
+:mod:`hcvis._files.point_files` (text and JSON point lists), :mod:`hcvis._files.cage_files` (cages,
+moved cages, point lists), :mod:`hcvis._files.mesh_io` (meshes in every format) and
+:mod:`hcvis._files.scene_file` (scene files).
 """
 
 from __future__ import annotations
 
-from ._cagefiles import read_cage, read_moved_cage, read_points, write_cage, write_points
-from ._mesh_io import VTK_EXTENSIONS, polygon_mesh, read_mesh, read_note, write_mesh
-from ._pointfiles import JSON_EXTENSIONS, SCENE_FORMAT, TEXT_EXTENSIONS
-from ._scenefile import SCENE_VERSION, SceneFile, is_scene_file, read_scene, write_scene
+from ._files.cage_files import read_cage, read_moved_cage, read_points, write_cage, write_points
+from ._files.mesh_io import VTK_EXTENSIONS, polygon_mesh, read_mesh, read_note, write_mesh
+from ._files.point_files import JSON_EXTENSIONS, SCENE_FORMAT, TEXT_EXTENSIONS
+from ._files.scene_file import SCENE_VERSION, SceneFile, is_scene_file, read_scene, write_scene
 
 __all__ = [
     "TEXT_EXTENSIONS",

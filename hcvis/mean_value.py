@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .cage import Cage
-from ._memory import check_field
+from ._engine.memory import check_field
 from .errors import HcvisInputError
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .field import CoordinateField
@@ -446,10 +446,10 @@ def _mvc_3d(
 
 def _backend(cage: Cage):
     if cage.dim == 2:
-        from . import _polygon
+        from ._engine import polygon as _polygon
 
         return _polygon
-    from . import _surface
+    from ._engine import surface as _surface
 
     return _surface
 

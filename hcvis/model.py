@@ -48,15 +48,15 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._events import EventSource
-from ._history import History
+from ._model.events import EventSource
+from ._model.history import History
 from ._typing import ProgressCallback
 from .cage import Cage
 from .deform import Deformer
 from .errors import CageError, HcvisInputError
 from .field import CoordinateField, check_family
 from .grid import check_level
-from .saved_state import saved_key, same_saved, scene_file_of, view_of_scene
+from ._model.saved_state import saved_key, same_saved, scene_file_of, view_of_scene
 from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model's API too)
     EXTRA_VIEW_FIELDS,
     MAX_ISOLINES,
@@ -193,7 +193,7 @@ class Model(EventSource):
         self.clear_history()
         self.mark_saved()
 
-    # -- events (on, off, disconnect: hcvis._events.EventSource) -------------------
+    # -- events (on, off, disconnect: hcvis._model.events.EventSource) -------------------
     def _emit(self, event: str, *, changed: Sequence[str] = (), index: int | None = None) -> None:
         self._call(event, ModelEvent(event, self, frozenset(changed), index))
 

@@ -34,7 +34,7 @@ Everything lies in the z = 0 plane, layered by tiny z offsets, seen from +z thro
 parallel projection. Nothing is translucent by default (a translucent layer costs a
 whole extra pass on a software renderer).
 
-3D cages are drawn by ``hcvis.scene3d.Scene3D(plotter, model)``; :class:`Scene` picks
+3D cages are drawn by ``hcvis.painters.scene3d.Scene3D(plotter, model)``; :class:`Scene` picks
 the painter from the cage's dimension and swaps it when that changes.
 """
 
@@ -44,12 +44,12 @@ import os
 from typing import TYPE_CHECKING, Any
 
 from .errors import HcvisInputError
-from .mesh_alone import MeshAlone, mesh_dimension
-from .mesh_colouring import MeshColouring
+from .painters.mesh_alone import MeshAlone, mesh_dimension
+from .painters.mesh_colouring import MeshColouring
 from .model import Model, ModelEvent
-from .painter import COLORS, LABEL_COLORS
-from .scene2d import Painter2D
-from .scene3d import Scene3D
+from .painters.base import COLORS, LABEL_COLORS
+from .painters.scene2d import Painter2D
+from .painters.scene3d import Scene3D
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -64,7 +64,7 @@ def save_png(plotter: "pv.BasePlotter", path: str | os.PathLike[str]) -> None:
     """Save what ``plotter`` shows as a PNG at ``path``, atomically (render it first)."""
     import io
 
-    from ._atomic import atomic_write_bytes
+    from ._files.atomic import atomic_write_bytes
 
     path = os.fspath(path)
     if not path.lower().endswith(".png"):
@@ -91,8 +91,8 @@ class Scene:
         Multisample anti-aliasing of the plotter's window (0: off, measured cheapest;
         ``None`` leaves the plotter's setting alone).
     painter : object or None
-        What draws the current cage: the 2D painter, ``hcvis.scene3d.Scene3D`` for a
-        3D cage; while the model has a mesh and no cage, ``hcvis.mesh_alone.MeshAlone``
+        What draws the current cage: the 2D painter, ``hcvis.painters.scene3d.Scene3D`` for a
+        3D cage; while the model has a mesh and no cage, ``hcvis.painters.mesh_alone.MeshAlone``
         (the mesh on its own); ``None`` while it has neither.
 
     Examples
@@ -177,7 +177,7 @@ class Scene:
         The one framing of the picture: the window's R key and an off-screen render
         frame alike (2D: from above, parallel projection, room left for the scalar bar;
         3D: an oblique view). A mesh with no cage: its own framing
-        (:meth:`hcvis.mesh_alone.MeshAlone.reset_camera`). Nothing: a 2D view from above.
+        (:meth:`hcvis.painters.mesh_alone.MeshAlone.reset_camera`). Nothing: a 2D view from above.
         """
         if self.painter is not None:
             self.painter.reset_camera()

@@ -78,7 +78,7 @@ class ViewSettings:
         0 or ``[]`` for the slices.
     mesh_colouring : str
         One of :data:`MESH_COLOURINGS`: colour the mesh by how far each point moved, or
-        by each face's area ratio or angle change (:mod:`hcvis.mesh_colouring`);
+        by each face's area ratio or angle change (:mod:`hcvis.painters.mesh_colouring`);
         ``"none"`` for its plain colour.
     """
 

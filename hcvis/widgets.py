@@ -7,17 +7,17 @@ tests drive the same code. Nothing here imports Qt. The tools change the
 
 This module is the facade of the interaction tools, each in its own file:
 
-* :mod:`hcvis.picking` -- :func:`display_to_world` turns a display position into the
+* :mod:`hcvis.interaction.picking` -- :func:`display_to_world` turns a display position into the
   world point on a plane by casting the ray through that pixel: exact at any zoom, pan
   and projection, which the seed's picking was not; :func:`world_to_display` back.
-* :mod:`hcvis.drawing` -- :class:`DrawingTool`: left clicks add vertices to a polygon
+* :mod:`hcvis.interaction.drawing` -- :class:`DrawingTool`: left clicks add vertices to a polygon
   being drawn (a cage or a mesh). The polygon closes between its last and first vertex;
   edges that cross another edge are drawn red and the reason is kept in
   :attr:`DrawingTool.problem`.
-* :mod:`hcvis.handles` -- :class:`HandleSet`: one sphere widget per cage vertex;
+* :mod:`hcvis.interaction.handles` -- :class:`HandleSet`: one sphere widget per cage vertex;
   dragging one moves the model's vertex on every mouse move (one undo step per drag)
   and selects it.
-* :mod:`hcvis.messages` -- warnings shown as one-line status messages.
+* :mod:`hcvis.interaction.messages` -- warnings shown as one-line status messages.
 
 Here: :class:`Tools` switches between the three modes of the window (keys 1, 2, 3),
 and :func:`block_vtk_keys` keeps VTK's own key bindings away from the view.
@@ -27,12 +27,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from ._polygon_checks import crossing_edges
-from .drawing import CROSSING_COLOR, DRAFT_COLOR, DrawingTool, polygon_problem, subdivided_polygon
-from .handles import DRAGGED_HANDLE_COLOR, HANDLE_COLOR, SELECTED_HANDLE_COLOR, HandleSet
-from .mesh_alone import mesh_dimension
-from .messages import MessageCallback, plain_message, warnings_to_messages
-from .picking import display_to_world, world_to_display
+from ._checks.polygon import crossing_edges
+from .interaction.drawing import CROSSING_COLOR, DRAFT_COLOR, DrawingTool, polygon_problem, subdivided_polygon
+from .interaction.handles import DRAGGED_HANDLE_COLOR, HANDLE_COLOR, SELECTED_HANDLE_COLOR, HandleSet
+from .painters.mesh_alone import mesh_dimension
+from .interaction.messages import MessageCallback, plain_message, warnings_to_messages
+from .interaction.picking import display_to_world, world_to_display
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv

@@ -84,7 +84,7 @@ def planform_cage(mesh, *, cells: int = 48, grow: float = 0.05, tolerance: float
     from scipy import ndimage
 
     import hcvis
-    from hcvis._polygon import contains as polygon_contains
+    from hcvis._engine.polygon import contains as polygon_contains
 
     points = np.asarray(mesh.points, dtype=np.float64)
     size = float(np.ptp(points, axis=0).max())

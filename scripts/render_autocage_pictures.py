@@ -121,7 +121,7 @@ def dialog() -> None:
     import pyvista as pv
     from qtpy import QtWidgets
 
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
     from hcvis.model import Model
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])

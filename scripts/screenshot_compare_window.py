@@ -14,7 +14,7 @@ os.environ.setdefault("QT_API", "pyqt6")
 from qtpy import QtWidgets  # noqa: E402
 
 import hcvis.examples  # noqa: E402
-from hcvis.app import MainWindow  # noqa: E402
+from hcvis.window.main import MainWindow  # noqa: E402
 from hcvis.model import Model  # noqa: E402
 
 app = QtWidgets.QApplication([])

@@ -8,10 +8,10 @@ import numpy as np
 def dense_solution(cage, level: int) -> tuple[np.ndarray, np.ndarray]:
     """(unknown node ids (K,), their coordinates (K, N)): the engine's own equations
     solved by a dense LAPACK Cholesky solve, with no sparse factor and nothing of
-    ``hcvis._solvers`` / ``hcvis._solvers3d``."""
+    ``hcvis._engine.solvers`` / ``hcvis._engine.solvers3d``."""
     import scipy.linalg
 
-    from hcvis._lattice import rasterize_cage, assemble
+    from hcvis._engine.lattice import rasterize_cage, assemble
     from hcvis.field import make_grid
 
     ras, _, _, dims = rasterize_cage(cage, make_grid(cage, level))

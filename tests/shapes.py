@@ -98,7 +98,7 @@ def dented_cube():
 
 def inside_points(cage, count: int, seed: int = 0) -> np.ndarray:
     """(count, 3) float (or fewer): uniform random points inside a 3D ``cage``."""
-    from hcvis._surface import contains
+    from hcvis._engine.surface import contains
 
     rng = np.random.default_rng(seed)
     lower, upper = cage.bounds

@@ -11,7 +11,7 @@ import pytest
 
 import hcvis
 from hcvis import io
-from hcvis._surface import contains
+from hcvis._engine.surface import contains
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "data", "3d")

@@ -16,8 +16,8 @@ import scipy.sparse as sp
 
 import hcvis
 from hcvis import Cage
-from hcvis._amg import BlockVCycle
-from hcvis._solvers3d import (
+from hcvis._engine.amg import BlockVCycle
+from hcvis._engine.solvers3d import (
     block_pcg,
     choose_method,
     estimate_solve_bytes,
@@ -133,7 +133,7 @@ def test_field_round_trips_through_a_vti_file(tmp_path):
 
 
 def lattice_system(cage: Cage, level: int):
-    from hcvis._lattice import rasterize_cage, assemble
+    from hcvis._engine.lattice import rasterize_cage, assemble
     from hcvis.field import make_grid
 
     grid = make_grid(cage, level)
@@ -183,7 +183,7 @@ def test_solver_chooses_by_size_and_refuses_what_cannot_fit(monkeypatch):
     assert choose_method(10_000) in ("cholmod", "superlu")
     assert choose_method(2_000_000) == "amg"
     assert estimate_solve_bytes(1_000_000, 162, 7_000_000, "amg") > 8 * 1_000_000 * 162
-    from hcvis import _solvers3d
+    from hcvis._engine import solvers3d as _solvers3d
 
     monkeypatch.setattr(_solvers3d, "available_bytes", lambda: 10_000_000)
     A = sp.identity(200_000, format="csr")

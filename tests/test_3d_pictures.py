@@ -20,7 +20,7 @@ from hcvis import HcvisInputError
 from hcvis.field import LABEL_INSIDE
 from hcvis.model import Model
 from hcvis.scene import Scene
-from hcvis.scene3d import (
+from hcvis.painters.scene3d import (
     COLOUR_BAR_SHARE,
     FRAME_FILL,
     INFLUENCE_SHARE,

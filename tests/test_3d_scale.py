@@ -77,7 +77,7 @@ def test_the_row_correction_keeps_the_multigrid_solves_zeros_non_negative(monkey
     # least-norm correction spread it over all weights and pushed the zero weights of the
     # dented cube's shadowed vertices to -2.5e-8 here (-1.3e-6 on a character cage at
     # level 8). Each weight now changes in proportion to itself: zeros stay zero.
-    import hcvis._solvers3d as solvers3d
+    import hcvis._engine.solvers3d as solvers3d
 
     monkeypatch.setattr(solvers3d, "DIRECT_MAX_UNKNOWNS", 0)
     cage = dented_cube()
@@ -132,7 +132,7 @@ def test_a_sparsified_store_drops_small_weights_and_keeps_the_identities(dented_
 
 # -- column blocks ------------------------------------------------------------------
 def lattice_system(cage: Cage, level: int):
-    from hcvis._lattice import rasterize_cage, assemble
+    from hcvis._engine.lattice import rasterize_cage, assemble
     from hcvis.field import make_grid
 
     grid = make_grid(cage, level)
@@ -142,7 +142,7 @@ def lattice_system(cage: Cage, level: int):
 
 
 def test_blocks_solved_straight_into_the_store_equal_the_whole_solve():
-    from hcvis._solvers3d import solve_spd_3d
+    from hcvis._engine.solvers3d import solve_spd_3d
 
     A, B = lattice_system(icosphere(1), 4)
     whole = solve_spd_3d(A, B)
@@ -167,7 +167,7 @@ def test_the_assembled_matrix_is_released_before_the_multigrid_blocks_are_solved
     import gc
     import weakref
 
-    from hcvis import _lattice, _solvers3d
+    from hcvis._engine import lattice as _lattice, solvers3d as _solvers3d
 
     monkeypatch.setattr(_solvers3d, "DIRECT_MAX_UNKNOWNS", 0)  # multigrid at level 4
     assembled = []
@@ -194,7 +194,7 @@ def test_the_assembled_matrix_is_released_before_the_multigrid_blocks_are_solved
 
 
 def test_a_float32_hierarchy_keeps_no_float64_matrix_and_solves_the_same_bits():
-    from hcvis._solvers3d import BlockSolver
+    from hcvis._engine.solvers3d import BlockSolver
 
     A, B = lattice_system(icosphere(1), 4)
     lean = BlockSolver(A, method="amg", keep_float64=False)
@@ -215,7 +215,7 @@ def test_cut_cells_and_cell_kinds_made_a_slab_at_a_time_are_those_of_every_corne
     """The cell kinds a binding reads come a slab of planes at a time (no (n_cells, 3)
     index arrays); slabs of 5 cells (one plane each) give what all corners of every
     cell, indexed at once, give."""
-    from hcvis import _lattice
+    from hcvis._engine import lattice as _lattice
     from hcvis._typing import CELL_MULTILINEAR, CELL_OTHER, CELL_OUTSIDE
 
     monkeypatch.setattr(_lattice, "CELLS_PER_SLAB", slab)
@@ -241,7 +241,7 @@ def test_cut_cells_and_cell_kinds_made_a_slab_at_a_time_are_those_of_every_corne
 
 # -- memory -------------------------------------------------------------------------
 def test_available_memory_honours_a_cgroup_limit(tmp_path, monkeypatch):
-    from hcvis import _limits
+    from hcvis._engine import limits as _limits
 
     (tmp_path / "self_cgroup").write_text("0::/user.slice/job\n")
     group = tmp_path / "cg" / "user.slice" / "job"
@@ -258,7 +258,7 @@ def test_available_memory_honours_a_cgroup_limit(tmp_path, monkeypatch):
 
 
 def test_a_cube_at_level_8_is_refused_before_labelling_naming_a_level_that_fits(monkeypatch):
-    from hcvis import _memory, _lattice
+    from hcvis._engine import memory as _memory, lattice as _lattice
 
     cube = pv.Cube().triangulate().clean()
     cage = Cage(cube.points, cube.regular_faces)
@@ -277,7 +277,7 @@ def test_a_cube_at_level_8_is_refused_before_labelling_naming_a_level_that_fits(
 
 
 def test_the_estimate_counts_the_unknowns_before_labelling():
-    from hcvis import _memory
+    from hcvis._engine import memory as _memory
 
     cage = dented_cube()
     plan = _memory.plan_field(cage, 5)
@@ -293,7 +293,7 @@ def test_the_estimate_counts_the_unknowns_before_labelling():
 
 
 def test_mean_value_fields_are_checked_against_the_memory_available(monkeypatch):
-    from hcvis import _memory
+    from hcvis._engine import memory as _memory
     from hcvis.mean_value import mean_value_field
 
     monkeypatch.setattr(_memory, "available_bytes", lambda: 20_000_000)

@@ -1,4 +1,4 @@
-"""The 3D scene (hcvis.scene3d.Scene3D), drawn off screen.
+"""The 3D scene (hcvis.painters.scene3d.Scene3D), drawn off screen.
 
 Checks what the picture is made of, not only that it renders: the slices lie inside the
 cage on the three planes through the slice origin, carry the selected vertex's
@@ -16,10 +16,10 @@ import pyvista as pv
 import hcvis
 import hcvis.field as hcvis_labels
 from hcvis import HcvisInputError
-from hcvis._surface import contains
+from hcvis._engine.surface import contains
 from hcvis.model import Model
 from hcvis.scene import Scene
-from hcvis.scene3d import INFLUENCE_SHARE, Scene3D
+from hcvis.painters.scene3d import INFLUENCE_SHARE, Scene3D
 
 from shapes import l_prism
 
@@ -312,7 +312,7 @@ def test_a_3d_mesh_with_no_cage_is_drawn_from_the_front_until_a_cage_comes(plott
     # chosen from the cage alone); now the mesh alone is drawn as the 3D scene draws it.
     from character import character_cage, character_mesh
 
-    from hcvis.mesh_alone import MeshAlone
+    from hcvis.painters.mesh_alone import MeshAlone
 
     model = Model()
     scene = Scene(plotter, model)
@@ -349,7 +349,7 @@ def test_a_3d_mesh_with_no_cage_is_drawn_from_the_front_until_a_cage_comes(plott
 
 
 def test_a_flat_mesh_with_no_cage_is_drawn_from_above(plotter):
-    from hcvis.mesh_alone import MeshAlone
+    from hcvis.painters.mesh_alone import MeshAlone
 
     model = Model()
     scene = Scene(plotter, model)
@@ -373,7 +373,7 @@ def test_slice_points_at_grid_nodes_read_the_stored_rows_with_the_same_values(mo
     # most points are grid nodes, whose rows are now read from the store, not evaluated.
     from character import character_cage
 
-    from hcvis import slices3d
+    from hcvis.painters import slices3d
 
     model = Model(character_cage(), level=5)
     model.compute()

@@ -1,4 +1,4 @@
-"""3D cages: validation (each CageError case) and the geometry backend (hcvis._surface).
+"""3D cages: validation (each CageError case) and the geometry backend (hcvis._engine.surface).
 
 The backend's promises checked here: labels agree with the winding number at every
 node, also when nodes lie exactly on faces, edges and vertices (cages with round
@@ -15,13 +15,13 @@ import pyvista as pv
 
 import hcvis
 from hcvis import Cage, CageError
-from hcvis._surface import (
+from hcvis._engine.surface import (
     ON_CAGE_TOLERANCE,
     contains,
     first_crossing,
     rasterize,
 )
-from hcvis._surface_checks import validate_surface
+from hcvis._checks.surface import validate_surface
 from hcvis.field import make_grid
 
 from shapes import TET_F, TET_V

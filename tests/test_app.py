@@ -38,7 +38,7 @@ def _mesh() -> pv.PolyData:
 
 @pytest.fixture
 def make_window(qtbot):
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
 
     def before_close(window):
         window.confirm_close = False  # tests that check the question patch it
@@ -256,7 +256,7 @@ def test_keys_1_to_6_do_what_they_say(make_window, qtbot):
 
 # -- handles ---------------------------------------------------------------------------
 def test_one_actions_table_makes_the_menus_toolbar_keys_and_help(make_window, monkeypatch):
-    from hcvis.actions import ACTIONS, MENUS, key_help
+    from hcvis.window.actions import ACTIONS, MENUS, key_help
 
     window = make_window()
     named = window.actions_by_name

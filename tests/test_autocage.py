@@ -16,7 +16,7 @@ import pyvista as pv
 
 import hcvis
 import hcvis.io
-from hcvis import _polygon, _surface
+from hcvis._engine import polygon as _polygon, surface as _surface
 from hcvis.autocage import CageTooSmallError, cage_quality, make_cage, mesh_points
 
 ROOT = os.path.join(os.path.dirname(__file__), "..")

@@ -10,7 +10,7 @@ import pytest
 import pyvista as pv
 
 import hcvis
-from hcvis import _polygon
+from hcvis._engine import polygon as _polygon
 from hcvis.model import Model
 
 pytestmark = pytest.mark.gui
@@ -23,7 +23,7 @@ DATA = os.path.join(os.path.dirname(__file__), "..", "data")
 
 @pytest.fixture
 def make_window(qtbot):
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
 
     def before_close(window):
         window.confirm_close = False

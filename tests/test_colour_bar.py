@@ -9,7 +9,7 @@ import pyvista as pv
 
 from hcvis import Cage
 from hcvis.model import Model
-from hcvis.painter import (
+from hcvis.painters.base import (
     COLOUR_BAR_BOX,
     COLOUR_BAR_FONT_SIZES,
     colour_bar_ticks,

@@ -23,7 +23,7 @@ def icosphere(nsub: int = 1) -> Cage:
 
 
 def _unknowns(cage: Cage, level: int) -> int:
-    from hcvis._lattice import rasterize_cage, assemble
+    from hcvis._engine.lattice import rasterize_cage, assemble
     from hcvis.grid import make_grid
 
     ras, _, _, dims = rasterize_cage(cage, make_grid(cage, level))
@@ -41,7 +41,7 @@ def client():
 
 @pytest.fixture
 def small_blocks(monkeypatch):
-    from hcvis import _memory
+    from hcvis._engine import memory as _memory
 
     monkeypatch.setattr(_memory, "MAX_BLOCK", 4)  # 42 columns: 11 blocks
     monkeypatch.setattr(_memory, "DIRECT_BLOCK", 4)
@@ -60,8 +60,8 @@ def test_a_dask_field_equals_the_in_process_one(client, small_blocks):
 
 
 def test_the_block_solver_workers_use_is_the_in_process_arithmetic():
-    from hcvis._lattice import rasterize_cage, assemble
-    from hcvis._solvers3d import BlockSolver, solve_spd_3d
+    from hcvis._engine.lattice import rasterize_cage, assemble
+    from hcvis._engine.solvers3d import BlockSolver, solve_spd_3d
     from hcvis.field import make_grid
 
     cage = icosphere(1)
@@ -179,7 +179,7 @@ def test_blocks_over_the_zarr_threshold_go_through_a_zarr_store_and_give_the_sam
 
 def test_a_worker_error_removes_the_zarr_store_and_drops_the_blocks(client, small_blocks, tmp_path):
     def break_workers():
-        import hcvis._dask as d
+        import hcvis._engine.dask as d
 
         def broken(*args):
             raise RuntimeError("this worker cannot assemble")
@@ -187,7 +187,7 @@ def test_a_worker_error_removes_the_zarr_store_and_drops_the_blocks(client, smal
         d._saved_system, d._worker_system = d._worker_system, broken
 
     def mend_workers():
-        import hcvis._dask as d
+        import hcvis._engine.dask as d
 
         d._worker_system = d._saved_system
 
@@ -209,12 +209,12 @@ def test_a_zarr_directory_the_workers_do_not_see(client, small_blocks, tmp_path)
     from hcvis.errors import HcvisInputError
 
     def blind_workers():
-        import hcvis._dask as d
+        import hcvis._engine.dask as d
 
         d._saved_marker, d._marker_text = d._marker_text, lambda path: None
 
     def mend_workers():
-        import hcvis._dask as d
+        import hcvis._engine.dask as d
 
         d._marker_text = d._saved_marker
 
@@ -251,7 +251,7 @@ def test_compute_with_two_local_workers_writes_the_same_field(tmp_path, monkeypa
     two = hcvis.HarmonicField.load(tmp_path / "two.vtkhdf")
     assert np.abs(one.store.values.astype(float) - two.store.values).max() <= 1e-12
     # every block through zarr: the store is made beside the output, and removed
-    from hcvis._dask import BlockStore
+    from hcvis._engine.dask import BlockStore
 
     made = []
     create = BlockStore.create.__func__
@@ -276,7 +276,7 @@ def test_compute_with_two_local_workers_writes_the_same_field(tmp_path, monkeypa
 
 def test_workers_that_cannot_fit_are_refused_before_any_block_is_sent(client, small_blocks):
     """Workers on one machine share its memory: their estimates add up."""
-    from hcvis._dask import worker_bytes
+    from hcvis._engine.dask import worker_bytes
 
     cage = icosphere(1)
     threads = max(client.nthreads().values())
@@ -284,7 +284,7 @@ def test_workers_that_cannot_fit_are_refused_before_any_block_is_sent(client, sm
 
     def report(available):
         def patch():
-            import hcvis._limits as limits
+            import hcvis._engine.limits as limits
 
             limits._saved = getattr(limits, "_saved", limits.available_bytes)
             limits.available_bytes = (lambda: available) if available else limits._saved

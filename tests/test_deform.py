@@ -49,7 +49,7 @@ def figure_points(figure):
     on_edges = cage[k] * (1 - t) + nxt[k] * t
     centre = cage.mean(axis=0)
     near = on_edges + 0.004 * (centre - on_edges) / np.linalg.norm(centre - on_edges, axis=1)[:, None]
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     near = near[contains(figure.cage, near)]
     return np.vstack([np.asarray(figure.mesh.points)[:, :2], near, cage])
@@ -115,7 +115,7 @@ def test_cage_vertices_follow_their_handles(bound, figure):
 
 
 def test_weight_store_is_compact(figure, figure_field):
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     rng = np.random.default_rng(11)
     points = rng.uniform([-1.7, -0.34], [1.7, 3.02], (60000, 2))

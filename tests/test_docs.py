@@ -18,15 +18,16 @@ def test_docstring_examples_run(module):
     assert result.attempted > 0 and result.failed == 0
 
 
-def test_the_readmes_layout_names_every_module():
+def test_the_readmes_layout_names_every_module_and_package():
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
     readme = (root / "README.md").read_text(encoding="utf-8")
     layout = readme.split("## Layout", 1)[1].split("```")[1]
-    named = set(re.findall(r"[\w/]+\.py", layout)) | set(re.findall(r"(_?\w+)\.py", layout))
-    missing = [p.name for p in sorted((root / "hcvis").glob("*.py"))
-               if p.name not in named and p.stem not in named and p.name != "__init__.py"]
+    named = set(re.findall(r"(_?\w+)\.py", layout)) | set(re.findall(r"(_?\w+)/", layout))
+    top = [p.stem for p in sorted((root / "hcvis").glob("*.py")) if p.name != "__init__.py"]
+    packages = [p.parent.name for p in sorted((root / "hcvis").glob("*/__init__.py"))]
+    missing = [name for name in top + packages if name not in named]
     assert not missing, f"README's Layout section does not name {missing}"
 
 
@@ -34,7 +35,7 @@ def test_the_window_docs_describe_every_menu():
     # docs/window.md's Menus section had no Cage menu after the menu was added
     from pathlib import Path
 
-    from hcvis.actions import MENUS
+    from hcvis.window.actions import MENUS
 
     root = Path(__file__).resolve().parents[1]
     text = (root / "docs" / "window.md").read_text(encoding="utf-8")

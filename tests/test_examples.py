@@ -10,7 +10,7 @@ import pytest
 import hcvis
 import hcvis.examples
 from hcvis import io
-from hcvis._polygon import contains
+from hcvis._engine.polygon import contains
 from hcvis.examples import distance_to_polygon
 
 DATA = os.path.join(os.path.dirname(__file__), "..", "data")

@@ -8,8 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hcvis
-from hcvis._polygon import contains
-from hcvis._solvers import cholmod_available
+from hcvis._engine.polygon import contains
+from hcvis._engine.solvers import cholmod_available
 
 from reference import dense_solution
 from polygons import simple_polygons
@@ -112,7 +112,7 @@ def test_grid_nodes_have_the_properties_and_labels():
     np.testing.assert_array_equal(label == hcvis.LABEL_OUTSIDE, ~inside)
     assert np.isnan(values[~inside]).all() and not np.isnan(values[inside]).any()
     # boundary-labelled nodes are within one cell of the cage; inside ones farther
-    from hcvis._polygon import point_edge_distance
+    from hcvis._engine.polygon import point_edge_distance
 
     dist, _ = point_edge_distance(nodes, cage.vertices, np.roll(cage.vertices, -1, 0))
     dist = dist.min(axis=1)
@@ -271,7 +271,7 @@ def test_saved_files_get_the_usual_permissions(tmp_path):
 
 
 def test_a_level_too_large_for_memory_is_refused_before_it_starts(monkeypatch):
-    import hcvis._memory as memory
+    import hcvis._engine.memory as memory
 
     monkeypatch.setattr(memory, "available_bytes", lambda: 50_000_000)
     cage = hcvis.Cage(star())

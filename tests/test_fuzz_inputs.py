@@ -252,7 +252,7 @@ def test_complex_points_are_refused_by_the_deformer():
 # -- item 14: validation by sweep gives the all-pairs answer ---------------------------------
 def _all_pairs_crossings(v):
     """The reference: the same pair test on every pair of edges (O(N^2))."""
-    from hcvis._polygon_checks import _pair_test
+    from hcvis._checks.polygon import _pair_test
 
     n = len(v)
     ia, ib = np.triu_indices(n, k=1)
@@ -281,7 +281,7 @@ def _random_polygons(rng, count):
 
 
 def test_sweep_finds_the_same_crossings_as_all_pairs():
-    from hcvis._polygon_checks import crossing_edges, first_crossing_pair
+    from hcvis._checks.polygon import crossing_edges, first_crossing_pair
 
     rng = np.random.default_rng(14)
     tried = 0

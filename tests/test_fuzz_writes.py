@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hcvis import _atomic
+from hcvis._files import atomic as _atomic
 from hcvis.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -177,7 +177,7 @@ _SIGNAL_DRIVER = textwrap.dedent("""
     # One process runs every case: hcvis.cli.main with the signal sent (by the OS, as
     # from `kill`) after half of the file's bytes are written; prints one JSON line a case.
     import contextlib, io, json, os, signal, sys
-    import hcvis._atomic as atomic
+    import hcvis._files.atomic as atomic
     from hcvis.cli import main
 
     real_write_all = atomic._write_all

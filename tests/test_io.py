@@ -247,9 +247,9 @@ def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
     def broken(points, header):
         raise RuntimeError("disk on fire")
 
-    import hcvis._cagefiles
+    import hcvis._files.cage_files
 
-    monkeypatch.setattr(hcvis._cagefiles, "points_text", broken)  # what write_points calls
+    monkeypatch.setattr(hcvis._files.cage_files, "points_text", broken)  # what write_points calls
     with pytest.raises(RuntimeError):
         io.write_points(SQUARE * 2, path)
     assert path.read_bytes() == before
@@ -337,9 +337,9 @@ def test_bad_scene_files(tmp_path, change, message):
 def test_scene_never_uses_pickle():
     from pathlib import Path
 
-    import hcvis._cagefiles, hcvis._mesh_io, hcvis._pointfiles, hcvis._scenefile
+    import hcvis._files.cage_files, hcvis._files.mesh_io, hcvis._files.point_files, hcvis._files.scene_file
 
-    for module in (io, hcvis._pointfiles, hcvis._cagefiles, hcvis._mesh_io, hcvis._scenefile):
+    for module in (io, hcvis._files.point_files, hcvis._files.cage_files, hcvis._files.mesh_io, hcvis._files.scene_file):
         source = Path(module.__file__).read_text()
         assert "pickle" not in source.replace("Never pickle", ""), module.__name__
         assert "eval(" not in source, module.__name__

@@ -15,7 +15,7 @@ import pyvista as pv
 
 import hcvis
 from hcvis import io
-from hcvis._meshfiles import fan_triangles, polygon_cells
+from hcvis._files.mesh_files import fan_triangles, polygon_cells
 from obj_samples import BLENDER_CUBE, RELATIVE_CUBE
 
 CUBE_FACES = [[0, 4, 6, 2], [3, 2, 6, 7], [7, 6, 4, 5], [5, 1, 3, 7], [1, 0, 2, 3], [5, 4, 0, 1]]

@@ -20,7 +20,7 @@ def test_import_hcvis_needs_no_qt_and_no_display():
         "import sys, hcvis\n"
         "hcvis.harmonic_field([[0, 0], [1, 0], [0, 1]], level=3)\n"
         "bad = [m for m in sys.modules if m.split('.')[0] in ('PyQt6', 'pyvistaqt', 'qtpy')]\n"
-        "bad += [m for m in ('hcvis.scene', 'hcvis.app') if m in sys.modules]\n"
+        "bad += [m for m in ('hcvis.scene', 'hcvis.window.main') if m in sys.modules]\n"
         "print(bad)\n"
         "sys.exit(1 if bad else 0)\n"
     )
@@ -46,10 +46,23 @@ def _contracts() -> list[dict]:
 
 
 def _below_the_window() -> list[str]:
-    """hcvis modules on the floors from widgets down (the layers contract's order)."""
-    (layers,) = [c["layers"] for c in _contracts() if c["type"] == "layers"]
+    """hcvis modules and packages on the house's floors from widgets down (the order of
+    the layers contract whose container is hcvis itself)."""
+    (layers,) = [c["layers"] for c in _contracts()
+                 if c["type"] == "layers" and c["containers"] == ["hcvis"]]
     floors = [re.split(r"\s*[:|]\s*", floor.strip()) for floor in layers]
     return [f"hcvis.{m}" for floor in floors[floors.index(["widgets"]):] for m in floor]
+
+
+def _with_submodules(names: list[str]) -> list[str]:
+    """``names`` and, for each that is a package, every module inside it."""
+    found = []
+    for name in names:
+        found.append(name)
+        folder = ROOT.joinpath(*name.split("."))
+        if folder.is_dir():
+            found += [f"{name}.{p.stem}" for p in sorted(folder.glob("*.py")) if p.stem != "__init__"]
+    return found
 
 
 def test_every_module_below_the_window_is_in_the_no_qt_contract():
@@ -58,8 +71,9 @@ def test_every_module_below_the_window_is_in_the_no_qt_contract():
 
 
 def test_the_modules_below_the_window_load_no_qt():
-    modules = _below_the_window()
-    assert "hcvis.widgets" in modules and "hcvis.scene" in modules and "hcvis.field" in modules
+    modules = _with_submodules(_below_the_window())
+    assert {"hcvis.widgets", "hcvis.scene", "hcvis.field", "hcvis.painters.scene3d",
+            "hcvis._engine.lattice"} <= set(modules)
     code = (
         "import importlib, sys\n"
         f"for name in {modules!r}:\n"

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import hcvis
-from hcvis._polygon import contains
+from hcvis._engine.polygon import contains
 from hcvis.mean_value import MeanValueField, mean_value_coordinates, mean_value_field
 
 from polygons import simple_polygons
@@ -55,7 +55,7 @@ def floater_by_loops(vertices: np.ndarray, point: tuple[float, float]) -> list[f
 
 
 def random_inside(cage: hcvis.Cage, count: int, seed: int = 0) -> np.ndarray:
-    from hcvis._polygon import contains
+    from hcvis._engine.polygon import contains
 
     rng = np.random.default_rng(seed)
     lower, upper = cage.bounds
@@ -296,7 +296,7 @@ def test_progress_is_reported_and_can_cancel():
 
 
 def test_too_fine_a_grid_is_refused_before_allocating(monkeypatch):
-    from hcvis import _memory
+    from hcvis._engine import memory as _memory
 
     # against what is available (here 1 GB), not a fixed cap
     monkeypatch.setattr(_memory, "available_bytes", lambda: 1_000_000_000)

@@ -1,4 +1,4 @@
-"""Colouring the drawn mesh by what the deformation did (hcvis.mesh_colouring)."""
+"""Colouring the drawn mesh by what the deformation did (hcvis.painters.mesh_colouring)."""
 
 from __future__ import annotations
 

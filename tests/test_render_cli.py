@@ -77,7 +77,7 @@ def test_demo_opens_the_window_when_it_can(run_cli, monkeypatch, tmp_path):
 
     opened = []
 
-    class Window:  # what hcvis.app offers: run(model) -> exit status
+    class Window:  # what hcvis.window.main offers: run(model) -> exit status
         @staticmethod
         def run(model):
             opened.append(model)

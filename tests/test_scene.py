@@ -156,7 +156,7 @@ def test_isolines_are_drawn_where_the_field_crosses_their_values(plotter, l_fiel
 
 
 def test_isolines_reach_the_cage(l_field):
-    from hcvis.field_cache import FieldCache, signed_depth
+    from hcvis.painters.field_cache import FieldCache, signed_depth
 
     cache = FieldCache(l_field)
     lines = cache.isolines(0, np.array([0.3, 0.6]), z=0.0)
@@ -197,7 +197,7 @@ def test_a_different_vertex_gives_a_different_picture(plotter, l_field):
 
 
 def test_dominant_vertex_view_colours_by_largest_coordinate(plotter, l_field):
-    from hcvis.painter import vertex_colours
+    from hcvis.painters.base import vertex_colours
 
     model = _model(l_field, mode="dominant")
     scene = Scene(plotter, model)
@@ -382,7 +382,7 @@ def test_camera_keeps_still_for_a_cage_in_view_and_moves_for_one_out_of_it(plott
 
 
 def test_vertex_numbers_sit_beside_the_vertices_and_follow_them(plotter, l_field):
-    from hcvis.field_cache import signed_depth
+    from hcvis.painters.field_cache import signed_depth
 
     model = _model(l_field, isolines=0)
     scene = Scene(plotter, model)

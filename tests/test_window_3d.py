@@ -28,7 +28,7 @@ def character() -> Model:
 
 @pytest.fixture
 def window(qtbot, character):
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
 
     character.set_view(up="y", isosurfaces=0, selected_vertex=hand_vertex(character.cage))
     character.dirty = False
@@ -82,7 +82,7 @@ def test_the_isosurfaces_dialog_sets_them_and_refuses_bad_values(window, monkeyp
 
 def test_3d_only_entries_are_off_for_a_2d_cage(qtbot):
     import hcvis
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
 
     model = Model(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=4)
     win = MainWindow(model)
@@ -115,9 +115,9 @@ def test_a_3d_mesh_opened_before_its_cage_is_drawn_and_turns_with_the_left_butto
     # Cage > Make cage around mesh...), and its camera only panned.
     from qtpy.QtCore import QPoint, Qt
 
-    from hcvis.app import MainWindow
+    from hcvis.window.main import MainWindow
     from hcvis.io import write_mesh
-    from hcvis.mesh_alone import MeshAlone
+    from hcvis.painters.mesh_alone import MeshAlone
 
     path = tmp_path / "figure.vtp"
     write_mesh(character_mesh(), str(path))

@@ -496,7 +496,7 @@ def test_the_first_view_is_framed_at_the_windows_real_size_as_the_r_key_frames_i
     # The window framed its first view in __init__, before it was laid out: in 3D the
     # camera stood too far (the model filled less of the frame), in 2D the picture sat
     # off centre, until the user pressed R.
-    from hcvis.app import MainWindow, example_model
+    from hcvis.window.main import MainWindow, example_model
 
     model = _model_3d() if dim == 3 else example_model("figure", level=5)
     window = MainWindow(model)

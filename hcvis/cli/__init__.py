@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         "-q", "--quiet", action="store_true", help="print nothing but errors"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    from . import cage_cmd, compare_cmd, compute_cmd, deform_cmd, demo_cmd, gui_cmd, info_cmd, render_cmd
+    from ..cli import cage_cmd, compare_cmd, compute_cmd, deform_cmd, demo_cmd, gui_cmd, info_cmd, render_cmd
 
     modules = {"gui": gui_cmd, "demo": demo_cmd, "compute": compute_cmd, "deform": deform_cmd,
                "render": render_cmd, "compare": compare_cmd, "info": info_cmd, "cage": cage_cmd}

@@ -30,7 +30,7 @@ __all__ = [
 
 
 def import_window():
-    """The window module, :mod:`hcvis.app`.
+    """The window module, :mod:`hcvis.window.main`.
 
     Raises
     ------
@@ -39,7 +39,7 @@ def import_window():
         how to install it. Any other import error is a packaging error and propagates.
     """
     try:
-        from .. import app
+        from ..window import main as app
     except ImportError as exc:
         missing = (exc.name or "").split(".")[0]
         if missing not in ("PyQt6", "pyvistaqt", "qtpy") and not type(exc).__module__.startswith("qtpy"):
@@ -55,7 +55,7 @@ class Terminated(BaseException):
 
     A ``BaseException`` (like ``KeyboardInterrupt`` for SIGINT), so that it unwinds
     through every ``finally`` and ``except Exception``: a write in progress
-    (:mod:`hcvis._atomic`) removes its temporary file and leaves the target as it was.
+    (:mod:`hcvis._files.atomic`) removes its temporary file and leaves the target as it was.
     """
 
     def __init__(self, signal_number: int) -> None:
@@ -128,14 +128,14 @@ def check_output(
 
     Checks the extension (one of ``extensions``), that the folder exists, that ``path``
     is not a folder, a read-only file or anything but a regular file
-    (:func:`hcvis._atomic.check_writable`), and that it is none of ``inputs``
+    (:func:`hcvis._files.atomic.check_writable`), and that it is none of ``inputs``
     (:func:`check_not_input`).
 
     Raises
     ------
     hcvis.HcvisInputError
     """
-    from .._atomic import check_writable
+    from .._files.atomic import check_writable
 
     ext = os.path.splitext(path)[1].lower()
     if ext not in extensions:

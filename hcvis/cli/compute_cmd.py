@@ -69,7 +69,7 @@ def _dask_client(args: argparse.Namespace, cage):
         return
     if cage.dim != 3:
         raise HcvisInputError("--workers and --scheduler solve 3D cages; 2D solves in-process")
-    from .._dask import require_distributed, local_client
+    from .._engine.dask import require_distributed, local_client
 
     distributed = require_distributed()
     if args.workers is not None:

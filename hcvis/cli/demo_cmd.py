@@ -95,7 +95,7 @@ def auto_cage_model(*, level: int = 8, cage: bool = True, n_vertices: int = 40):
 
 
 def _window_module():
-    """``hcvis.app`` if the window can open here, else ``None``."""
+    """``hcvis.window.main`` if the window can open here, else ``None``."""
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         return None
     try:

@@ -1,0 +1,1 @@
+"""The stages of hcvis.make_cage: voxels, simplification, fitting."""

@@ -1,0 +1,163 @@
+"""Checks of a field read from a file, before anything trusts it (issue #11 item 8).
+
+A ``.vti`` field is a file like any other: its grid may have been moved or rescaled,
+its values replaced by noise or NaN. :func:`check_loaded_field` refuses, with a
+:class:`hcvis.FileFormatError` that says what is wrong, a field whose
+
+* grid is not the one its cage and level imply (:func:`hcvis.field.make_grid`: the
+  same dimensions, origin and spacing);
+* labels are not the three known ones, or disagree with where values are known
+  (NaN exactly at the outside nodes);
+* values are not finite at the inside nodes, or fail the field's own diagnostics:
+  partition of unity and linear reproduction (every family reproduces these), and
+  the range [0, 1] for harmonic coordinates.
+
+The tolerances are far above what hcvis writes (about 1e-13 in 2D, 1e-10 for the 3D
+iterative solver; ``hcvis info`` prints them) and far below what an edited file shows.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import FileFormatError, HcvisInputError
+
+__all__ = ["check_loaded_field", "GRID_TOLERANCE", "VALUE_TOLERANCE"]
+
+#: Origin and spacing may differ from the expected grid by this much (relative to the
+#: cage's size): what a round trip through the file's ASCII/binary floats can change.
+GRID_TOLERANCE = 1e-9
+#: Partition of unity, range and linear reproduction (relative to the cage's size)
+#: must hold to this at every inside node.
+VALUE_TOLERANCE = 1e-6
+
+
+def check_loaded_field(
+    path: str,
+    *,
+    cage,
+    level: int,
+    family: str,
+    origin: ArrayLike,
+    spacing: ArrayLike,
+    dimensions: ArrayLike,
+    coordinates: ArrayLike,
+    labels: ArrayLike,
+) -> None:
+    """Raise :class:`hcvis.FileFormatError` if the stored field cannot be trusted.
+
+    Parameters
+    ----------
+    path : str
+        The file, for messages.
+    cage : hcvis.Cage
+        The stored cage (already checked).
+    level : int
+    family : str
+    origin, spacing : (3,) float
+        The stored grid's.
+    dimensions : (3,) int
+    coordinates : (n_points, N) float
+        The stored coordinates, x-fastest node order.
+    labels : (n_points,) int
+        The stored node labels.
+    """
+    from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
+    from ..grid import make_grid
+
+    try:
+        expected = make_grid(cage, level)
+    except HcvisInputError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+    dim = cage.dim
+    lower, upper = cage.bounds
+    size = float(np.max(upper - lower))
+    dims = np.asarray(dimensions, dtype=np.int64).reshape(-1)
+    if tuple(dims) != tuple(expected.dimensions):
+        raise FileFormatError(
+            f"{path}: the grid has {_dims(dims)} nodes, but a level-{level} field of its "
+            f"cage has {_dims(expected.dimensions)}: the file was changed"
+        )
+    origin = np.asarray(origin, dtype=np.float64).reshape(-1)
+    spacing = np.asarray(spacing, dtype=np.float64).reshape(-1)
+    for name, got, want in (("origin", origin, expected.origin),
+                            ("spacing", spacing, expected.spacing)):
+        want = np.asarray(want, dtype=np.float64)
+        if not (np.all(np.isfinite(got)) and np.all(np.abs(got - want)[:dim] <= GRID_TOLERANCE * size)):
+            raise FileFormatError(
+                f"{path}: the grid's {name} is {_vec(got[:dim])}, but a level-{level} "
+                f"field of its cage has {_vec(want[:dim])}: the file was changed"
+            )
+
+    labels = np.asarray(labels).reshape(-1)
+    values = np.asarray(coordinates)
+    if np.iscomplexobj(values) or not np.issubdtype(values.dtype, np.floating):
+        raise FileFormatError(f"{path}: 'coordinates' must be real floats, not {values.dtype}")
+    if labels.shape[0] != values.shape[0]:
+        raise FileFormatError(
+            f"{path}: {labels.shape[0]} labels for {values.shape[0]} grid nodes"
+        )
+    known_labels = np.isin(labels, (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE))
+    if not known_labels.all():
+        node = int(np.flatnonzero(~known_labels)[0])
+        raise FileFormatError(
+            f"{path}: node {node} has label {labels[node]!r}: labels are 0 (outside), "
+            "1 (boundary) or 2 (inside)"
+        )
+    inside = labels != LABEL_OUTSIDE
+    with np.errstate(invalid="ignore", over="ignore"):
+        finite = np.isfinite(values).all(axis=1)
+        nan_rows = np.isnan(values).all(axis=1)
+    bad = inside & ~finite
+    if bad.any():
+        node = int(np.flatnonzero(bad)[0])
+        raise FileFormatError(
+            f"{path}: {int(bad.sum())} inside grid nodes have NaN or infinite "
+            f"coordinates (the first is node {node})"
+        )
+    stray = ~inside & ~nan_rows
+    if stray.any():
+        node = int(np.flatnonzero(stray)[0])
+        raise FileFormatError(
+            f"{path}: {int(stray.sum())} grid nodes labelled outside have coordinates "
+            f"(the first is node {node}); outside nodes hold NaN"
+        )
+    if not inside.any():
+        return
+    index = np.flatnonzero(inside)
+    for start in range(0, index.size, 1 << 16):  # blocks: no (n_inside, N) temporaries
+        block = index[start : start + (1 << 16)]
+        rows = np.asarray(values[block], dtype=np.float64)
+        pou = np.abs(rows.sum(axis=1) - 1.0)
+        if pou.max() > VALUE_TOLERANCE:
+            node = int(block[int(np.argmax(pou))])
+            raise FileFormatError(
+                f"{path}: the coordinates of node {node} sum to "
+                f"{rows.sum(axis=1)[int(np.argmax(pou))]:.6g}, not 1 (partition of unity): "
+                "the values were changed"
+            )
+        if family == "harmonic" and (rows.min() < -VALUE_TOLERANCE
+                                     or rows.max() > 1 + VALUE_TOLERANCE):
+            raise FileFormatError(
+                f"{path}: harmonic coordinates lie in [0, 1], but the file holds values "
+                f"from {rows.min():.6g} to {rows.max():.6g}: the values were changed"
+            )
+        nodes = np.stack(np.unravel_index(block, tuple(int(d) for d in dims), order="F"),
+                         axis=1)[:, :dim]
+        points = origin[:dim] + nodes * spacing[:dim]
+        error = np.abs(rows @ np.asarray(cage.vertices, dtype=np.float64) - points).max(axis=1)
+        if error.max() > VALUE_TOLERANCE * size:
+            node = int(block[int(np.argmax(error))])
+            raise FileFormatError(
+                f"{path}: the coordinates of node {node} do not reproduce its position "
+                f"(off by {error.max():.3g}; linear reproduction): the values were changed"
+            )
+
+
+def _dims(dims) -> str:
+    return " x ".join(str(int(d)) for d in dims)
+
+
+def _vec(values) -> str:
+    return "(" + ", ".join(f"{float(v):.9g}" for v in values) + ")"

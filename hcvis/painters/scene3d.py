@@ -1,0 +1,704 @@
+"""The 3D scene: what a :class:`hcvis.model.Model` with a 3D cage looks like.
+
+:class:`Scene3D` is the painter :class:`hcvis.scene.Scene` uses when
+``model.cage.dim == 3``; it draws on any ``pv.BasePlotter`` (the window's
+``QtInteractor`` or an off-screen ``pv.Plotter``) and follows the model's events. Every
+dataset and actor is made once; events change points and scalars in place.
+
+What it shows
+-------------
+* ``"slices"``: three orthogonal planes (normal to x, y and z) through
+  :attr:`Scene3D.slice_origin` (by default inside the selected vertex's region of
+  influence, following the selection), each cut exactly to the inside of the rest cage
+  and colour-mapped with the selected vertex's coordinate on [0, top], where top is the
+  coordinate's largest value inside the cage rounded up to 1, 2, 2.5 or 5 times a power
+  of ten (:meth:`Scene3D.colour_range`): a coordinate that never exceeds 0.3 inside a
+  110-vertex cage still spans the whole colour map. The coordinates of every slice point are read once
+  per field and slice position (``field.weights``), so changing the selected vertex,
+  the colour map or the mode only changes scalars; a moved cage carries the slices along
+  (``view.deform_field``) by one matrix product.
+  Modes as in 2D: ``"coordinate"``, ``"dominant"`` (largest coordinate) and
+  ``"pou-error"`` (log10 |sum_i h_i - 1|).
+* ``"isolines"``: contour lines of the selected coordinate on the slices (a count of
+  isolines is spread evenly over the colour range).
+* ``"isosurface"``: the alternative to slices (the view's ``isosurfaces``: a count or
+  values): the surfaces where the selected coordinate has those values, cut to the
+  cage, coloured by their value and translucent, carried along by a moved cage. While
+  they are shown, the slices and their isolines are not.
+* ``"cage"`` (the cage's edges as thin lines, without the diagonals its file's quads
+  and polygons got when they were triangulated: :func:`polygon_edges`; no surface hides
+  the mesh),
+  ``"rest_cage"`` (the rest cage's edges once it has moved), ``"handles"`` (the cage
+  vertices) and ``"selected"``.
+* ``"mesh"``: the mesh's surface, opaque and smooth-shaded (normals recomputed for the
+  deformed shape at each draw by VTK's ``vtkPolyDataNormals``; edges sharper than
+  :data:`MESH_FEATURE_ANGLE` stay sharp), deformed when the cage has moved.
+
+The camera (:meth:`Scene3D.reset_camera`) looks from the front with the model's up
+axis (the view's ``up``, :data:`FRONT_VIEWS`: +Y, the OBJ/glTF convention, by default) and
+is placed so that the model fills :data:`FRAME_FILL` of the frame beside the colour bar
+(:mod:`hcvis.painters.camera3d`). What is cut from the field (slices, isosurfaces, label planes,
+the region of influence) is made by :mod:`hcvis.painters.slices3d`; this painter keeps the
+datasets and actors, follows the model's events and carries everything along with a
+moved cage.
+* ``"labels"`` (``view.show_labels``): the grid nodes of the three grid planes nearest
+  the slices, coloured by label (outside / next to the cage / inside).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .camera3d import COLOUR_BAR_SHARE, DEFAULT_UP, FRAME_FILL, FRONT_VIEWS, front_view
+from ..deform import blocked_product
+from ..errors import HcvisInputError
+from .base import (
+    COLORS,
+    POU_ERROR_FLOOR,
+    Painter,
+    annotated_lut,
+    categorical_lut,
+    colormap_lut,
+    cut_lut,
+    vertex_colours,
+)
+from .slices3d import (
+    INFLUENCE_SHARE,
+    cut_slices,
+    isosurfaces,
+    label_planes,
+    region_of_influence,
+    slice_weights,
+    weights_up_to_the_cage,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pyvista as pv
+
+    from ..model import Model, ModelEvent
+
+__all__ = [
+    "COLOUR_BAR_SHARE",
+    "DEFAULT_UP",
+    "FRAME_FILL",
+    "FRONT_VIEWS",
+    "INFLUENCE_SHARE",
+    "Scene3D",
+    "front_view",
+    "polygon_edges",
+    "shade_mesh",
+]
+
+#: In the coordinate view, slice points where the selected coordinate is below this
+#: share of the colour range are not drawn (the lookup table's lowest entries are
+#: transparent): the slices show the region of influence and its fall-off, and hide
+#: no more of the mesh than that.
+SLICE_CUTOFF_SHARE = 0.04
+#: Edges between mesh faces meeting at more than this angle (degrees) stay sharp.
+MESH_FEATURE_ANGLE = 60.0
+#: Opacity of the isosurfaces (nested ones stay visible).
+ISOSURFACE_OPACITY = 0.45
+#: Colours of the 3D scene's own parts.
+COLORS_3D = {
+    "cage": "#4d4d4d",
+    "mesh": "#d9cfbf",
+    "mesh_edges": "#a89d8a",
+    "isolines": "#1a1a1a",
+    "slice_widgets": "#1a1a1a",
+}
+
+
+class Scene3D(Painter):
+    """Draw a model with a 3D cage on ``plotter`` and keep the picture in step.
+
+    Parameters
+    ----------
+    plotter : pyvista.BasePlotter
+    model : hcvis.model.Model
+        Its cage must be 3D.
+    slice_origin : (3,) float, optional, keyword-only
+        Where the three slice planes cross; default: in the selected vertex's region of
+        influence, following the selection.
+
+    Attributes
+    ----------
+    actors, datasets : dict
+        By layer name (see the module docstring; plus ``"scalar_bar"`` in actors).
+    slice_origin : (3,) float
+    isosurface_values : (K,) float
+        The values of the isosurfaces shown (the view's ``isosurfaces``; empty: slices
+        are shown instead).
+
+    Examples
+    --------
+    >>> import pyvista as pv, hcvis
+    >>> from hcvis.model import Model
+    >>> from hcvis.scene import Scene
+    >>> sphere = pv.Icosphere(nsub=1)
+    >>> model = Model(hcvis.Cage(sphere.points, sphere.regular_faces), level=4)
+    >>> _ = model.compute()
+    >>> pl = pv.Plotter(off_screen=True)
+    >>> scene = Scene(pl, model)         # picks Scene3D for a 3D cage
+    >>> scene.painter.set_slice_origin([0.0, 0.0, 0.2])
+    >>> model.select_vertex(3)           # only the scalars change
+    >>> model.set_view(isosurfaces=3)   # three isosurfaces instead of the slices
+    >>> scene.render()
+    """
+
+    dim = 3
+
+    def __init__(
+        self,
+        plotter: "pv.BasePlotter",
+        model: "Model",
+        *,
+        slice_origin: ArrayLike | None = None,
+    ) -> None:
+        import pyvista as pv
+
+        if model.cage is None or model.cage.dim != 3:
+            raise HcvisInputError("Scene3D draws 3D cages; this model's cage is not 3D")
+        super().__init__(plotter, model)
+        self._slice_origin = None if slice_origin is None else self._check_point(slice_origin)
+        self._slice_field: Any = None  # the field the slice weights were read from
+        self._slice_weights: NDArray[np.float64] | None = None  # (M, N)
+        self._slice_rest: NDArray[np.float64] | None = None  # (M, 3)
+        self._iso_weights: NDArray[np.float64] | None = None  # (K, N)
+        self._iso_rest: NDArray[np.float64] | None = None  # (K, 3)
+        self._influence_cache: dict[int, tuple[NDArray[np.float64] | None, float]] = {}
+        # id(dataset) -> (weights, cage vertices, points, updates): see _warped
+        self._warp_states: dict[int, tuple[Any, NDArray[np.float64], NDArray[np.float64], int]] = {}
+        self._influence_field: Any = None
+        self._mode_lut: Any = None
+        self._slice_widgets: list[Any] = []
+        self._mesh_point_ids: NDArray[np.int64] | None = None
+
+        sl = self._add("slices", pv.PolyData(), scalars=True)
+        sl.prop.lighting = False
+        # drawn with the opaque geometry (depth-sorted), its transparent parts discarded
+        sl.SetForceOpaque(True)
+        sl.mapper.interpolate_before_map = True
+        iso = self._add("isolines", pv.PolyData())
+        iso.prop.color = COLORS_3D["isolines"]
+        iso.prop.line_width = 1.5
+        iso.prop.lighting = False
+        surf = self._add("isosurface", pv.PolyData(), scalars=True)
+        surf.prop.opacity = ISOSURFACE_OPACITY
+        surf.mapper.interpolate_before_map = True
+        self._add_labels()
+        mesh = self._add("mesh", pv.PolyData())
+        self._mesh_normals = shade_mesh(mesh, self.datasets["mesh"])
+        for name, colour, width in (
+            ("cage", COLORS_3D["cage"], 1.0),
+            ("rest_cage", COLORS["rest_cage"], 1.0),
+        ):
+            actor = self._add(name, pv.PolyData())
+            actor.prop.color = colour
+            actor.prop.line_width = width
+            actor.prop.lighting = False
+        self._add_handles((6.0, 12.0))
+        self._add_scalar_bar()
+        self._follow()
+
+    def detach(self) -> None:
+        """Stop following the model, remove every actor and the slice widgets."""
+        super().detach()
+        registry = getattr(getattr(self.plotter, "widgets", None), "plane_widgets", [])
+        for widget in self._slice_widgets:
+            widget.Off()
+            if widget in registry:
+                registry.remove(widget)
+        self._slice_widgets.clear()
+
+    @staticmethod
+    def _check_point(point: ArrayLike) -> NDArray[np.float64]:
+        try:
+            p = np.asarray(point, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise HcvisInputError(f"a slice origin is three numbers, got {point!r}") from None
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise HcvisInputError(f"a slice origin is three finite numbers, got {point!r}")
+        return p
+
+    # -- public controls ----------------------------------------------------------------
+    @property
+    def slice_origin(self) -> NDArray[np.float64]:
+        """(3,) float: where the slice planes cross.
+
+        Set by :meth:`set_slice_origin`; by default they follow the selected vertex i:
+        they cross at the grid node of i's region of influence (the inside nodes where
+        h_i is at least :data:`INFLUENCE_SHARE` of its largest value inside the cage)
+        farthest from that region's border, so each plane cuts through the middle of
+        what vertex i moves. Without a current field: the centre of the cage's box.
+        """
+        if self._slice_origin is not None:
+            return self._slice_origin.copy()
+        origin, _ = self._influence(self.model.view.selected_vertex)
+        if origin is None:
+            lower, upper = self.model.cage.bounds
+            return 0.5 * (np.asarray(lower, dtype=np.float64) + np.asarray(upper, dtype=np.float64))
+        return origin.copy()
+
+    @property
+    def slices_follow_selection(self) -> bool:
+        """True while the slices pass through the selected vertex's region (no origin set)."""
+        return self._slice_origin is None
+
+    def colour_range(self) -> tuple[float, float]:
+        """(0, top): the colour range of the selected coordinate.
+
+        top is the coordinate's largest value at the grid nodes inside the cage, rounded
+        up to 1, 2, 2.5 or 5 times a power of ten (at most 1): the slices and
+        isosurfaces use the whole colour map even where no coordinate comes near 1.
+        """
+        _, top = self._influence(self.model.view.selected_vertex)
+        return 0.0, top
+
+    def set_slice_origin(self, point: ArrayLike | None) -> None:
+        """Move the three slice planes to cross at ``point`` (None: follow the selection)."""
+        self._slice_origin = None if point is None else self._check_point(point)
+        self._build_slices()
+        self._apply_visibility()
+
+    def enable_slice_widgets(self) -> list[Any]:
+        """Add one plane widget per slice (VTK widgets: no Qt): drag one to move its slice.
+
+        Each widget stays normal to its axis; on release it calls
+        :meth:`set_slice_origin` with the new coordinate along that axis (so the slices
+        stop following the selection). Needs a plotter with an interactor (the window's,
+        or an off-screen ``pv.Plotter``). Returns the three widgets (x, y, z).
+        """
+        if self._slice_widgets:
+            return list(self._slice_widgets)
+        lower, upper = self.model.cage.bounds
+        pad = 0.02 * float((upper - lower).max())
+        bounds = (lower[0] - pad, upper[0] + pad, lower[1] - pad, upper[1] + pad,
+                  lower[2] - pad, upper[2] + pad)
+        for axis, name in enumerate("xyz"):
+
+            def moved(normal: Any, origin: Any, axis: int = axis) -> None:
+                point = self.slice_origin
+                point[axis] = float(origin[axis])
+                self.set_slice_origin(point)
+
+            widget = self.plotter.add_plane_widget(
+                moved,
+                normal=name,
+                origin=tuple(self.slice_origin),
+                bounds=bounds,
+                assign_to_axis=name,
+                normal_rotation=False,
+                outline_translation=False,
+                interaction_event="end",
+                test_callback=False,
+                outline_opacity=0.0,
+                color=COLORS_3D["slice_widgets"],
+            )
+            self._slice_widgets.append(widget)
+        return list(self._slice_widgets)
+
+    def _place_slice_widgets(self) -> None:
+        origin = self.slice_origin
+        for widget in self._slice_widgets:
+            widget.SetOrigin(*origin)
+
+    @property
+    def isosurface_values(self) -> NDArray[np.float64]:
+        """(K,) float: the isosurface values shown (a count spread over the colour range)."""
+        setting = self.model.view.isosurfaces
+        if isinstance(setting, (int, np.integer)):
+            n = int(setting)
+            _, top = self.colour_range()
+            return top * np.arange(1, n + 1, dtype=np.float64) / (n + 1)
+        return np.asarray(setting, dtype=np.float64).reshape(-1)
+
+    def reset_camera(self) -> None:
+        """Look from the front with the model's up axis; the model fills the frame.
+
+        The cage (rest and moved) and the mesh (as drawn) span :data:`FRAME_FILL` of the
+        frame's height, or of its width left of the colour bar (:func:`front_view`).
+        """
+        model = self.model
+        boxes = [model.cage.vertices, model.current_vertices]
+        points = model.deformed_points()
+        if points is not None and len(points):
+            boxes.append(points)
+        stacked = np.vstack([np.asarray(b, dtype=np.float64)[:, :3] for b in boxes])
+        front_view(self.renderer, stacked, up=self.model.view.up, right_share=COLOUR_BAR_SHARE)
+
+    # -- events -------------------------------------------------------------------------
+    def _on_cage(self, event: "ModelEvent | None") -> None:
+        import pyvista as pv
+
+        cage = self.model.cage
+        assert cage is not None and cage.dim == 3
+        edges = pv.PolyData(np.array(cage.vertices, dtype=np.float64))
+        drawn = polygon_edges(cage.faces, cage.vertices)
+        edges.lines = np.c_[np.full(len(drawn), 2), drawn].ravel()
+        self.datasets["rest_cage"].copy_from(edges)
+        self.datasets["cage"].copy_from(edges.copy())
+        self.datasets["handles"].copy_from(pv.PolyData(np.array(cage.vertices)))
+        self._slice_field = None
+        self._on_field(None)
+        self._on_moved(None)
+        if event is not None:
+            self.reset_camera()
+
+    def _on_mesh(self, event: "ModelEvent | None") -> None:
+        import pyvista as pv
+
+        mesh = self.model.mesh
+        target = self.datasets["mesh"]
+        self._mesh_point_ids = None
+        if mesh is None:
+            target.copy_from(pv.PolyData())
+        else:
+            surface = pv.wrap(mesh)
+            if not isinstance(surface, pv.PolyData):
+                # a volume mesh: draw its surface, remembering which mesh point each is
+                surface = surface.extract_surface(
+                    pass_pointid=True, pass_cellid=False, algorithm="dataset_surface"
+                )
+                self._mesh_point_ids = np.asarray(
+                    surface.point_data["vtkOriginalPointIds"], dtype=np.int64
+                )
+            copy = surface.copy(deep=True)
+            copy.clear_data()
+            if copy.points.dtype != np.float64:  # the deformer writes float64 in place
+                copy.points = np.asarray(copy.points, dtype=np.float64)
+            target.copy_from(copy)
+        self._on_moved(None)
+
+    def _on_field(self, event: "ModelEvent | None") -> None:
+        model = self.model
+        if model.field is not None and not model.field_stale:
+            if self._slice_field is not model.field:
+                self._build_slices()
+            else:
+                self._update_scalars()
+        else:
+            self._slice_field = None
+            self._slice_weights = None
+            self._influence_cache.clear()
+            self._influence_field = None
+            for name in ("slices", "isolines", "isosurface", "labels"):
+                self.datasets[name].copy_from(_empty())
+        self._apply_visibility()
+
+    def _on_moved(self, event: "ModelEvent | None") -> None:
+        model = self.model
+        current = np.asarray(model.current_vertices, dtype=np.float64)
+        for name in ("cage", "handles"):
+            ds = self.datasets[name]
+            if ds.n_points == len(current):
+                ds.points[:] = current
+                ds.GetPoints().Modified()
+        self._update_selected()
+        target = self.datasets["mesh"]
+        if target.n_points:
+            drawn = target.points
+            if self._mesh_point_ids is None and drawn.dtype == np.float64 and (
+                model.mesh is not None and drawn.shape == (model.mesh.n_points, 3)
+            ):
+                # the deformer writes straight into the drawn points (no copy a step)
+                model.deformed_points(out=drawn)
+                target.GetPoints().Modified()
+            else:
+                points = model.deformed_points()
+                if points is not None and self._mesh_point_ids is not None:
+                    points = points[self._mesh_point_ids]
+                if points is not None and len(points) == target.n_points:
+                    target.points[:] = points
+                    target.GetPoints().Modified()
+        self._warp_slices()
+        self._warp_isosurface()
+        self._apply_visibility()
+
+    def _on_view(self, event: "ModelEvent") -> None:
+        changed = event.changed
+        if "selected_vertex" in changed and self.slices_follow_selection:
+            self._build_slices()
+        elif {"selected_vertex", "cmap", "mode", "isolines", "isosurfaces"} & changed:
+            self._update_scalars()
+        if "deform_field" in changed:
+            self._warp_slices()
+            self._warp_isosurface()
+        if "selected_vertex" in changed:
+            self._update_selected()
+        if "up" in changed:
+            self.reset_camera()
+        self._apply_visibility()
+
+    # -- the selected vertex's region of influence ---------------------------------------
+    def _influence(self, index: int) -> tuple[NDArray[np.float64] | None, float]:
+        """(origin, top) for vertex ``index``: see :attr:`slice_origin`, :meth:`colour_range`.
+
+        ``origin`` is None (and top 1) without a current field. Cached per field
+        (:func:`hcvis.painters.slices3d.region_of_influence`).
+        """
+        field = self.model.field
+        if field is None or self.model.field_stale:
+            return None, 1.0
+        if self._influence_field is not field:
+            self._influence_cache.clear()
+            self._influence_field = field
+        if index not in self._influence_cache:
+            self._influence_cache[index] = region_of_influence(field, index)
+        return self._influence_cache[index]
+
+    # -- slices --------------------------------------------------------------------------
+    def _build_slices(self) -> None:
+        """Cut the three planes to the rest cage and read every coordinate at their points."""
+        field = self.model.field
+        if field is None or self.model.field_stale:
+            return
+        at = self.slice_origin
+        merged = cut_slices(field, at)
+        rest = np.array(merged.points, dtype=np.float64)
+        weights = slice_weights(field, rest) if len(rest) else np.zeros((0, field.n_vertices))
+        self._slice_rest = rest
+        self._slice_weights = weights
+        self._slice_field = field
+        merged.point_data["value"] = np.zeros(len(rest))
+        self.datasets["slices"].copy_from(merged)
+        self._place_slice_widgets()
+        self._build_labels(field, at)
+        self._update_scalars()
+        self._warp_slices()
+
+    def _build_labels(self, field: Any, at: NDArray[np.float64]) -> None:
+        """The grid nodes of the three grid planes nearest the slices, coloured by label."""
+        self.datasets["labels"].copy_from(label_planes(field, at))
+        mapper = self.actors["labels"].mapper
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectColorArray("label")
+
+    def _scalar_values(self) -> tuple[NDArray[np.float64], Any, str]:
+        view = self.model.view
+        w = self._slice_weights
+        n = self.model.cage.n_vertices
+        if view.mode == "dominant":
+            lut = categorical_lut(vertex_colours(n))
+            lut.scalar_range = (-0.5, n - 0.5)
+            return (np.argmax(w, axis=1).astype(np.float64) if len(w) else np.zeros(0)), lut, "largest h"
+        if view.mode == "pou-error":
+            err = np.abs(w.sum(axis=1) - 1.0) if len(w) else np.zeros(0)
+            with np.errstate(divide="ignore"):
+                values = np.maximum(np.log10(err), POU_ERROR_FLOOR)
+            return values, colormap_lut("magma", (POU_ERROR_FLOOR, 0.0)), "log10 error"
+        i = view.selected_vertex
+        lut = cut_lut(view.cmap, self.colour_range(), SLICE_CUTOFF_SHARE)
+        return w[:, i].copy(), lut, f"vertex {i}"
+
+    def _update_scalars(self) -> None:
+        ds = self.datasets["slices"]
+        if self._slice_weights is None or ds.n_points == 0:
+            return
+        values, lut, title = self._scalar_values()
+        ds.point_data["value"][:] = values
+        ds.point_data["value"].VTKObject.Modified()
+        mapper = self.actors["slices"].mapper
+        mapper.lookup_table = lut
+        mapper.scalar_range = lut.scalar_range
+        if self.model.view.mode == "dominant":
+            # categories are not interpolated: each triangle gets the vertex that
+            # dominates at its centre, so region borders show no in-between colours
+            tri = ds.regular_faces
+            centre_weights = self._slice_weights[tri].mean(axis=1)
+            ds.cell_data["dominant"] = np.argmax(centre_weights, axis=1).astype(np.float64)
+            mapper.SetScalarModeToUseCellFieldData()
+            mapper.SelectColorArray("dominant")
+        else:
+            mapper.SetScalarModeToUsePointFieldData()
+            mapper.SelectColorArray("value")
+        bar_lut = lut
+        if self.model.view.mode == "dominant" and self.model.cage.n_vertices <= 20:
+            # one named swatch a vertex (more would not fit: then the plain bar)
+            bar_lut = annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
+        self._set_colour_bar(bar_lut, title)
+        self._mode_lut = lut
+        self._update_isolines()
+        self._update_isosurface()
+
+    def _isoline_values(self) -> NDArray[np.float64]:
+        """(K,) float: the view's isolines; a count is spread over the colour range."""
+        view = self.model.view
+        if view.mode != "coordinate":
+            return np.empty(0)
+        if isinstance(view.isolines, (int, np.integer)):
+            n = int(view.isolines)
+            _, top = self.colour_range()
+            return top * np.arange(1, n + 1, dtype=np.float64) / (n + 1)
+        return view.isoline_values()
+
+    def _update_isolines(self) -> None:
+        ds = self.datasets["slices"]
+        values = self._isoline_values()
+        if ds.n_points == 0 or values.size == 0:
+            self.datasets["isolines"].copy_from(_empty())
+            return
+        lines = ds.contour(isosurfaces=list(values), scalars="value")
+        lines.clear_data()
+        self.datasets["isolines"].copy_from(lines)
+
+    def _update_isosurface(self) -> None:
+        """The isosurfaces of the selected coordinate, cut to the cage, on the rest cage."""
+        values = self.isosurface_values
+        field = self._slice_field
+        self._iso_weights = None
+        self._iso_rest = None
+        if values.size == 0 or field is None or self.model.view.mode != "coordinate":
+            self.datasets["isosurface"].copy_from(_empty())
+            return
+        surface = isosurfaces(field, self.model.view.selected_vertex, values)
+        if surface.n_points:
+            self._iso_rest = np.array(surface.points, dtype=np.float64)
+            self._iso_weights = weights_up_to_the_cage(field, self._iso_rest)
+        self.datasets["isosurface"].copy_from(surface)
+        mapper = self.actors["isosurface"].mapper
+        lut = colormap_lut(self.model.view.cmap, self.colour_range())
+        mapper.lookup_table = lut
+        mapper.scalar_range = lut.scalar_range
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectColorArray("h")
+        self._warp_isosurface()
+
+    def _warp_slices(self) -> None:
+        """Carry the slices (and their isolines) along with a moved cage."""
+        ds = self.datasets["slices"]
+        if self._slice_weights is None or ds.n_points != len(self._slice_rest):
+            return
+        self._warp(ds, self._slice_weights, self._slice_rest)
+        self._update_isolines()
+
+    def _warp_isosurface(self) -> None:
+        """Carry the isosurfaces along with a moved cage."""
+        ds = self.datasets["isosurface"]
+        if self._iso_weights is None or ds.n_points != len(self._iso_rest):
+            return
+        self._warp(ds, self._iso_weights, self._iso_rest)
+
+    def _warp(self, ds: Any, weights: NDArray[np.float64], rest: NDArray[np.float64]) -> None:
+        model = self.model
+        if model.moved_vertices is not None and model.view.deform_field:
+            ds.points[:] = self._warped(ds, weights, np.asarray(model.current_vertices))
+        else:
+            self._warp_states.pop(id(ds), None)
+            ds.points[:] = rest
+        ds.GetPoints().Modified()
+
+    def _warped(
+        self, ds: Any, weights: NDArray[np.float64], current: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``weights @ current`` (P, 3), updated from the last result when a drag moved
+        only a few vertices, as the deformer does (made afresh every 64 updates).
+
+        A drag step then calls no BLAS: OpenBLAS's threads, spinning after a threaded
+        product, made the rest of a 1,000,000-point drag step twice as slow on this
+        2-core machine (59 ms against 23 ms with one BLAS thread, benchmarks/bench_bind.py).
+        """
+        state = self._warp_states.get(id(ds))
+        if state is not None and state[0] is weights:
+            _, last_current, points, steps = state
+            changed = np.flatnonzero(np.any(current != last_current, axis=1))
+            if changed.size <= 4 and steps < 64:
+                for vertex in changed:
+                    points += np.einsum("i,j->ij", weights[:, vertex],
+                                        current[vertex] - last_current[vertex])
+                self._warp_states[id(ds)] = (weights, current.copy(), points, steps + 1)
+                return points
+        points = blocked_product(weights, current)
+        self._warp_states[id(ds)] = (weights, current.copy(), points, 0)
+        return points
+
+    # -- small parts ---------------------------------------------------------------------
+    def _update_selected(self) -> None:
+        import pyvista as pv
+
+        current = np.asarray(self.model.current_vertices, dtype=np.float64)
+        i = self.model.view.selected_vertex
+        self.datasets["selected"].copy_from(pv.PolyData(current[i : i + 1].copy()))
+
+    def _apply_visibility(self) -> None:
+        view = self.model.view
+        has_field = self._slice_weights is not None
+        moved = self.model.moved_vertices is not None
+        isosurfaces = has_field and view.mode == "coordinate" and self.isosurface_values.size > 0
+        slices = has_field and view.show_field and not isosurfaces
+        self.actors["slices"].visibility = slices
+        self.actors["isolines"].visibility = slices and view.mode == "coordinate"
+        self.actors["isosurface"].visibility = isosurfaces and view.show_field
+        self.actors["labels"].visibility = has_field and view.show_labels
+        self._show_colour_bar(has_field and view.show_field)
+        self.actors["mesh"].visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
+        self.actors["mesh"].prop.show_edges = bool(view.show_edges)
+        for name in ("cage", "handles", "selected"):
+            self.actors[name].visibility = view.show_cage
+        self.actors["rest_cage"].visibility = view.show_cage and moved
+
+
+
+def shade_mesh(actor: Any, dataset: "pv.PolyData") -> Any:
+    """Draw ``dataset`` with ``actor`` opaque and smooth-shaded, as the 3D scene's mesh.
+
+    Point normals of the current (deformed) shape are made by VTK at each draw (a few ms
+    for a million points; edges sharper than :data:`MESH_FEATURE_ANGLE` stay sharp).
+    Returns the ``vtkPolyDataNormals`` filter between the dataset and the actor.
+    """
+    from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
+
+    normals = vtkPolyDataNormals()
+    normals.SetInputData(dataset)
+    normals.ComputePointNormalsOn()
+    normals.ComputeCellNormalsOff()
+    normals.SplittingOn()
+    normals.SetFeatureAngle(MESH_FEATURE_ANGLE)
+    normals.ConsistencyOff()
+    normals.AutoOrientNormalsOff()
+    actor.mapper.SetInputConnection(normals.GetOutputPort())
+    actor.prop.color = COLORS_3D["mesh"]
+    actor.prop.edge_color = COLORS_3D["mesh_edges"]
+    actor.prop.opacity = 1.0
+    actor.prop.interpolation = "phong"
+    actor.prop.specular = 0.15
+    actor.prop.specular_power = 20.0
+    return normals
+
+
+def polygon_edges(faces: ArrayLike, vertices: ArrayLike) -> NDArray[np.int64]:
+    """(E, 2) int: the edges of a triangulated cage, less its polygons' diagonals.
+
+    A quad or polygon of a cage file becomes a fan of triangles (``hcvis._files.mesh_files.
+    fan_triangles``): consecutive triangles sharing their first vertex, in one plane.
+    An edge two such triangles share is a diagonal the file does not have, and is left
+    out; every other edge of ``faces`` (F, 3) is kept, sorted (i < j), once.
+    """
+    tri = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    v = np.asarray(vertices, dtype=np.float64)
+    all_edges = np.unique(np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    if len(tri) < 2:
+        return all_edges
+    normal = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+    first, second = tri[:-1], tri[1:]
+    same_apex = first[:, 0] == second[:, 0]
+    coplanar = np.einsum("ij,ij->i", normal[:-1], normal[1:]) > 1.0 - 1e-9
+    # the vertex other than the apex that both triangles have (row by row)
+    second_in = (first[:, 1:2] == second[:, 1:]).any(axis=1)
+    third_in = (first[:, 2:3] == second[:, 1:]).any(axis=1)
+    other = np.where(second_in, first[:, 1], first[:, 2])
+    shares = same_apex & coplanar & (second_in ^ third_in)
+    diagonals = np.sort(np.c_[first[shares, 0], other[shares]], axis=1)
+    if not len(diagonals):
+        return all_edges
+    keep = ~(all_edges[:, None, :] == diagonals[None, :, :]).all(axis=2).any(axis=1)
+    return all_edges[keep]
+
+
+def _empty() -> "pv.PolyData":
+    import pyvista as pv
+
+    return pv.PolyData()

@@ -1,0 +1,246 @@
+"""The window's actions as data: one table makes the menus, the toolbar, the keys and F1.
+
+As napari's ``_app_model/actions``: every command of the window is one :class:`Action`
+(id, title, the window method it calls, its key, where it sits in the menus and the
+toolbar, the view setting it toggles). :class:`hcvis.window.main.MainWindow` builds its
+``QAction`` objects, menus, toolbar and the Help > Keys list from :data:`ACTIONS`
+alone; adding a command is adding a row. Nothing here imports Qt.
+
+The keys keep the seed's meaning: 1, 2, 3 the modes (mesh, cage, handles), 4 edges,
+5 compute, 6 the grid nodes by label.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..field import FAMILIES
+from ..view import UP_AXES
+
+__all__ = [
+    "Action",
+    "MenuPlace",
+    "ACTIONS",
+    "MENUS",
+    "CMAPS",
+    "VIEW_MODES",
+    "MESH_COLOURING_CHOICES",
+    "MOUSE_HELP",
+    "key_help",
+]
+
+#: Colour maps offered in View > Colour map (any matplotlib name works in a scene file).
+CMAPS = ("viridis", "plasma", "magma", "cividis", "coolwarm", "turbo", "gray")
+#: View > Colour by: (view mode, title).
+VIEW_MODES = (
+    ("coordinate", "Selected vertex's coordinate"),
+    ("dominant", "Dominant vertex"),
+    ("pou-error", "Partition-of-unity error"),
+)
+#: View > Colour mesh by: (ViewSettings.mesh_colouring, title).
+MESH_COLOURING_CHOICES = (
+    ("none", "Its own colour"),
+    ("displacement", "Displacement"),
+    ("area_ratio", "Face area ratio"),
+    ("angle_distortion", "Angle change"),
+)
+#: The last row of Help > Keys: what the mouse does.
+MOUSE_HELP = ("Mouse", "left: draw, drag a handle or pan; middle: pan; wheel or right: zoom")
+
+
+@dataclass(frozen=True)
+class MenuPlace:
+    """Where an action sits in a menu: the menu's path (see :data:`MENUS`) and its
+    section there (sections are separated by a line, in increasing order)."""
+
+    menu: str
+    section: int = 0
+
+
+@dataclass(frozen=True)
+class Action:
+    """One command of the window.
+
+    Attributes
+    ----------
+    id : str
+        Its name (``MainWindow.actions_by_name[id]``).
+    title : str
+        Menu text (``&`` marks the mnemonic).
+    callback : str or None
+        The :class:`hcvis.window.main.MainWindow` method it calls, with ``args``. A ``toggles``
+        action without a callback calls ``MainWindow.set_view(**{toggles: checked})``;
+        one with a callback calls it with ``checked``. An action of a ``group`` calls
+        it when it becomes checked.
+    args : tuple
+        Positional arguments of the callback.
+    shortcut : str or None
+        Its key (a ``QKeySequence`` string); window-wide.
+    tip : str or None
+        Status and tool tip.
+    help : str or None
+        Its line in Help > Keys (the tip, or the title, when not given). Listed only
+        when the action has a key.
+    menus : tuple of MenuPlace
+        The menus it appears in (none: a key only).
+    toolbar : (int, str) or None
+        (section, text) in the toolbar.
+    toggles : str or None
+        The :class:`hcvis.model.ViewSettings` field whose value the check mark shows.
+    group : str or None
+        An exclusive group (one checked at a time): ``"mode"``, ``"cmap"``, ``"view_mode"``,
+        ``"mesh_colouring"``, ``"up"`` or ``"family"``.
+    """
+
+    id: str
+    title: str
+    callback: str | None = None
+    args: tuple = ()
+    shortcut: str | None = None
+    tip: str | None = None
+    help: str | None = None
+    menus: tuple[MenuPlace, ...] = ()
+    toolbar: tuple[int, str] | None = None
+    toggles: str | None = None
+    group: str | None = None
+
+    @property
+    def checkable(self) -> bool:
+        return self.toggles is not None or self.group is not None
+
+
+def _in(menu: str, section: int = 0) -> tuple[MenuPlace, ...]:
+    return (MenuPlace(menu, section),)
+
+
+#: The menu bar: (path, title, section in the parent menu), parents before children.
+#: A submenu sits in its parent's section at the place of its first action.
+MENUS: tuple[tuple[str, str, int], ...] = (
+    ("File", "&File", 0),
+    ("Edit", "&Edit", 0),
+    ("Cage", "C&age", 0),
+    ("View", "&View", 0),
+    ("View/Layers", "&Layers", 0),
+    ("View/Colour by", "Colour &by", 0),
+    ("View/Colour map", "Colour &map", 0),
+    ("View/Colour mesh by", "Colour mes&h by", 0),
+    ("View/Up axis", "&Up axis (3D)", 0),
+    ("Compute", "&Compute", 0),
+    ("Compute/Family", "Coordinate &family", 1),
+    ("Help", "&Help", 0),
+)
+
+#: Every command of the window, in menu order.
+ACTIONS: tuple[Action, ...] = (
+    # -- File
+    Action("open_cage", "Open &cage...", "ask_open_cage", tip="Open a cage file",
+           menus=_in("File")),
+    Action("open_mesh", "Open &mesh...", "ask_open_mesh", tip="Open a mesh file",
+           menus=_in("File")),
+    Action("open_scene", "&Open scene...", "ask_open_scene", shortcut="Ctrl+O",
+           tip="Open a scene", help="open a scene", menus=_in("File"), toolbar=(0, "Open")),
+    Action("save_scene", "&Save scene", "save_scene", shortcut="Ctrl+S", tip="Save the scene",
+           help="save the scene", menus=_in("File", 1), toolbar=(0, "Save")),
+    Action("save_scene_as", "Save scene &as...", "ask_save_scene_as", shortcut="Ctrl+Shift+S",
+           help="save the scene in a new file", menus=_in("File", 1)),
+    Action("export_field", "Export &field (.vti)...", "ask_export_field", menus=_in("File", 2)),
+    Action("export_mesh", "Export &deformed mesh...", "ask_export_mesh", menus=_in("File", 2)),
+    Action("screenshot", "Save scree&nshot...", "ask_screenshot", menus=_in("File", 2)),
+    Action("quit", "&Quit", "close", shortcut="Ctrl+Q", help="quit", menus=_in("File", 3)),
+    # -- Edit
+    Action("undo", "&Undo", "model_undo", shortcut="Ctrl+Z", tip="Undo",
+           help="undo (a whole drag is one step)", menus=_in("Edit"), toolbar=(3, "Undo")),
+    Action("redo", "&Redo", "model_redo", shortcut="Ctrl+Shift+Z", tip="Redo", help="redo",
+           menus=_in("Edit"), toolbar=(3, "Redo")),
+    Action("reset_cage", "Reset &cage", "reset_cage", tip="Put every handle back",
+           menus=_in("Edit"), toolbar=(3, "Reset cage")),
+    Action("remove_last", "Remove last drawn &vertex", "tools_remove_last",
+           shortcut="Backspace", help="remove the last vertex drawn", menus=_in("Edit", 1)),
+    Action("discard_drawing", "&Discard drawing", "discard_drawing", menus=_in("Edit", 1)),
+    Action("mode_mesh", "Place &mesh vertices", "set_mode", ("mesh",), shortcut="1",
+           tip="Place mesh vertices",
+           help="place mesh vertices: left clicks, the polygon closes itself",
+           menus=_in("Edit", 2), toolbar=(1, "1 Mesh"), group="mode"),
+    Action("mode_cage", "Place &cage vertices", "set_mode", ("cage",), shortcut="2",
+           tip="Place cage vertices",
+           help="place cage vertices: a new cage; crossing edges turn red",
+           menus=_in("Edit", 2), toolbar=(1, "2 Cage"), group="mode"),
+    Action("mode_handles", "&Drag handles", "set_mode", ("handles",), shortcut="3",
+           tip="Drag handles",
+           help="drag cage handles: pressing one shows its vertex's coordinate",
+           menus=_in("Edit", 2), toolbar=(1, "3 Handles"), group="mode"),
+    # -- Cage
+    Action("make_cage", "&Make cage around mesh...", "ask_make_cage",
+           tip="Make a cage around the mesh: choose its vertex count and see it first",
+           menus=_in("Cage")),
+    # -- View
+    Action("show_field", "&Field", menus=_in("View/Layers"), toggles="show_field"),
+    Action("show_mesh", "&Mesh", menus=_in("View/Layers"), toggles="show_mesh"),
+    Action("show_cage", "&Cage", menus=_in("View/Layers"), toggles="show_cage"),
+    Action("edges", "Mesh and cage &edges", "toggle_edges", shortcut="4", tip="Show edges",
+           help="show or hide mesh and cage edges", menus=_in("View/Layers"),
+           toolbar=(4, "4 Edges"), toggles="show_edges"),
+    Action("labels", "&Grid nodes by label", "toggle_labels", shortcut="6",
+           tip="Show the grid nodes by label",
+           help="show or hide the grid nodes, coloured by label", menus=_in("View/Layers"),
+           toolbar=(4, "6 Grid"), toggles="show_labels"),
+    *(
+        Action(f"view_{mode}", title, "set_view_choice", ("mode", mode),
+               menus=_in("View/Colour by"), group="view_mode")
+        for mode, title in VIEW_MODES
+    ),
+    *(
+        Action(f"cmap_{cmap}", cmap, "set_view_choice", ("cmap", cmap),
+               menus=_in("View/Colour map"), group="cmap")
+        for cmap in CMAPS
+    ),
+    *(
+        Action(f"mesh_colouring_{kind}", title, "set_view_choice", ("mesh_colouring", kind),
+               tip="Colour the mesh by what the moved cage did to it",
+               menus=_in("View/Colour mesh by"), group="mesh_colouring")
+        for kind, title in MESH_COLOURING_CHOICES
+    ),
+    Action("isolines", "&Isolines...", "ask_isolines", menus=_in("View")),
+    Action("isosurfaces", "Iso&surfaces (3D)...", "ask_isosurfaces",
+           tip="Isosurfaces of the selected coordinate instead of the slices",
+           menus=_in("View")),
+    *(
+        Action(f"up_{axis}", f"+{axis.upper()} up", "set_view_choice", ("up", axis),
+               tip=f"The model's up axis is +{axis.upper()}: look from the front with it up",
+               menus=_in("View/Up axis"), group="up")
+        for axis in UP_AXES
+    ),
+    Action("previous_vertex", "&Previous vertex", "step_vertex", (-1,), shortcut="[",
+           help="previous cage vertex", menus=_in("View", 1)),
+    Action("next_vertex", "&Next vertex", "step_vertex", (1,), shortcut="]",
+           help="next cage vertex", menus=_in("View", 1)),
+    Action("reset_view", "&Reset view", "reset_view", shortcut="R", help="reset the view",
+           menus=_in("View", 2)),
+    # -- Compute
+    Action("compute", "&Compute", "compute", shortcut="5", tip="Compute the field",
+           help="compute the coordinates of the current cage", menus=_in("Compute"),
+           toolbar=(2, "5 Compute")),
+    Action("cancel", "C&ancel computing", "cancel_compute", shortcut="Esc",
+           tip="Cancel the computation", help="cancel the computation", menus=_in("Compute")),
+    Action("level", "Grid &level...", "ask_level", menus=_in("Compute", 1)),
+    *(
+        Action(f"family_{family}", family, "set_family", (family,),
+               menus=_in("Compute/Family"), group="family")
+        for family in FAMILIES
+    ),
+    Action("compare", "Compare &families side by side", "open_comparison",
+           tip="Harmonic beside mean value coordinates",
+           menus=(MenuPlace("View", 3), MenuPlace("Compute/Family", 1))),
+    # -- Help
+    Action("keys", "&Keys", "show_keys", shortcut="F1", help="this list", menus=_in("Help")),
+    Action("about", "&About hcvis", "show_about", menus=_in("Help")),
+)
+
+
+def key_help(actions: tuple[Action, ...] = ACTIONS) -> tuple[tuple[str, str], ...]:
+    """Help > Keys: (key, what it does) for every action with a key: the seed's number
+    keys first, then the others in menu order, then the mouse."""
+    keyed = [a for a in actions if a.shortcut]
+    keyed.sort(key=lambda a: (0, a.shortcut) if a.shortcut.isdigit() else (1, ""))
+    return (*((a.shortcut, a.help or a.tip or a.title.replace("&", "")) for a in keyed),
+            MOUSE_HELP)

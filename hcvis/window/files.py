@@ -1,0 +1,254 @@
+"""The window's File menu: open, save and export, each with its file dialog and its
+error dialog.
+
+:class:`FileCommands` is a part of :class:`hcvis.window.main.MainWindow` (a mixin): it reads
+files into the window's model and writes the model out. A file that cannot be read or
+written shows a dialog saying why and changes nothing. It uses the window's ``model``,
+``scene_path``, ``tools``, ``show_message``, ``error_dialog``, ``use_cage``,
+``cancel_compute``, ``reset_view``, ``guarded`` and ``_sync_actions``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("QT_API", "pyqt6")
+
+from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
+
+from ..errors import HcvisInputError  # noqa: E402
+from ..widgets import warnings_to_messages  # noqa: E402
+
+__all__ = ["FILE_FILTERS", "FileCommands"]
+
+FILE_FILTERS = {
+    "cage": "Cages (*.csv *.txt *.json *.vtp *.vtk *.obj *.ply *.stl);;All files (*)",
+    "mesh": "Meshes (*.vtp *.vtk *.vtu *.obj *.ply *.stl *.csv *.txt *.json);;All files (*)",
+    "scene": "hcvis scenes (*.json);;All files (*)",
+    "field": "VTK image (*.vti)",
+    "deformed": "Meshes (*.vtp *.vtk *.vtu *.obj *.ply *.stl *.csv *.txt *.json)",
+    "png": "PNG pictures (*.png)",
+}
+
+
+class FileCommands:
+    """File > Open, Save, Export of :class:`hcvis.window.main.MainWindow`; files dropped on it."""
+
+    def _ask_path(self, title: str, kind: str, *, save: bool = False) -> str | None:
+        folder = os.path.dirname(self.scene_path) if self.scene_path else os.getcwd()
+        ask = QtWidgets.QFileDialog.getSaveFileName if save else QtWidgets.QFileDialog.getOpenFileName
+        path, _ = ask(self, title, folder, FILE_FILTERS[kind])
+        return path or None
+
+    def ask_open_cage(self) -> None:
+        path = self._ask_path("Open a cage", "cage")
+        if path:
+            self.open_cage(path)
+
+    def ask_open_mesh(self) -> None:
+        path = self._ask_path("Open a mesh", "mesh")
+        if path:
+            self.open_mesh(path)
+
+    def ask_open_scene(self) -> None:
+        path = self._ask_path("Open a scene", "scene")
+        if path:
+            self.open_scene(path)
+
+    def open_cage(self, path: str, *, compute: bool = True) -> bool:
+        """Read a cage file and use it; a bad file shows a dialog and changes nothing."""
+        from ..io import read_cage
+
+        try:
+            cage = read_cage(path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the cage", _reason(exc, path))
+            return False
+        self.use_cage(cage, compute=compute,
+                      message=f"opened cage {os.path.basename(path)} ({cage.n_vertices} vertices)")
+        return True
+
+    def open_mesh(self, path: str) -> bool:
+        """Read a mesh file and deform it; a bad file shows a dialog and changes nothing."""
+        from ..io import read_mesh
+
+        try:
+            mesh = read_mesh(path)
+            self.show_message(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
+            with warnings_to_messages(self.show_message):
+                self.model.set_mesh(mesh, path=os.path.abspath(path))  # checks that it fits
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the mesh", _reason(exc, path))
+            return False
+        self._after_edit()
+        return True
+
+    def open_scene(self, path: str, *, compute: bool = True) -> bool:
+        """Read a scene file and show it; a bad file shows a dialog and changes nothing."""
+        from ..io import read_scene
+
+        try:
+            scene_file = read_scene(path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the scene", _reason(exc, path))
+            return False
+        self.cancel_compute()
+        self.tools.drawing.discard()
+        self.tools.set_mode("handles")
+        try:
+            with warnings_to_messages(self.show_message):
+                self.model.load_scene_file(scene_file)
+        except HcvisInputError as exc:  # a bad view setting: the model is unchanged
+            self.error_dialog("Cannot open the scene", _reason(exc, path))
+            return False
+        self.scene_path = os.path.abspath(path)
+        self.reset_view()
+        self.show_message(f"opened scene {os.path.basename(path)}")
+        self._sync_actions()
+        if compute:
+            self._compute_soon()
+        return True
+
+    def open_files(self, paths: list[str]) -> bool:
+        """Open dropped files: a scene, or a cage, or a cage and then a mesh."""
+        from ..io import is_scene_file
+
+        paths = [os.fspath(p) for p in paths]
+        if len(paths) == 1 and is_scene_file(paths[0]):
+            return self.open_scene(paths[0])
+        if len(paths) not in (1, 2):
+            self.error_dialog(
+                "Cannot open these files", "drop a scene, a cage, or a cage and a mesh"
+            )
+            return False
+        if not self.open_cage(paths[0], compute=len(paths) == 1):
+            return False
+        if len(paths) == 2:
+            if not self.open_mesh(paths[1]):
+                return False
+            self._compute_soon()
+        return True
+
+    def dragEnterEvent(self, event: QtGui.QDragEnterEvent) -> None:  # noqa: N802
+        if event.mimeData().hasUrls():
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QtGui.QDropEvent) -> None:  # noqa: N802
+        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+        if paths:
+            event.acceptProposedAction()
+            self.guarded(self.open_files)(paths)
+
+    def save_scene(self) -> bool:
+        """Save to the current scene file (ask for one the first time)."""
+        if self.scene_path is None:
+            return self.ask_save_scene_as()
+        return self.write_scene(self.scene_path)
+
+    def ask_save_scene_as(self) -> bool:
+        path = self._ask_path("Save the scene", "scene", save=True)
+        if not path:
+            return False
+        if not os.path.splitext(path)[1]:
+            path += ".json"
+        return self.write_scene(path)
+
+    def write_scene(self, path: str) -> bool:
+        """Write the model to the scene file ``path`` (JSON, atomic)."""
+        from ..io import write_scene
+
+        if self.model.cage is None:
+            self.show_message("nothing to save: there is no cage")
+            return False
+        try:
+            write_scene(path, self.model.to_scene_file())
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot save the scene", _reason(exc, path))
+            return False
+        self.model.mark_saved()
+        self.scene_path = os.path.abspath(path)
+        self.show_message(f"saved {path}")
+        self._sync_actions()
+        return True
+
+    def ask_export_field(self) -> None:
+        path = self._ask_path("Export the field", "field", save=True)
+        if path:
+            self.export_field(path if path.lower().endswith(".vti") else path + ".vti")
+
+    def export_field(self, path: str) -> bool:
+        field = self.model.field
+        if field is None or self.model.field_stale:
+            self.show_message("no current field to export: press 5 first")
+            return False
+        try:
+            field.save(path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot export the field", _reason(exc, path))
+            return False
+        self.show_message(f"saved the field to {path}")
+        return True
+
+    def ask_export_mesh(self) -> None:
+        path = self._ask_path("Export the deformed mesh", "deformed", save=True)
+        if path:
+            self.export_deformed_mesh(path if os.path.splitext(path)[1] else path + ".vtp")
+
+    def export_deformed_mesh(self, path: str) -> bool:
+        from ..io import write_mesh
+
+        if self.model.mesh is None:
+            self.show_message("there is no mesh to export")
+            return False
+        try:
+            write_mesh(self.model.deformed_mesh(), path)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot export the mesh", _reason(exc, path))
+            return False
+        self.show_message(f"saved the deformed mesh to {path}")
+        return True
+
+    def ask_screenshot(self) -> None:
+        path = self._ask_path("Save a screenshot of the window", "png", save=True)
+        if not path:
+            return
+        path = path if path.lower().endswith(".png") else path + ".png"
+        try:
+            self.save_screenshot(path)
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+            self.error_dialog("Cannot save the screenshot", f"{path}: {reason}")
+
+    def grab_window(self) -> QtGui.QImage:
+        """Render the view and return a picture of the whole window."""
+        self.plotter.render()
+        QtWidgets.QApplication.processEvents()
+        return self.grab().toImage()
+
+    def save_screenshot(self, path: str) -> None:
+        """Save a PNG picture of the whole window (atomically).
+
+        Raises
+        ------
+        OSError
+            If the picture cannot be written.
+        """
+        from .._files.atomic import atomic_write_bytes
+
+        image = self.grab_window()
+        # encoded in memory, then written and checked by _atomic (full disk: no half file)
+        data = QtCore.QByteArray()
+        buffer = QtCore.QBuffer(data)
+        buffer.open(QtCore.QIODevice.OpenModeFlag.WriteOnly)
+        if not image.save(buffer, "PNG"):
+            raise OSError(f"{path}: could not encode the picture")
+        buffer.close()
+        atomic_write_bytes(path, bytes(data))
+        self.show_message(f"saved a screenshot to {path}")
+
+
+def _reason(exc: BaseException, path: str) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.filename or path}: {exc.strerror}"
+    text = str(exc)
+    return text if path in text or os.path.basename(path) in text else f"{path}: {text}"
