@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -29,11 +28,42 @@ def test_import_hcvis_needs_no_qt_and_no_display():
     assert result.returncode == 0, result.stdout + result.stderr
 
 
+def project_tool(name: str) -> str | None:
+    """The console script ``name`` installed with the Python running the tests: in
+    ``sys.executable``'s folder (a virtualenv's or pyenv's bin) or in this interpreter's
+    scripts folder (``/usr/local/bin`` for a system Python's pip). Never looked up on
+    PATH: with Debian's externally managed Python, install.sh puts the tools in
+    ``.venv/bin``, which is not on PATH (issue #24)."""
+    import sysconfig
+
+    for folder in (os.path.dirname(sys.executable), sysconfig.get_path("scripts")):
+        path = os.path.join(folder, name)
+        if os.path.isfile(path) and os.access(path, os.X_OK):
+            return path
+    return None
+
+
 def test_import_contracts_hold():
-    lint = shutil.which("lint-imports")
-    assert lint is not None, "import-linter is not installed (pip install 'hcvis[test]')"
+    lint = project_tool("lint-imports")
+    assert lint is not None, (f"import-linter is not installed for {sys.executable} "
+                              "(pip install 'hcvis[test]')")
     result = subprocess.run([lint], capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_the_project_tools_are_found_with_none_of_them_on_path(tmp_path):
+    """The contract test passes with PATH holding only the system folders, as under
+    Debian 12's stock Python, whose install puts the tools in .venv/bin (issue #24: it
+    failed with "import-linter is not installed")."""
+    folders = {os.path.dirname(sys.executable)}
+    stock_path = ":".join(p for p in ("/usr/sbin", "/usr/bin", "/sbin", "/bin") if p not in folders)
+    env = dict(os.environ, PATH=stock_path)
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-o", f"cache_dir={tmp_path}", "-p", "no:xvfb",
+         f"{__file__}::test_import_contracts_hold"],
+        capture_output=True, text=True, cwd=ROOT, env=env, timeout=300,
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
 
 
 def _contracts() -> list[dict]:
