@@ -53,7 +53,7 @@ shared between threads.
 from __future__ import annotations
 
 import warnings
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -66,6 +66,7 @@ from .errors import HcvisInputError
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
+    from .animation import Frame, PoseSequence
     from .distortion import DistortionSummary
     from .field import CoordinateField
 
@@ -427,6 +428,41 @@ class Deformer:
         np.copyto(kept, result)
         self._last = (moved, kept, 0)
         return result
+
+    def deform_sequence(
+        self,
+        poses: "Sequence[ArrayLike] | PoseSequence",
+        *,
+        times: ArrayLike | None = None,
+        frames: "int | ArrayLike | None" = None,
+        interpolation: str = "linear",
+        out: NDArray[np.float64] | None = None,
+    ) -> "Iterator[Frame]":
+        """The bound points frame after frame, the cage interpolated between ``poses``.
+
+        Bound once (this deformer); each frame is one :meth:`deform` of that frame's
+        interpolated cage. See :func:`hcvis.animation.deform_sequence` for the
+        parameters (``times`` of the keyframes, ``frames`` as a count or times,
+        ``interpolation`` ``"linear"`` or ``"catmull-rom"``, ``out`` to deform in place).
+
+        Yields
+        ------
+        hcvis.animation.Frame
+            ``index``, ``time``, ``cage_vertices`` (N, dim) and ``points`` (M, dim).
+
+        Examples
+        --------
+        >>> import numpy as np, hcvis
+        >>> cage = hcvis.Cage([[0, 0], [2, 0], [2, 1], [0, 1]])
+        >>> d = hcvis.Deformer(hcvis.harmonic_field(cage, level=5), [[1.0, 0.5]])
+        >>> walk = [cage.vertices, cage.vertices + [1.0, 0.0]]
+        >>> [round(float(f.points[0, 0]), 9) for f in d.deform_sequence(walk, frames=3)]
+        [1.0, 1.5, 2.0]
+        """
+        from .animation import deform_sequence
+
+        return deform_sequence(self, poses, times=times, frames=frames,
+                               interpolation=interpolation, out=out)
 
     def _output(self, out: NDArray[np.float64] | None) -> NDArray[np.float64]:
         shape = (self.n_points, self.dim)

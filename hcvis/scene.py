@@ -53,6 +53,7 @@ from .painters.scene3d import Scene3D
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
+    from numpy.typing import ArrayLike
 
 __all__ = ["Scene", "render_png", "save_png", "COLORS", "LABEL_COLORS", "PAINTERS"]
 
@@ -171,8 +172,9 @@ class Scene:
         """The current painter's actors by name (empty without a cage)."""
         return dict(getattr(self.painter, "actors", {}) or {})
 
-    def reset_camera(self) -> None:
-        """Frame the cage (rest and moved) and the mesh.
+    def reset_camera(self, *, also: "ArrayLike | None" = None) -> None:
+        """Frame the cage (rest and moved) and the mesh, and the points ``also``
+        ((K, dim) float: a movie's frames' extents) when given.
 
         The one framing of the picture: the window's R key and an off-screen render
         frame alike (2D: from above, parallel projection, room left for the scalar bar;
@@ -180,7 +182,7 @@ class Scene:
         (:meth:`hcvis.painters.mesh_alone.MeshAlone.reset_camera`). Nothing: a 2D view from above.
         """
         if self.painter is not None:
-            self.painter.reset_camera()
+            self.painter.reset_camera(also=also)
             return
         renderer = self.plotter.renderer
         renderer.enable_parallel_projection()

@@ -14,8 +14,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/python-env.sh
-extras="gui,fast"
-[ "${1:-}" = "test" ] && extras="gui,fast,test"
+extras="gui,fast,animate"
+[ "${1:-}" = "test" ] && extras="gui,fast,animate,test"
 
 sudo=""
 [ "$(id -u)" -ne 0 ] && sudo="sudo"
@@ -77,6 +77,16 @@ fi
 "$python" -m pip install --quiet --disable-pip-version-check -e ".[${extras}]" \
   || { echo "install.sh: the fast solver did not build; installing without it" >&2;
        "$python" -m pip install --quiet --disable-pip-version-check -e ".[${extras/fast,/}]"; }
+
+if [ "${1:-}" = "test" ] && [ ! -d .tools/node_modules/gltf-validator ]; then
+  # The Khronos glTF validator, for tests/test_animation.py's check of hcvis animate's .glb
+  # (npm's gltf-validator, run by Debian's nodejs); without it that one test is skipped.
+  command -v npm >/dev/null 2>&1 || apt_install_missing nodejs npm
+  npm install --silent --no-save --no-audit --no-fund --prefix .tools \
+      gltf-validator@2.0.0-dev.3.10 >/dev/null 2>&1 \
+    || echo "install.sh: the glTF validator (npm gltf-validator) did not install;" \
+            "tests/test_animation.py skips its check" >&2
+fi
 
 if [ -n "$venv" ]; then
   # the command on PATH without activating the virtual environment

@@ -8,11 +8,13 @@ import re
 import pytest
 
 import hcvis
+import hcvis.animation
 import hcvis.cage
 import hcvis.deform
 
 
-@pytest.mark.parametrize("module", [hcvis, hcvis.cage, hcvis.deform], ids=lambda m: m.__name__)
+@pytest.mark.parametrize("module", [hcvis, hcvis.cage, hcvis.deform, hcvis.animation],
+                         ids=lambda m: m.__name__)
 def test_docstring_examples_run(module):
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 0 and result.failed == 0

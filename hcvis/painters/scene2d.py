@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from .field_cache import FieldCache
 from .base import (
@@ -182,13 +182,16 @@ class Painter2D(Painter):
                 return False
         return True
 
-    def reset_camera(self) -> None:
-        """Look straight down (parallel projection) at the cage, moved cage and mesh."""
+    def reset_camera(self, *, also: ArrayLike | None = None) -> None:
+        """Look straight down (parallel projection) at the cage, moved cage and mesh,
+        and the points ``also`` ((K, 2) float) when given."""
         model = self.model
         boxes = [model.cage.vertices, model.current_vertices]
         mesh_points = model.deformed_points()
         if mesh_points is not None and len(mesh_points):
             boxes.append(mesh_points[:, :2])
+        if also is not None and len(also):
+            boxes.append(np.asarray(also, dtype=np.float64)[:, :2])
         stacked = np.vstack([np.asarray(b)[:, :2] for b in boxes])
         lower, upper = stacked.min(axis=0), stacked.max(axis=0)
         margin = 0.08 * float((upper - lower).max())

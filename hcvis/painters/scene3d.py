@@ -315,8 +315,10 @@ class Scene3D(Painter):
             return top * np.arange(1, n + 1, dtype=np.float64) / (n + 1)
         return np.asarray(setting, dtype=np.float64).reshape(-1)
 
-    def reset_camera(self) -> None:
+    def reset_camera(self, *, also: ArrayLike | None = None) -> None:
         """Look from the front with the model's up axis; the model fills the frame.
+
+        ``also`` : (K, 3) float, optional -- more points to keep in view (a movie's frames).
 
         The cage (rest and moved) and the mesh (as drawn) span :data:`FRAME_FILL` of the
         frame's height, or of its width left of the colour bar (:func:`front_view`).
@@ -326,6 +328,8 @@ class Scene3D(Painter):
         points = model.deformed_points()
         if points is not None and len(points):
             boxes.append(points)
+        if also is not None and len(also):
+            boxes.append(np.asarray(also, dtype=np.float64))
         stacked = np.vstack([np.asarray(b, dtype=np.float64)[:, :3] for b in boxes])
         front_view(self.renderer, stacked, up=self.model.view.up, right_share=COLOUR_BAR_SHARE)
 
