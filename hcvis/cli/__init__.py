@@ -33,7 +33,7 @@ from ._common import (  # noqa: F401 (the sub-commands' helpers: hcvis.cli.parse
 )
 
 # Sub-commands, in the order --help lists them (module NAME_cmd of this package each).
-COMMANDS = ("gui", "demo", "compute", "deform", "render", "compare", "info", "cage")
+COMMANDS = ("gui", "demo", "compute", "deform", "animate", "render", "compare", "info", "cage")
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -58,10 +58,11 @@ def build_parser() -> argparse.ArgumentParser:
         "-q", "--quiet", action="store_true", help="print nothing but errors"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    from ..cli import cage_cmd, compare_cmd, compute_cmd, deform_cmd, demo_cmd, gui_cmd, info_cmd, render_cmd
+    from ..cli import (animate_cmd, cage_cmd, compare_cmd, compute_cmd, deform_cmd, demo_cmd,
+                       gui_cmd, info_cmd, render_cmd)
 
     modules = {"gui": gui_cmd, "demo": demo_cmd, "compute": compute_cmd, "deform": deform_cmd,
-               "render": render_cmd, "compare": compare_cmd, "info": info_cmd, "cage": cage_cmd}
+               "animate": animate_cmd, "render": render_cmd, "compare": compare_cmd, "info": info_cmd, "cage": cage_cmd}
     for name in COMMANDS:
         modules[name].register(sub)
     return parser

@@ -37,6 +37,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--moved", required=True, metavar="MOVED",
         help="the moved cage: same vertices, same order (.csv .txt .json .vtp .vtk ...)",
     )
+    add_field_options(parser)
+    parser.add_argument(
+        "-o", "--output", default=None, metavar="OUT",
+        help="where to write the deformed mesh; its extension picks the format "
+        "(default: MESH's name with _deformed, in MESH's format)",
+    )
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def add_field_options(parser: argparse.ArgumentParser) -> None:
+    """``--level S | --field FIELD`` and ``--family`` (read by :func:`field_for`)."""
     source = parser.add_mutually_exclusive_group()
     source.add_argument(
         "--level", type=int, default=None, metavar="S",
@@ -51,13 +63,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="coordinate family when computing (default harmonic); with --field it "
         "must be the field's own",
     )
-    parser.add_argument(
-        "-o", "--output", default=None, metavar="OUT",
-        help="where to write the deformed mesh; its extension picks the format "
-        "(default: MESH's name with _deformed, in MESH's format)",
-    )
-    add_common_options(parser)
-    parser.set_defaults(func=run)
 
 
 def default_output(mesh_path: str) -> str:
@@ -65,21 +70,10 @@ def default_output(mesh_path: str) -> str:
     return os.path.join(os.path.dirname(mesh_path), f"{stem}_deformed{ext.lower() or '.vtp'}")
 
 
-def run(args: argparse.Namespace) -> int:
+def field_for(args: argparse.Namespace, cage):
+    """The field ``--field`` names (checked against ``cage`` and ``--family``), or one
+    computed at ``--level`` (default 8) -- for ``deform`` and ``animate``."""
     from .. import CoordinateField, coordinate_field
-    from ..deform import Deformer
-    from ..io import read_cage, read_mesh, read_moved_cage, read_note, write_mesh
-
-    output = args.output or default_output(args.mesh)
-    check_output(output, _MESH_OUTPUTS, "a mesh", inputs={
-        "CAGE": args.cage, "MESH": args.mesh, "--moved": args.moved, "--field": args.field,
-    })
-    cage = read_cage(args.cage)
-    mesh = read_mesh(args.mesh)
-    moved = read_moved_cage(args.moved, cage)  # same count, same faces, vertex for vertex
-    note = read_note(mesh)  # an STL's corners merged into vertices: say how many
-    if note:
-        say(args, note)
 
     if args.field is not None:
         field = CoordinateField.load(args.field)
@@ -100,14 +94,38 @@ def run(args: argparse.Namespace) -> int:
         field = coordinate_field(
             cage, family=args.family or "harmonic", level=level, progress=progress_printer(args)
         )
+    return field
+
+
+def bind_mesh(args: argparse.Namespace, field, mesh):
+    """A :class:`hcvis.Deformer` of ``mesh``, its warnings (points outside) on stderr."""
+    from ..deform import Deformer
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         deformer = Deformer(field, mesh, progress=progress_printer(args))
     for warning in caught:
         if not getattr(args, "quiet", False):
-            print(f"hcvis deform: warning: {warning.message}", file=sys.stderr)
+            print(f"hcvis {args.command}: warning: {warning.message}", file=sys.stderr)
+    return deformer
 
+
+def run(args: argparse.Namespace) -> int:
+    from ..io import read_cage, read_mesh, read_moved_cage, read_note, write_mesh
+
+    output = args.output or default_output(args.mesh)
+    check_output(output, _MESH_OUTPUTS, "a mesh", inputs={
+        "CAGE": args.cage, "MESH": args.mesh, "--moved": args.moved, "--field": args.field,
+    })
+    cage = read_cage(args.cage)
+    mesh = read_mesh(args.mesh)
+    moved = read_moved_cage(args.moved, cage)  # same count, same faces, vertex for vertex
+    note = read_note(mesh)  # an STL's corners merged into vertices: say how many
+    if note:
+        say(args, note)
+
+    field = field_for(args, cage)
+    deformer = bind_mesh(args, field, mesh)
     posed = deformer.deformed_mesh(moved)
     points = np.asarray(posed.points if hasattr(posed, "points") else posed)
     if not np.isfinite(points).all():

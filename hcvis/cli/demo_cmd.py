@@ -1,10 +1,11 @@
-"""``hcvis demo [-o DIR] [--no-window]``: the built-in "figure" example.
+"""``hcvis demo [-o DIR] [--no-window] [--animate]``: the built-in "figure" example.
 
 With a display (and the window installed) the demo opens the window on the example.
 Otherwise -- or with ``--no-window`` -- it computes the example's harmonic coordinates,
 renders a picture off screen (the figure in its sample pose, one coordinate's colour
 map and isolines) and writes ``hcvis-demo.png`` and the field ``hcvis-demo.vti`` to the
-working directory (or DIR), saying where.
+working directory (or DIR), saying where. ``--animate`` (always off screen) writes ``hcvis-demo.gif`` instead: the
+figure moving through :func:`demo_poses` (``hcvis animate``'s movie).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ DEMO_EXAMPLE = "figure"
 DEMO_VERTEX = 24
 PICTURE_NAME = "hcvis-demo.png"
 FIELD_NAME = "hcvis-demo.vti"
+MOVIE_NAME = "hcvis-demo.gif"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,8 +47,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="start from the mesh alone and make its cage (hcvis cage): the "
                         "window opens Cage > Make cage around mesh...; off screen, the "
                         "picture shows the made cage with the figure's right arm raised")
-    parser.add_argument("--size", default="1200x900", metavar="WxH",
-                        help="picture size of the off-screen demo (default 1200x900)")
+    parser.add_argument("--animate", action="store_true",
+                        help=f"write {MOVIE_NAME} instead: the figure moving through four poses "
+                        "(off screen, as 'hcvis animate' draws; the field is written too)")
+    parser.add_argument("--size", default=None, metavar="WxH",
+                        help="picture size of the off-screen demo (default 1200x900; "
+                        "600x450 with --animate)")
     add_common_options(parser)
     parser.set_defaults(func=run)
 
@@ -107,11 +113,28 @@ def _window_module():
     return app
 
 
+def demo_poses(example):
+    """(4, N, 2) float: the keyframes of ``demo --animate``: rest, the sample pose, the
+    figure leaning to its right (the cage sheared about its feet), rest again."""
+    import numpy as np
+
+    rest = np.array(example.cage.vertices)
+    lowest = rest[:, 1].min()
+    lean = rest.copy()
+    lean[:, 0] += 0.25 * (rest[:, 1] - lowest)
+    return np.stack([rest, np.array(example.moved_vertices), lean, rest])
+
+
 def run(args: argparse.Namespace) -> int:
-    size = parse_size(args.size)
+    size = parse_size(args.size or ("600x450" if args.animate else "1200x900"))
     folder = args.output_dir
     if not os.path.isdir(folder):
         raise HcvisInputError(f"-o {folder}: no such folder")
+    if args.animate:
+        if args.auto_cage:
+            raise HcvisInputError("--animate shows the figure's own cage: drop --auto-cage")
+        with signals_raise():
+            return _run_animation(args, size, folder)
     app = None if args.no_window else _window_module()
     if app is not None:
         if args.auto_cage:
@@ -143,4 +166,28 @@ def _run_off_screen(args: argparse.Namespace, size, folder: str) -> int:
               f"{level} (partition of unity within "
               f"{diagnostics.partition_of_unity_error:.1e}); open it with "
               f"'hcvis render {field_path} -o picture.png' or ParaView")
+    return 0
+
+
+def _run_animation(args: argparse.Namespace, size, folder: str) -> int:
+    from .. import examples
+    from ..animation import PoseSequence
+    from ..grid import check_level
+    from ..movie import render_movie, require_movie_writer
+
+    require_movie_writer(".gif")
+    level = check_level(args.level, 2)
+    model = demo_model(level=level, posed=False)
+    example = examples.load(DEMO_EXAMPLE)
+    sequence = PoseSequence.make(model.cage, list(demo_poses(example)), times=[0.0, 1.0, 2.0, 3.0],
+                                 interpolation="catmull-rom")
+    fps = 12.0
+    model.compute(progress=progress_printer(args))
+    movie = os.path.join(folder, MOVIE_NAME)
+    use_offscreen_rendering_without_display()
+    frames = render_movie(model, sequence.cages_at(sequence.frame_times(int(3 * fps) + 1)), movie,
+                          fps=fps, size=size, progress=progress_printer(args))
+    say(args, f"wrote {os.path.abspath(movie)}: the figure example through 4 poses "
+              f"(Catmull-Rom), {frames} frames at {fps:g} frames a second, coordinate of "
+              f"vertex {model.view.selected_vertex}, level {level}")
     return 0

@@ -41,6 +41,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--rest", action="store_true",
                         help="draw the rest cage even if the scene has a moved one")
+    add_picture_options(parser)
+    parser.add_argument("--level", type=int, metavar="S",
+                        help="grid level: 2**S cells along the cage's longest side (default 7)")
+    parser.add_argument("--family", choices=FAMILIES,
+                        help="coordinate family (default harmonic)")
+    parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
+                        help="the picture to write")
+    add_common_options(parser)
+    parser.set_defaults(func=run)
+
+
+def add_picture_options(parser: argparse.ArgumentParser, *, default_size: str = "1200x900") -> None:
+    """The options that say what a picture shows (``render``, and ``animate``'s movies)."""
     parser.add_argument("--vertex", type=int, metavar="K",
                         help="the cage vertex whose coordinate is drawn (default 0)")
     parser.add_argument("--cmap", metavar="NAME",
@@ -59,10 +72,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="3D: the model's up axis; the camera looks from the front with it up "
         "(default y, the OBJ/glTF convention, or the scene file's)",
     )
-    parser.add_argument("--level", type=int, metavar="S",
-                        help="grid level: 2**S cells along the cage's longest side (default 7)")
-    parser.add_argument("--family", choices=FAMILIES,
-                        help="coordinate family (default harmonic)")
     parser.add_argument("--mode", choices=MODES,
                         help="what the colours show: one coordinate (default), the dominant "
                         "vertex, or the partition-of-unity error")
@@ -75,12 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--no-edges", action="store_true", help="hide the mesh's edges")
     parser.add_argument("--numbers", action="store_true",
                         help="write each cage vertex's index beside it (to choose --vertex)")
-    parser.add_argument("--size", default="1200x900", metavar="WxH",
-                        help="picture size in pixels (default 1200x900)")
-    parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
-                        help="the picture to write")
-    add_common_options(parser)
-    parser.set_defaults(func=run)
+    parser.add_argument("--size", default=default_size, metavar="WxH",
+                        help=f"picture size in pixels (default {default_size})")
 
 
 def parse_isolines(text: str, *, option: str = "--isolines") -> int | list[float]:
@@ -148,26 +153,26 @@ def scene_model(path: str):
         raise type(exc)(message if message.startswith(f"{path}:") else f"{path}: {message}") from None
 
 
-def run(args: argparse.Namespace) -> int:
-    from .. import io
-    from ..scene import render_png
-
-    check_png_output(args.output, {"CAGE_OR_SCENE": args.source, "--mesh": args.mesh, "--moved": args.moved})
-    size = parse_size(args.size)
+def parse_picture_levels(args: argparse.Namespace) -> tuple:
+    """``(isolines, isosurfaces)`` from ``--isolines`` / ``--isosurfaces`` (None when not given)."""
     isolines = parse_isolines(args.isolines) if args.isolines is not None else None
     isosurfaces = (parse_isolines(args.isosurfaces, option="--isosurfaces")
                    if args.isosurfaces is not None else None)
-    model = load_model(args.source)
-    if args.mesh is not None:
-        model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
-    if args.moved is not None:
-        model.set_moved(io.read_moved_cage(args.moved, model.cage))
-    elif args.rest:
-        model.reset_moved()
+    return isolines, isosurfaces
+
+
+def picture_view(args: argparse.Namespace, model, source: str, *, isolines, isosurfaces) -> dict:
+    """The view settings the picture options ask for (checked by ``model.set_view``).
+
+    Raises
+    ------
+    hcvis.HcvisInputError
+        A 3D-only option (``--isosurfaces``, ``--up``) with a 2D cage.
+    """
     if model.cage.dim == 2:
         for option, value in (("--isosurfaces", isosurfaces), ("--up", args.up)):
             if value is not None:
-                raise HcvisInputError(f"{option} is for 3D cages; {args.source} is a 2D cage")
+                raise HcvisInputError(f"{option} is for 3D cages; {source} is a 2D cage")
     view = {}
     if args.vertex is not None:
         view["selected_vertex"] = args.vertex
@@ -189,6 +194,24 @@ def run(args: argparse.Namespace) -> int:
         view["show_edges"] = False
     if args.numbers:
         view["show_vertex_numbers"] = True
+    return view
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import io
+    from ..scene import render_png
+
+    check_png_output(args.output, {"CAGE_OR_SCENE": args.source, "--mesh": args.mesh, "--moved": args.moved})
+    size = parse_size(args.size)
+    isolines, isosurfaces = parse_picture_levels(args)
+    model = load_model(args.source)
+    if args.mesh is not None:
+        model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
+    if args.moved is not None:
+        model.set_moved(io.read_moved_cage(args.moved, model.cage))
+    elif args.rest:
+        model.reset_moved()
+    view = picture_view(args, model, args.source, isolines=isolines, isosurfaces=isosurfaces)
     model.set_view(**view)  # checks every value before anything is computed
     if args.level is not None:
         model.level = args.level
