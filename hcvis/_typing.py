@@ -13,13 +13,14 @@ A leaf module: it imports nothing from hcvis, so every layer can use it.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
     "ProgressCallback",
+    "PolygonLike",
     "LABEL_OUTSIDE",
     "LABEL_BOUNDARY",
     "LABEL_INSIDE",
@@ -33,6 +34,17 @@ __all__ = [
 
 #: ``progress(fraction, message)``: how far a long computation is, ``fraction`` in [0, 1].
 ProgressCallback = Callable[[float, str], None]
+
+class PolygonLike(Protocol):
+    """What a point-in-polygon test reads of a 2D cage: its vertices (N, 2), in order.
+
+    A :class:`hcvis.Cage` is one; so is a polygon not yet checked as a cage (the
+    automatic cage's fitting tests points against its simplified outline).
+    """
+
+    @property
+    def vertices(self) -> NDArray[np.float64]: ...
+
 
 #: The node is outside the cage.
 LABEL_OUTSIDE = 0

@@ -94,7 +94,7 @@ def _default_spacing(points: NDArray[np.float64], offset: float, level: int | No
         raise HcvisInputError(
             f"--level must be between 3 and {12 if dim == 2 else 9} for a {dim}D cage, got {level}"
         )
-    return longest / 2**level
+    return longest / 2.0**level
 
 
 def _attempt(
@@ -253,7 +253,14 @@ def make_cage(
     )
 
 
-def _smallest_working(contour, targets, n_vertices, offset, methods, report) -> int | None:
+def _smallest_working(
+    contour: tuple[NDArray[np.float64], NDArray[np.int64] | None],
+    targets: NDArray[np.float64],
+    n_vertices: int,
+    offset: float,
+    methods: tuple[str, ...],
+    report: ProgressCallback,
+) -> int | None:
     """The smallest vertex count above ``n_vertices`` found to give a valid cage.
 
     Grows the count by a quarter until a cage is valid, then bisects between the last

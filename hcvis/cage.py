@@ -93,6 +93,16 @@ class Cage:
         return self._faces
 
     @property
+    def triangles(self) -> NDArray[np.int64]:
+        """(F, 3) int: :attr:`faces` of a 3D cage, for code that has checked ``dim == 3``.
+
+        Raises ``ValueError`` for a 2D cage (a polygon has no faces).
+        """
+        if self._faces is None:
+            raise ValueError("a 2D cage (a polygon) has no faces")
+        return self._faces
+
+    @property
     def dim(self) -> int:
         """2 for a polygon, 3 for a triangle surface."""
         return 2 if self._faces is None else 3
@@ -211,7 +221,7 @@ class Cage:
             return False
         if self._faces is None:
             return True
-        return np.array_equal(self._faces, other._faces)
+        return other._faces is not None and np.array_equal(self._faces, other._faces)
 
     __hash__ = None  # type: ignore[assignment]
 

@@ -53,7 +53,7 @@ shared between threads.
 from __future__ import annotations
 
 import warnings
-from typing import TYPE_CHECKING, Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -67,6 +67,7 @@ if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
     from .animation import Frame, PoseSequence
+    from .cage import Cage
     from .distortion import DistortionSummary
     from .field import CoordinateField
 
@@ -158,7 +159,8 @@ class Deformer:
         self.points = _check_points(points3, self.cage.dim)
         self.points.setflags(write=False)
         self._z = points3[:, 2].copy() if points3.shape[1] == 3 else None
-        self._last: tuple | None = None  # (moved, its points, updates since a full product)
+        # (moved, its points, updates since a full product)
+        self._last: tuple[NDArray[np.float64], NDArray[np.float64], int] | None = None
         self._columns: dict[int, NDArray[np.float64]] = {}  # weight columns of dragged vertices
         self._scratch_array: NDArray[np.float64] | None = None
         #: What the last :meth:`deformed_mesh` did to the mesh (hcvis.distortion).
@@ -326,7 +328,9 @@ class Deformer:
         positions = np.vstack([node_positions, self.rest_vertices, self.points[own_index_all]])
         self._set_node_weights(_exact_affine(dense, positions, self.rest_vertices))
 
-        cat = lambda parts, dtype: (np.concatenate(parts) if parts else np.zeros(0, dtype))  # noqa: E731
+        def cat(parts: Sequence[NDArray[Any]], dtype: type[np.generic]) -> NDArray[Any]:
+            return np.concatenate(parts) if parts else np.zeros(0, dtype)
+
         rows_all = np.concatenate([
             cat(rows_nodes, np.int64), cat(rows_vertices, np.int64), own_index_all
         ])
@@ -523,10 +527,11 @@ class Deformer:
         rest = self._rest_points3()
         if new.shape[1] == 2:
             new = np.column_stack([new, rest[:, 2]])
+        out: pv.DataSet
         if self.mesh is None:
             out = pv.PolyData(new)
         else:
-            mesh = self.mesh
+            mesh: pv.DataSet = self.mesh
             if isinstance(mesh, (pv.ImageData, pv.RectilinearGrid)):
                 mesh = mesh.cast_to_structured_grid()
             out = mesh.copy(deep=True)
@@ -581,7 +586,10 @@ def blocked_product(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> 
 class _CellGeometry:
     """Which nodes and cage vertices a cut cell's weights can be made of."""
 
-    def __init__(self, cage, origin, spacing, strides, corners) -> None:
+    def __init__(
+        self, cage: "Cage", origin: NDArray[np.float64], spacing: float,
+        strides: NDArray[np.int64], corners: NDArray[np.int64],
+    ) -> None:
         self.origin, self.spacing, self.strides, self.corners = origin, spacing, strides, corners
         v = np.asarray(cage.vertices, dtype=np.float64)
         elements = cage.edges if cage.dim == 2 else np.asarray(cage.faces)
@@ -590,7 +598,11 @@ class _CellGeometry:
         self.upper = v[self.elements].max(axis=1)
         self.n_vertices = cage.n_vertices
 
-    def combine(self, cells, weights, node_values):
+    def combine(
+        self, cells: NDArray[np.int64], weights: NDArray[np.float64],
+        node_values: Callable[[NDArray[np.int64]], NDArray[np.float64]],
+    ) -> Iterator[tuple[NDArray[np.intp], NDArray[np.int64], NDArray[np.float64],
+                        NDArray[np.int64], NDArray[np.float64]]]:
         """Yield (selection, node ids, node coefficients, vertex ids, vertex coefficients).
 
         For each cut cell, the weights of its points are written as a combination of the

@@ -26,7 +26,7 @@ Faces of zero rest area get NaN ratios (nothing to compare with), not ``inf``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -182,7 +182,7 @@ class DistortionSummary:
         return text
 
 
-def _stats(values: NDArray[np.float64], how) -> float:
+def _stats(values: NDArray[np.float64], how: Callable[[NDArray[np.float64]], Any]) -> float:
     finite = values[np.isfinite(values)]
     return float(how(finite)) if finite.size else float("nan")
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -309,7 +309,7 @@ def load(name: str = DEFAULT) -> Example:
 
 
 @functools.lru_cache(maxsize=None)
-def _made(name: str):
+def _made(name: str) -> tuple[NDArray[Any], ...]:
     """The arrays of an example, made once per process (the triangulation takes a while);
     :func:`load` builds fresh objects from them so callers may change what they get."""
     cage_vertices, outline, spacing = _MAKERS[name]()

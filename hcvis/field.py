@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,6 +38,9 @@ from .errors import FileFormatError, HcvisInputError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
+
+    from ._engine.lattice import Lattice
+    from ._engine.store import NodeStore
 
 __all__ = [
     "LABEL_OUTSIDE",
@@ -224,7 +227,7 @@ class CoordinateField:
         return self.cage.as_points(points)
 
     # -- checks ---------------------------------------------------------------------
-    def _node_blocks(self):
+    def _node_blocks(self) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64]]]:
         """Yield (node positions (m, dim), values (m, N) float64) over the known nodes."""
         values = np.asarray(self.grid.point_data["coordinates"])
         inside = ~np.isnan(values[:, 0])
@@ -289,7 +292,7 @@ class CoordinateField:
         """The grid with every array, for a ``.vti`` file."""
         return self.grid
 
-    def _save_vtkhdf(self, path: str, progress) -> None:
+    def _save_vtkhdf(self, path: str, progress: ProgressCallback | None) -> None:
         raise HcvisInputError(f"{path}: only harmonic fields are saved as .vtkhdf; use .vti")
 
     @classmethod
@@ -367,7 +370,7 @@ class CoordinateField:
         )
 
 
-def _stored_value(path: str, grid: "pv.ImageData", key: str, kind: type):
+def _stored_value(path: str, grid: "pv.ImageData", key: str, kind: type) -> Any:
     """The one value of field-data array ``key``, as ``kind``; FileFormatError if it is
     empty or not of that kind (a level of 'abc')."""
     from ._files.text import shown_value
@@ -412,7 +415,7 @@ class HarmonicField(CoordinateField):
     family = "harmonic"
 
     def __init__(
-        self, cage: Cage, grid: "pv.ImageData", level: int, *, _lattice=None
+        self, cage: Cage, grid: "pv.ImageData", level: int, *, _lattice: "Lattice | None" = None
     ) -> None:
         super().__init__(cage, grid, level)
         if _lattice is None:
@@ -423,7 +426,7 @@ class HarmonicField(CoordinateField):
         self._dense_done = "coordinates" in grid.point_data
 
     @property
-    def store(self):
+    def store(self) -> "NodeStore":
         """The :class:`hcvis._engine.store.NodeStore` holding the coordinates."""
         return self._lattice.store
 
@@ -452,14 +455,14 @@ class HarmonicField(CoordinateField):
         out.point_data["coordinates"] = dense
         return out
 
-    def _node_blocks(self):
+    def _node_blocks(self) -> Iterator[tuple[NDArray[np.float64], NDArray[np.float64]]]:
         for ids, rows in self.store.blocks():
             yield self.store.positions(ids), rows
 
     def coordinate(self, index: int) -> NDArray[np.float64]:
         return self.store.column(self._check_vertex_index(index))
 
-    def _save_vtkhdf(self, path: str, progress) -> None:
+    def _save_vtkhdf(self, path: str, progress: ProgressCallback | None) -> None:
         from ._files.field_file import write_field
 
         write_field(path, self.store, np.asarray(self._grid.point_data["label"]),
@@ -533,7 +536,7 @@ def harmonic_field(
     precision: str | None = None,
     memory_limit: float | None = None,
     output: str | None = None,
-    client=None,
+    client: Any = None,
     progress: ProgressCallback | None = None,
 ) -> HarmonicField:
     """Compute harmonic coordinates of ``cage`` on a grid.

@@ -59,8 +59,8 @@ def make_grid(cage: "Cage", level: int, *, margin: int = MARGIN_CELLS) -> "pv.Im
         origin3 = (float(origin[0]), float(origin[1]), 0.0)
         spacing3 = (spacing, spacing, spacing)
     else:
-        dims3 = tuple(int(d) for d in dims)
-        origin3 = tuple(float(o) for o in origin)
+        dims3 = (int(dims[0]), int(dims[1]), int(dims[2]))
+        origin3 = (float(origin[0]), float(origin[1]), float(origin[2]))
         spacing3 = (spacing, spacing, spacing)
     return pv.ImageData(dimensions=dims3, origin=origin3, spacing=spacing3)
 

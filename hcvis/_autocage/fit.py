@@ -21,6 +21,13 @@ from ..errors import HcvisInputError
 
 
 @dataclass(frozen=True)
+class _Outline:
+    """A closed polygon's vertices (N, 2), for the point-in-polygon test (not a checked cage)."""
+
+    vertices: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class CageQuality:
     """How good a generated cage is.
 
@@ -100,9 +107,7 @@ def _polygon_signed_distance(
         dist[lo : lo + step] = d[rows, k]
         edge[lo : lo + step] = k
         where[lo : lo + step] = s[rows, k]
-    from types import SimpleNamespace
-
-    inside = contains(SimpleNamespace(vertices=v), points, tol=0.0)
+    inside = contains(_Outline(v), points, tol=0.0)
     return np.where(inside, dist, -dist), edge, where
 
 

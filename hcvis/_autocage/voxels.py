@@ -165,7 +165,10 @@ def offset_field(
     return _Grid(origin=origin, spacing=spacing, shape=shape, field=field)
 
 
-def _parts_message(points, labels, origin, spacing, offset, n_parts) -> str:
+def _parts_message(
+    points: NDArray[np.float64], labels: NDArray[np.int64], origin: NDArray[np.float64],
+    spacing: float, offset: float, n_parts: int,
+) -> str:
     """Explain that the mesh is in pieces too far apart, and which offset joins them."""
     from scipy.spatial import cKDTree
 
@@ -210,7 +213,7 @@ def contour_2d(grid: _Grid) -> NDArray[np.float64]:
 
 def _longest_loop(segments: NDArray[np.int64], n_points: int) -> NDArray[np.int64]:
     """Chain segments (S, 2) into closed loops; the one with most points, in order."""
-    neighbours = [[] for _ in range(n_points)]
+    neighbours: list[list[int]] = [[] for _ in range(n_points)]
     for a, b in segments:
         neighbours[a].append(b)
         neighbours[b].append(a)

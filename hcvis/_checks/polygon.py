@@ -153,8 +153,8 @@ def first_crossing_pair(
             best = pair
     if best is None:
         return None
-    a, b, t = best
-    return a, b, p0[a] + float(np.clip(t, 0.0, 1.0)) * d[a]
+    edge_a, edge_b, along = best
+    return edge_a, edge_b, p0[edge_a] + float(np.clip(along, 0.0, 1.0)) * d[edge_a]
 
 
 def crossing_edges(points: ArrayLike) -> NDArray[np.int64]:

@@ -141,7 +141,8 @@ def overlapping(
         near &= (lower_a[:, None, k] <= upper_b[None, :, k]) & (
             upper_a[:, None, k] >= lower_b[None, :, k]
         )
-    return np.nonzero(near)
+    first, second = np.nonzero(near)
+    return first.astype(np.int64), second.astype(np.int64)
 
 
 def first_of_each(groups: NDArray[np.int64], keys: NDArray[np.float64]) -> NDArray[np.int64]:

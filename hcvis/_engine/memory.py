@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .limits import USABLE_FRACTION, available_bytes, solver_threads
 from ..errors import ResourceError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..cage import Cage
 
 __all__ = ["available_bytes", "FieldPlan", "plan_field", "check_field", "solver_threads"]
 
@@ -65,7 +69,7 @@ PER_UNKNOWN_COLUMN = {4: 28, 8: 80}
 DIRECT_PER_COLUMN = 32
 
 
-def _measure(cage) -> float:
+def _measure(cage: "Cage") -> float:
     """Volume (3D) or area (2D) inside the cage, in cage units."""
     v = np.asarray(cage.vertices, dtype=np.float64)
     if cage.dim == 2:
@@ -105,13 +109,15 @@ class FieldPlan:
     method: str
 
     def describe(self) -> str:
-        gb = lambda b: f"{b / 1e9:.1f}"  # noqa: E731
+        def gb(size: int) -> str:
+            return f"{size / 1e9:.1f}"
+
         return (f"store {gb(self.store)} GB, solver {gb(self.solver)} GB, "
                 f"blocks {gb(self.blocks)} GB, file write {gb(self.write)} GB")
 
 
 def plan_field(
-    cage,
+    cage: "Cage",
     level: int,
     *,
     itemsize: int = 4,
@@ -172,7 +178,8 @@ def plan_field(
             block = int(max(1, min(MAX_BLOCK, room // max(1, threads * per_column))))
         block = max(1, min(block, n))
         blocks = threads * block * per_column
-    write = _write_bytes(output, tuple(int(d) for d in grid.dimensions), n, itemsize)
+    nx, ny, nz = (int(d) for d in grid.dimensions)
+    write = _write_bytes(output, (nx, ny, nz), n, itemsize)
     assembly = PER_POINT * n_points + (PER_UNKNOWN_ASSEMBLY * n_unknowns
                                        if family == "harmonic" else 0)
     solving = PER_POINT_SOLVING * n_points + store + solver + blocks
@@ -197,7 +204,7 @@ def _write_bytes(output: str | None, dims: tuple[int, int, int], n: int, itemsiz
 
 
 def check_field(
-    cage,
+    cage: "Cage",
     level: int,
     *,
     itemsize: int = 4,
@@ -215,13 +222,12 @@ def check_field(
     have = None if system is None else int(USABLE_FRACTION * system)  # a margin
     if memory_limit is not None:  # what the user allows is used whole
         have = int(memory_limit) if have is None else min(have, int(memory_limit))
-    shown = None if have is None else (
-        have if system is None or have < int(USABLE_FRACTION * system) else system)
     plan = plan_field(cage, level, itemsize=itemsize, output=output,
                       available=None if have is None else int(have / USABLE_FRACTION),
                       family=family)
     if have is None or plan.peak <= have:
         return plan
+    shown = have if system is None or have < int(USABLE_FRACTION * system) else system
     fits = level - 1
     while fits >= 1:
         smaller = plan_field(cage, fits, itemsize=itemsize, output=output,

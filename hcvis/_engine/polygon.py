@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from .raster import Rasterization
 from .._checks.sweep import first_of_each, overlapping
+from .._typing import PolygonLike
 from ..cage import Cage
 
 __all__ = ["rasterize", "first_crossing", "contains", "point_edge_distance", "ON_CAGE_TOLERANCE"]
@@ -37,7 +38,7 @@ def _line_hits(
     spacing: float,
     dims: NDArray[np.int64],
     axis: int,
-) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     """Intersections of edges a->b with the grid lines ``coord[axis] = origin + k h``.
 
     Returns ``(edge, k, s, other)`` flattened over all hits: the edge index, the line
@@ -52,7 +53,7 @@ def _line_hits(
     lo = np.maximum(lo, 0)
     hi = np.minimum(hi, dims[axis] - 1)
     count = np.where(fa != fb, np.maximum(hi - lo + 1, 0), 0)
-    edge = np.repeat(np.arange(len(a)), count)
+    edge = np.repeat(np.arange(len(a), dtype=np.int64), count)
     start = np.repeat(lo - np.concatenate([[0], np.cumsum(count)[:-1]]), count)
     k = start + np.arange(edge.size)
     s = (k - fa[edge]) / (fb[edge] - fa[edge])
@@ -174,7 +175,10 @@ def rasterize(
     )
 
 
-def _parity_inside(a, b, origin, spacing, nx, ny) -> NDArray[np.bool_]:
+def _parity_inside(
+    a: NDArray[np.float64], b: NDArray[np.float64], origin: NDArray[np.float64],
+    spacing: float, nx: int, ny: int,
+) -> NDArray[np.bool_]:
     """Crossing-number inside test for every grid node, one ray along +x per row."""
     ya = (a[:, 1] - origin[1]) / spacing
     yb = (b[:, 1] - origin[1]) / spacing
@@ -199,7 +203,9 @@ def _parity_inside(a, b, origin, spacing, nx, ny) -> NDArray[np.bool_]:
     return parity.astype(bool).reshape(-1)  # row-major (j, i) == flat i + nx * j
 
 
-def point_edge_distance(points, a, b):
+def point_edge_distance(
+    points: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(M, E) distances and edge parameters s of the closest points."""
     d = b - a
     dd = np.einsum("ij,ij->i", d, d)
@@ -210,7 +216,7 @@ def point_edge_distance(points, a, b):
     return dist, s
 
 
-def _tolerance(cage: Cage) -> float:
+def _tolerance(cage: PolygonLike) -> float:
     return 1e-12 * float(np.ptp(cage.vertices, axis=0).max())
 
 
@@ -303,7 +309,7 @@ def first_crossing(
 
 
 def contains(
-    cage: Cage, points: NDArray[np.float64], *, tol: float | None = None
+    cage: PolygonLike, points: NDArray[np.float64], *, tol: float | None = None
 ) -> NDArray[np.bool_]:
     """(M,) bool: points inside the polygon or on it (within ``tol``)."""
     v = cage.vertices

@@ -95,7 +95,8 @@ def factor(
         if progress is not None:
             progress("factoring (cholmod, numeric)")
         symbolic.cholesky_inplace(A)
-        return symbolic
+        solve: Callable[[NDArray[np.float64]], NDArray[np.float64]] = symbolic
+        return solve
     if method == "superlu":
         lu = spla.splu(
             sp.csc_matrix(A),
@@ -103,7 +104,8 @@ def factor(
             diag_pivot_thresh=0.0,
             options={"SymmetricMode": True},
         )
-        return lu.solve
+        lu_solve: Callable[[NDArray[np.float64]], NDArray[np.float64]] = lu.solve
+        return lu_solve
     raise ValueError(f"unknown solver {method!r}: choose one of auto, cholmod, superlu")
 
 

@@ -33,11 +33,11 @@ node's remaining weights are corrected the same way, restricted to the kept entr
 
 from __future__ import annotations
 
-from typing import Iterator
+from typing import Any, Iterator
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["NodeStore", "project_rows"]
 
@@ -55,7 +55,7 @@ def _affine_matrix(cage_vertices: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def project_rows(
-    rows: NDArray, positions: NDArray[np.float64], cage_vertices: NDArray[np.float64]
+    rows: NDArray[np.floating[Any]], positions: NDArray[np.float64], cage_vertices: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """Rows (M, N) corrected in float64 onto sum(w) = 1 and w @ C = x (least-norm).
 
@@ -113,7 +113,10 @@ class NodeStore:
         writes into :attr:`values`; call :meth:`finish` after the last write).
     """
 
-    def __init__(self, dims, origin, spacing, cage_vertices, node_ids, values) -> None:
+    def __init__(
+        self, dims: ArrayLike, origin: ArrayLike, spacing: float, cage_vertices: ArrayLike,
+        node_ids: ArrayLike, values: Any,
+    ) -> None:
         self.dims = np.asarray(dims, dtype=np.int64)
         self.dim = len(self.dims)
         self.origin = np.asarray(origin, dtype=np.float64)[: self.dim]
@@ -141,13 +144,19 @@ class NodeStore:
         self._a = _affine_matrix(self.cage_vertices - self._centre)
 
     @classmethod
-    def empty(cls, dims, origin, spacing, cage_vertices, node_ids, *, dtype=np.float32):
+    def empty(
+        cls, dims: ArrayLike, origin: ArrayLike, spacing: float, cage_vertices: ArrayLike,
+        node_ids: NDArray[np.int64], *, dtype: type[np.floating[Any]] = np.float32,
+    ) -> "NodeStore":
         """A store whose values are to be written (uninitialised (K, N) of ``dtype``)."""
-        values = np.empty((len(node_ids), len(cage_vertices)), dtype=dtype)
+        values = np.empty((len(node_ids), len(np.asarray(cage_vertices))), dtype=dtype)
         return cls(dims, origin, spacing, cage_vertices, node_ids, values)
 
     @classmethod
-    def from_dense(cls, dims, origin, spacing, cage_vertices, dense, *, dtype=np.float64):
+    def from_dense(
+        cls, dims: ArrayLike, origin: ArrayLike, spacing: float, cage_vertices: ArrayLike,
+        dense: ArrayLike, *, dtype: type[np.floating[Any]] = np.float64,
+    ) -> "NodeStore":
         """From (n_points, N) node values with NaN rows outside (a loaded ``.vti``)."""
         dense = np.asarray(dense)
         known = np.flatnonzero(~np.isnan(dense[:, 0]))
@@ -167,7 +176,7 @@ class NodeStore:
         return int(self.node_ids.size)
 
     @property
-    def dtype(self):
+    def dtype(self) -> np.dtype[Any]:
         return self.values.dtype
 
     @property
@@ -177,7 +186,8 @@ class NodeStore:
             v = self.values.data.nbytes + self.values.indices.nbytes + self.values.indptr.nbytes
         else:
             v = self.values.nbytes
-        extra = 0 if self.multipliers is None else self.multipliers.nbytes + self.weighted.nbytes
+        extra = 0 if self.multipliers is None or self.weighted is None else (
+            self.multipliers.nbytes + self.weighted.nbytes)
         index = 0 if self._row_of is None else self._row_of.nbytes
         return int(v + self.node_ids.nbytes + extra + index)
 
@@ -208,7 +218,7 @@ class NodeStore:
         return (self.origin + ijk * self.spacing).reshape(ids.shape + (self.dim,))
 
     # -- correction ------------------------------------------------------------------
-    def _raw(self, rows) -> NDArray[np.float64]:
+    def _raw(self, rows: NDArray[np.int64] | slice) -> NDArray[np.float64]:
         """Rows (an index array or a slice) as float64."""
         if sp.issparse(self.values):
             return np.asarray(self.values[rows].toarray(), dtype=np.float64)
@@ -253,15 +263,20 @@ class NodeStore:
         self.multipliers = mult
         self.weighted = weighted
 
-    def _change(self, rows, raw: NDArray[np.float64], columns=slice(None)) -> NDArray[np.float64]:
+    def _change(
+        self, rows: NDArray[np.int64] | slice, raw: NDArray[np.float64],
+        columns: int | slice = slice(None),
+    ) -> NDArray[np.float64]:
         """What the correction adds to ``raw`` (stored rows ``rows``, cage columns ``columns``)."""
+        if self.multipliers is None or self.weighted is None:
+            raise RuntimeError("NodeStore.finish() was not called")
         change = self.multipliers[rows] @ self._a[:, columns]
         weighted = self.weighted[rows]
         if change.ndim == 2:
             weighted = weighted[:, None]
         return np.where(weighted, raw * change, change)
 
-    def corrected(self, rows: NDArray[np.int64]) -> NDArray[np.float64]:
+    def corrected(self, rows: NDArray[np.int64] | slice) -> NDArray[np.float64]:
         """(len(rows), N) float64: stored rows ``rows`` (store row numbers), corrected."""
         if self.multipliers is None:
             raise RuntimeError("NodeStore.finish() was not called")

@@ -45,6 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .raster import Rasterization
 from .._checks.sweep import first_of_each, overlapping
+from ..cage import Cage
 
 __all__ = [
     "ON_CAGE_TOLERANCE",
@@ -162,9 +163,12 @@ def _line_hits(
     return _LineHits(face=face, iu=iu, iw=iw, s=s, weights=w, exact=exact)
 
 
-def _flat(axis: int, iu, iw, k, dims) -> NDArray[np.int64]:
+def _flat(
+    axis: int, iu: NDArray[np.int64], iw: NDArray[np.int64], k: NDArray[np.int64],
+    dims: NDArray[np.int64],
+) -> NDArray[np.int64]:
     """Flat node index of (line (iu, iw) along ``axis``, position k along it)."""
-    idx = [None, None, None]
+    idx: list[NDArray[np.int64]] = [k, k, k]
     idx[axis] = k
     idx[(axis + 1) % 3] = iu
     idx[(axis + 2) % 3] = iw
@@ -186,8 +190,8 @@ def _parity(hits: _LineHits, axis: int, dims: NDArray[np.int64]) -> tuple[NDArra
     iu, iw, s = hits.iu[ex], hits.iw[ex], hits.s[ex]
     first_above = np.clip(np.floor(s).astype(np.int64) + 1, 0, n_a)
     line = iw * n_u + iu  # lines ordered (w, u)
-    toggles = np.bincount(line * (n_a + 1) + first_above, minlength=n_w * n_u * (n_a + 1))
-    toggles = (toggles & 1).astype(np.uint8).reshape(n_w, n_u, n_a + 1)
+    crossings = np.bincount(line * (n_a + 1) + first_above, minlength=n_w * n_u * (n_a + 1))
+    toggles = (crossings & 1).astype(np.uint8).reshape(n_w, n_u, n_a + 1)
     odd_line = (toggles.sum(axis=2) & 1).astype(bool)  # (n_w, n_u)
     parity = (np.cumsum(toggles[:, :, :n_a], axis=2, dtype=np.uint8) & 1).astype(bool)
     doubtful = np.broadcast_to(odd_line[:, :, None], parity.shape)
@@ -202,7 +206,7 @@ def _parity(hits: _LineHits, axis: int, dims: NDArray[np.int64]) -> tuple[NDArra
 
 
 def rasterize(
-    cage,
+    cage: Cage,
     origin: ArrayLike,
     spacing: float,
     dims: ArrayLike,
@@ -227,7 +231,7 @@ def rasterize(
     origin = np.asarray(origin, dtype=np.float64)[:3]
     dims = np.asarray(dims, dtype=np.int64)[:3]
     spacing = float(spacing)
-    faces = cage.faces
+    faces = cage.triangles
     q = _grid_units(np.asarray(cage.vertices, dtype=np.float64), origin, spacing)
     n_points = int(np.prod(dims))
     tol = ON_CAGE_TOLERANCE
@@ -333,11 +337,14 @@ def _cut_cells(q: NDArray[np.float64], edges: NDArray[np.int64], dims: NDArray[n
 # ======================================================================================
 
 
-def _default_tol(cage) -> float:
+def _default_tol(cage: Cage) -> float:
     return 1e-12 * float(np.ptp(cage.vertices, axis=0).max())
 
 
-def _ericson(d1, d2, d3, d4, d5, d6) -> NDArray[np.float64]:
+def _ericson(
+    d1: NDArray[np.float64], d2: NDArray[np.float64], d3: NDArray[np.float64],
+    d4: NDArray[np.float64], d5: NDArray[np.float64], d6: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """Barycentric weights (..., 3) of the closest point on a triangle.
 
     ``d1 .. d6`` are the dot products of Ericson's region classification (Real-Time
@@ -412,7 +419,7 @@ def closest_points(
 
 
 def first_crossing(
-    cage,
+    cage: Cage,
     starts: ArrayLike,
     ends: ArrayLike,
     *,
@@ -438,7 +445,7 @@ def first_crossing(
         Barycentric weights of the meeting point in that triangle.
     """
     v = np.asarray(cage.vertices, dtype=np.float64)
-    faces = cage.faces
+    faces = cage.triangles
     starts = np.asarray(starts, dtype=np.float64).reshape(-1, 3)
     ends = np.asarray(ends, dtype=np.float64).reshape(-1, 3)
     tol = _default_tol(cage) if tol is None else float(tol)
@@ -598,7 +605,7 @@ def closest_pairs(
     return np.einsum("ij,ij->i", diff, diff), wts
 
 
-def contains(cage, points: ArrayLike, *, tol: float | None = None) -> NDArray[np.bool_]:
+def contains(cage: Cage, points: ArrayLike, *, tol: float | None = None) -> NDArray[np.bool_]:
     """(M,) bool: points inside the cage surface or on it (within ``tol``).
 
     Parameters
@@ -612,7 +619,7 @@ def contains(cage, points: ArrayLike, *, tol: float | None = None) -> NDArray[np
     robust everywhere off the surface; points within ``tol`` of it are on it.
     """
     v = np.asarray(cage.vertices, dtype=np.float64)
-    faces = cage.faces
+    faces = cage.triangles
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     tol = _default_tol(cage) if tol is None else float(tol)
     ta, tb, tc = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]

@@ -31,7 +31,7 @@ import os
 import secrets
 import shutil
 import stat
-from typing import TYPE_CHECKING, Iterable, Iterator
+from typing import TYPE_CHECKING, Any, Iterable, Iterator
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -220,7 +220,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[str]:
             raise OSError(errno.EIO, "nothing was written")
 
 
-def _vtk_writer(dataset: "pv.DataSet", path: str):
+def _vtk_writer(dataset: "pv.DataSet", path: str) -> Any:
     """pyvista's writer for ``path``'s extension, set up as ``dataset.save`` does."""
     lower = path.lower()
     writers = getattr(type(dataset), "_WRITERS", None) or {}
@@ -242,7 +242,7 @@ def _memory_file() -> int | None:
     if memfd_create is None:  # pragma: no cover - Linux has it
         return None
     try:
-        return memfd_create("hcvis-write", getattr(os, "MFD_CLOEXEC", 0))
+        return int(memfd_create("hcvis-write", getattr(os, "MFD_CLOEXEC", 0)))
     except OSError:  # pragma: no cover
         return None
 
@@ -307,7 +307,7 @@ def _link_folder() -> str | None:
     return None  # pragma: no cover
 
 
-def _run_vtk_writer(writer, path: str) -> None:
+def _run_vtk_writer(writer: Any, path: str) -> None:
     from vtkmodules.vtkCommonCore import vtkCommand
     from vtkmodules.vtkCommonMisc import vtkErrorCode
 

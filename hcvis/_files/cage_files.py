@@ -300,5 +300,7 @@ def write_cage(cage: Cage, path: str | os.PathLike[str]) -> None:
     if ext in JSON_EXTENSIONS:
         atomic_write_text(path, points_json(cage.vertices, cage.faces))
         return
-    faces = np.column_stack([np.full(len(cage.faces), 3), cage.faces]).ravel()
+    triangles = cage.faces
+    assert triangles is not None  # a 3D cage
+    faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
     write_mesh(pv.PolyData(np.asarray(cage.vertices), faces=faces), path)

@@ -19,9 +19,14 @@ iterative solver; ``hcvis info`` prints them) and far below what an edited file 
 from __future__ import annotations
 
 import numpy as np
+from typing import TYPE_CHECKING, Any, Iterable
+
 from numpy.typing import ArrayLike
 
 from ..errors import FileFormatError, HcvisInputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..cage import Cage
 
 __all__ = ["check_loaded_field", "GRID_TOLERANCE", "VALUE_TOLERANCE"]
 
@@ -36,7 +41,7 @@ VALUE_TOLERANCE = 1e-6
 def check_loaded_field(
     path: str,
     *,
-    cage,
+    cage: "Cage",
     level: int,
     family: str,
     origin: ArrayLike,
@@ -79,11 +84,11 @@ def check_loaded_field(
             f"{path}: the grid has {_dims(dims)} nodes, but a level-{level} field of its "
             f"cage has {_dims(expected.dimensions)}: the file was changed"
         )
-    origin = np.asarray(origin, dtype=np.float64).reshape(-1)
-    spacing = np.asarray(spacing, dtype=np.float64).reshape(-1)
-    for name, got, want in (("origin", origin, expected.origin),
-                            ("spacing", spacing, expected.spacing)):
-        want = np.asarray(want, dtype=np.float64)
+    origin_got = np.asarray(origin, dtype=np.float64).reshape(-1)
+    spacing_got = np.asarray(spacing, dtype=np.float64).reshape(-1)
+    for name, got, expected_value in (("origin", origin_got, expected.origin),
+                                      ("spacing", spacing_got, expected.spacing)):
+        want = np.asarray(expected_value, dtype=np.float64)
         if not (np.all(np.isfinite(got)) and np.all(np.abs(got - want)[:dim] <= GRID_TOLERANCE * size)):
             raise FileFormatError(
                 f"{path}: the grid's {name} is {_vec(got[:dim])}, but a level-{level} "
@@ -145,7 +150,7 @@ def check_loaded_field(
             )
         nodes = np.stack(np.unravel_index(block, tuple(int(d) for d in dims), order="F"),
                          axis=1)[:, :dim]
-        points = origin[:dim] + nodes * spacing[:dim]
+        points = origin_got[:dim] + nodes * spacing_got[:dim]
         error = np.abs(rows @ np.asarray(cage.vertices, dtype=np.float64) - points).max(axis=1)
         if error.max() > VALUE_TOLERANCE * size:
             node = int(block[int(np.argmax(error))])
@@ -155,9 +160,9 @@ def check_loaded_field(
             )
 
 
-def _dims(dims) -> str:
+def _dims(dims: Iterable[Any]) -> str:
     return " x ".join(str(int(d)) for d in dims)
 
 
-def _vec(values) -> str:
+def _vec(values: Iterable[Any]) -> str:
     return "(" + ", ".join(f"{float(v):.9g}" for v in values) + ")"

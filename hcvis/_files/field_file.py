@@ -26,7 +26,7 @@ file's size and the memory available before anything is allocated.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +35,10 @@ from .._engine.memory import SLAB_PLANES
 from ..errors import FileFormatError
 
 if TYPE_CHECKING:  # pragma: no cover
+    from typing import Callable
+
+    from numpy.typing import NDArray
+
     from .._engine.store import NodeStore
 
 __all__ = ["write_field", "read_field", "SLAB_PLANES", "FORMAT"]
@@ -42,12 +46,12 @@ __all__ = ["write_field", "read_field", "SLAB_PLANES", "FORMAT"]
 #: Written into /hcvis (attribute ``format``).
 FORMAT = "hcvis-field-1"
 #: h5py filters of the coordinates dataset (chosen by measurement, docs/3d.md "Files").
-COMPRESSION: dict = {}
+COMPRESSION: dict[str, Any] = {}
 #: Chunk sides: a slab of grid planes (z), and y and x.
 _CZ, _CY, _CX = SLAB_PLANES, 16, 16
 
 
-def _h5py():
+def _h5py() -> Any:
     import h5py  # a dependency, imported when a .vtkhdf file is written or read
 
     return h5py
@@ -55,7 +59,7 @@ def _h5py():
 
 def write_field(path: str, store: "NodeStore", label: np.ndarray, *, family: str, level: int,
                 cage_vertices: np.ndarray, cage_faces: np.ndarray | None,
-                progress=None) -> None:
+                progress: "Callable[[float, str], None] | None" = None) -> None:
     """Write a field atomically to ``path`` (``.vtkhdf``), one slab of planes at a time.
 
     Parameters
@@ -128,7 +132,9 @@ def write_field(path: str, store: "NodeStore", label: np.ndarray, *, family: str
             raise OSError(f"{path}: writing the field produced an empty file")
 
 
-def read_field(path: str, *, dtype=None):
+def read_field(
+    path: str, *, dtype: "np.dtype[Any] | type | None" = None
+) -> "tuple[str, int, NDArray[np.float64], NDArray[np.int64] | None, NodeStore, NDArray[np.uint8]]":
     """Read a ``.vtkhdf`` field: (family, level, cage_vertices, cage_faces, store, label).
 
     Raises

@@ -21,10 +21,10 @@ and mutated bodies end in :class:`hcvis.FileFormatError`, never in a crash.
 from __future__ import annotations
 
 import re
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Iterable
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from . import obj as _obj
 from .text import quote, shown_path
@@ -51,20 +51,31 @@ def read_surface(path: str, data: bytes, ext: str) -> "pv.PolyData":
 # ---------------------------------------------------------------------------------------
 # building PolyData
 # ---------------------------------------------------------------------------------------
-def _polydata(points, offsets=None, corners=None, lines=None) -> "pv.PolyData":
+def _polydata(
+    points: ArrayLike, offsets: NDArray[np.int64] | None = None,
+    corners: NDArray[np.int64] | None = None,
+    lines: "list[NDArray[np.int64]] | None" = None,
+) -> "pv.PolyData":
     import pyvista as pv
 
     poly = pv.PolyData()  # PolyData(points) would add a vertex cell per point
     poly.points = np.ascontiguousarray(points, dtype=np.float64)
     if offsets is not None and len(offsets) > 1:
-        poly.faces = pv.CellArray.from_arrays(
-            np.ascontiguousarray(offsets, dtype=np.int64),
-            np.ascontiguousarray(corners, dtype=np.int64),
-        )
+        poly.faces = cell_array(offsets, np.asarray(corners))
     if lines:
         line_offsets = np.concatenate([[0], np.cumsum([len(c) for c in lines])])
-        poly.lines = pv.CellArray.from_arrays(line_offsets, np.concatenate(lines))
+        poly.lines = cell_array(line_offsets, np.concatenate(lines))
     return poly
+
+
+def cell_array(offsets: NDArray[Any], corners: NDArray[Any]) -> "pv.CellArray":
+    """A ``pyvista.CellArray`` of cells ``corners[offsets[k]:offsets[k + 1]]`` (int64 copies)."""
+    import pyvista as pv
+
+    return pv.CellArray.from_arrays(
+        np.ascontiguousarray(offsets, dtype=np.int64),  # type: ignore[arg-type]
+        np.ascontiguousarray(corners, dtype=np.int64),  # type: ignore[arg-type]
+    )  # (pyvista annotates NDArray[int], which an int64 array does not match)
 
 
 def polygon_cells(poly: "pv.PolyData") -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -157,15 +168,19 @@ def _read_obj(path: str, data: bytes) -> "pv.PolyData":
     fd = poly.field_data
     fd[_obj.SOURCE_KEY] = np.frombuffer(data, dtype=np.uint8)
     # field data holds no empty arrays: an absent key means no records
-    for key, values in ((_obj.TEXCOORDS_KEY, rec.texcoords), (_obj.NORMALS_KEY, rec.normals),
-                        (_obj.CORNER_VT_KEY, rec.corner_vt), (_obj.CORNER_VN_KEY, rec.corner_vn)):
-        if len(values):
-            fd[key] = values
+    records: tuple[tuple[str, NDArray[Any]], ...] = (
+        (_obj.TEXCOORDS_KEY, rec.texcoords), (_obj.NORMALS_KEY, rec.normals),
+        (_obj.CORNER_VT_KEY, rec.corner_vt), (_obj.CORNER_VN_KEY, rec.corner_vn))
+    for key, record in records:
+        if len(record):
+            fd[key] = record
     fd[_obj.FACES_DIGEST_KEY] = np.array([_obj.faces_digest(*polygon_cells(poly))])
     return poly
 
 
-def _per_vertex(corner_v, corner_idx, n_vertices) -> NDArray[np.int64] | None:
+def _per_vertex(
+    corner_v: NDArray[np.int64], corner_idx: NDArray[np.int64], n_vertices: int
+) -> NDArray[np.int64] | None:
     """Index of each vertex's one record, if every vertex is used by corners that all
     name the same record; else None (seams, or vertices no face uses)."""
     if corner_idx.size == 0 or np.any(corner_idx < 0):
@@ -228,7 +243,7 @@ def _read_stl(path: str, data: bytes) -> "pv.PolyData":
     return poly
 
 
-def _all_numbers(values) -> bool:
+def _all_numbers(values: Iterable[str | bytes]) -> bool:
     try:
         [float(v) for v in values]
     except ValueError:

@@ -18,7 +18,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import obj as _obj
 from .atomic import atomic_write_bytes, atomic_write_text, atomic_write_vtk
-from .mesh_files import READ_NOTE_KEY, SURFACE_EXTENSIONS, ply_bytes, polygon_cells, read_surface
+from .mesh_files import (
+    READ_NOTE_KEY, SURFACE_EXTENSIONS, cell_array, ply_bytes, polygon_cells, read_surface,
+)
 from .point_files import (
     JSON_EXTENSIONS, TEXT_EXTENSIONS, check_extension, file_extension, is_planar,
     parse_json_vertices, parse_text_points, points_json, points_text,
@@ -41,6 +43,7 @@ def read_dataset(path: str) -> "pv.DataSet":
     by VTK after their headers were checked. FileFormatError (one line) otherwise."""
     check_regular_file(path)
     ext = file_extension(path)
+    data: "pv.DataSet"
     if ext in SURFACE_EXTENSIONS:
         data = read_surface(path, read_capped(path), ext)
     else:
@@ -136,7 +139,7 @@ def as_polydata(data: "pv.DataSet") -> "pv.PolyData":
     offsets, corners = polygon_cells(surface)
     poly = pv.PolyData(np.asarray(data.points, dtype=np.float64))
     if len(offsets) > 1:
-        poly.faces = pv.CellArray.from_arrays(offsets, original[corners])
+        poly.faces = cell_array(offsets, original[corners])
     if surface.n_lines:
         from vtkmodules.util.numpy_support import vtk_to_numpy
 
@@ -253,14 +256,14 @@ def write_mesh(mesh: "pv.DataSet", path: str | os.PathLike[str]) -> None:
         mesh = as_polydata(mesh)
     if ext == ".vtu" and not isinstance(mesh, pv.UnstructuredGrid):
         mesh = mesh.cast_to_unstructured_grid()
-    if ext == ".off":
-        atomic_write_text(path, _off_text(mesh))
-        return
-    if ext == ".obj":
-        atomic_write_bytes(path, _plain_obj(mesh))
-        return
-    if ext == ".ply":
-        atomic_write_bytes(path, ply_bytes(mesh))
+    if ext in (".off", ".obj", ".ply"):
+        surface = mesh if isinstance(mesh, pv.PolyData) else as_polydata(mesh)
+        if ext == ".off":
+            atomic_write_text(path, _off_text(surface))
+        elif ext == ".obj":
+            atomic_write_bytes(path, _plain_obj(surface))
+        else:
+            atomic_write_bytes(path, ply_bytes(surface))
         return
     if ext in VTK_EXTENSIONS:
         atomic_write_vtk(mesh, path)

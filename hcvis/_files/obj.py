@@ -34,11 +34,16 @@ from __future__ import annotations
 import re
 import warnings
 from dataclasses import dataclass
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import FileFormatError
+
+_Ints = NDArray[np.int64]
+#: Per corner or per line: a count or a line number, computed only when needed.
+_Lazy = Callable[[], _Ints]
 
 __all__ = ["ObjRecords", "parse_obj", "obj_text", "recomputed_obj_normals", "polygon_normals"]
 
@@ -102,7 +107,7 @@ class ObjRecords:
         return len(self.face_offsets) - 1
 
 
-def _line_kinds(clean: bytes):
+def _line_kinds(clean: bytes) -> tuple[NDArray[np.uint8], _Ints, _Ints, bytes]:
     """(kinds, starts, ends, text): the kind of every line of ``text`` and its start and
     end (exclusive, before ``\\n``) offsets; ``text`` is ``clean`` unindented."""
     buf = np.frombuffer(clean, dtype=np.uint8)
@@ -110,7 +115,7 @@ def _line_kinds(clean: bytes):
     if len(buf) == 0 or buf[-1] != 10:
         ends = np.append(ends, len(buf))
     starts = np.concatenate([[0], ends[:-1] + 1]).astype(np.int64)
-    def at(offset):  # the byte ``offset`` after each line's start (0 past the end)
+    def at(offset: int) -> NDArray[Any]:  # the byte ``offset`` after each line's start (0 past the end)
         where = starts + offset
         inside = where < len(buf)
         return np.where(inside, buf[np.minimum(where, max(len(buf) - 1, 0))], 0) if len(buf) else where * 0
@@ -130,7 +135,7 @@ def _line_kinds(clean: bytes):
     return kinds, starts, ends.astype(np.int64), clean
 
 
-def _select(clean: bytes, starts, ends, skip: int) -> bytes:
+def _select(clean: bytes, starts: _Ints, ends: _Ints, skip: int) -> bytes:
     """The bytes of the selected lines, their keyword (``skip`` bytes) blanked, one a line.
 
     Records of one kind usually come in long runs of consecutive lines: each run is one
@@ -181,7 +186,10 @@ def _strip_comments(data: bytes) -> bytes:
         at = newline
 
 
-def _numbers(chunk: bytes, count: int, path: str, what: str, line_numbers, tokens, dtype=np.float64):
+def _numbers(
+    chunk: bytes, count: int, path: str, what: str, line_numbers: _Ints, tokens: _Ints,
+    dtype: type[np.float64] | type[np.int64] = np.float64,
+) -> NDArray[Any]:
     """Parse ``count`` numbers from ``chunk`` (white space separated)."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -211,7 +219,8 @@ def _shown(raw: bytes, limit: int = 60) -> str:
 
 
 def _float_records(
-    path: str, clean: bytes, starts, ends, line_numbers, *, skip: int, what: str, widths: tuple[int, ...]
+    path: str, clean: bytes, starts: _Ints, ends: _Ints, line_numbers: _Ints, *, skip: int, what: str,
+    widths: tuple[int, ...],
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Rows of the records, as (n, max(widths)) float; also the tokens per line."""
     chunk = _select(clean, starts, ends, skip)
@@ -270,7 +279,7 @@ def parse_obj(path: str, data: bytes) -> ObjRecords:
     kinds, starts, ends, clean = _line_kinds(clean)
     line_numbers = np.arange(1, len(kinds) + 1)
 
-    def records(kind):
+    def records(kind: int) -> tuple[_Ints, _Ints, _Ints]:
         sel = kinds == kind
         return starts[sel], ends[sel], line_numbers[sel]
 
@@ -288,7 +297,7 @@ def parse_obj(path: str, data: bytes) -> ObjRecords:
         normals, _ = _float_records(path, clean, ns, ne, nl, skip=2, what="'vn'", widths=(3,))
 
     # counts of v / vt / vn records before each line, for negative (relative) indices
-    def before(kind):
+    def before(kind: int) -> _Ints:
         return np.cumsum(kinds == kind) - (kinds == kind)
 
     fs, fe, fl = records(_F)
@@ -300,7 +309,7 @@ def parse_obj(path: str, data: bytes) -> ObjRecords:
     return ObjRecords(vertices, texcoords, normals, offsets, corner_v, corner_vt, corner_vn, lines)
 
 
-def _resolve(path, raw, before, total, line_of, what):
+def _resolve(path: str, raw: _Ints, before: _Lazy, total: int, line_of: _Lazy, what: str) -> _Ints:
     """1-based or negative OBJ indices to 0-based ones, checked.
 
     ``before()`` and ``line_of()`` give, per corner, the number of records of this kind
@@ -329,7 +338,10 @@ def _resolve(path, raw, before, total, line_of, what):
     return out
 
 
-def _faces(path, clean, fs, fe, fl, kinds, before_line, counts):
+def _faces(
+    path: str, clean: bytes, fs: _Ints, fe: _Ints, fl: _Ints, kinds: NDArray[np.uint8],
+    before_line: Callable[[int], _Ints], counts: tuple[int, int, int],
+) -> tuple[_Ints, _Ints, _Ints, _Ints]:
     n_v, n_vt, n_vn = counts
     empty = np.zeros(0, np.int64)
     if len(fs) == 0:
@@ -370,10 +382,10 @@ def _faces(path, clean, fs, fe, fl, kinds, before_line, counts):
     values = values.reshape(total, width)
     offsets = np.concatenate([[0], np.cumsum(tokens)]).astype(np.int64)
 
-    def line_of():
+    def line_of() -> _Ints:
         return np.repeat(fl, tokens)
 
-    def before(kind):
+    def before(kind: int) -> _Lazy:
         return lambda: np.repeat(before_line(kind)[fl - 1], tokens)
 
     corner_v = _resolve(path, values[:, 0], before(_V), n_v, line_of, "vertex")
@@ -386,10 +398,13 @@ def _faces(path, clean, fs, fe, fl, kinds, before_line, counts):
     return offsets, corner_v, corner_vt, corner_vn
 
 
-def _polylines(path, clean, kinds, starts, ends, v_before, n_v):
-    out = []
+def _polylines(
+    path: str, clean: bytes, kinds: NDArray[np.uint8], starts: _Ints, ends: _Ints,
+    v_before: Callable[[int], _Ints], n_v: int,
+) -> list[_Ints]:
+    out: list[_Ints] = []
     at = np.flatnonzero(kinds == _L)
-    counts = v_before(_V) if len(at) else None
+    counts = v_before(_V) if len(at) else np.zeros(0, np.int64)
     for k in at.tolist():
         raw = clean[int(starts[k]) + 1 : int(ends[k])].split()
         try:
@@ -411,7 +426,7 @@ def _polylines(path, clean, kinds, starts, ends, v_before, n_v):
 # ---------------------------------------------------------------------------------------
 # normals and writing
 # ---------------------------------------------------------------------------------------
-def polygon_normals(points: NDArray[np.float64], offsets, corners) -> NDArray[np.float64]:
+def polygon_normals(points: NDArray[np.float64], offsets: _Ints, corners: _Ints) -> NDArray[np.float64]:
     """(F, 3) float: each polygon's area vector (Newell's method; length = twice the area).
 
     Parameters
@@ -432,17 +447,17 @@ def polygon_normals(points: NDArray[np.float64], offsets, corners) -> NDArray[np
     )
 
 
-def point_normals(points, offsets, corners) -> NDArray[np.float64]:
+def point_normals(points: NDArray[np.float64], offsets: _Ints, corners: _Ints) -> NDArray[np.float64]:
     """(N, 3) float: unit vertex normals, area-weighted over the polygons around each point."""
     area = polygon_normals(points, offsets, corners)
     face = np.repeat(np.arange(len(offsets) - 1), np.diff(offsets))
     out = np.column_stack(
         [np.bincount(corners, area[face, k], minlength=len(points)) for k in range(3)]
-    )
+    ).astype(np.float64, copy=False)
     return _unit(out)
 
 
-def _unit(vectors: NDArray[np.float64], fallback: NDArray[np.float64] | None = None):
+def _unit(vectors: NDArray[np.float64], fallback: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     norm = np.linalg.norm(vectors, axis=1)
     ok = norm > 0
     out = np.zeros_like(vectors) if fallback is None else np.array(fallback, dtype=np.float64)
@@ -450,7 +465,10 @@ def _unit(vectors: NDArray[np.float64], fallback: NDArray[np.float64] | None = N
     return out
 
 
-def recomputed_obj_normals(points, offsets, corner_v, corner_vn, rest_normals) -> NDArray[np.float64]:
+def recomputed_obj_normals(
+    points: NDArray[np.float64], offsets: _Ints, corner_v: _Ints, corner_vn: _Ints,
+    rest_normals: NDArray[np.float64],
+) -> NDArray[np.float64]:
     """(L, 3) float: every ``vn`` record recomputed for ``points``.
 
     Record ``j`` becomes the unit sum of the area vectors of the faces that have a
@@ -465,7 +483,7 @@ def recomputed_obj_normals(points, offsets, corner_v, corner_vn, rest_normals) -
     use = corner_vn >= 0
     summed = np.column_stack(
         [np.bincount(corner_vn[use], area[face[use], k], minlength=len(rest_normals)) for k in range(3)]
-    )
+    ).astype(np.float64, copy=False)
     return _unit(summed, fallback=rest_normals)
 
 
@@ -514,7 +532,11 @@ def obj_text(source: bytes, points: NDArray[np.float64], normals: NDArray[np.flo
     return b"\n".join(lines)
 
 
-def plain_obj_text(points, offsets, corners, *, texcoords=None, normals=None, lines=()) -> bytes:
+def plain_obj_text(
+    points: NDArray[np.float64], offsets: _Ints, corners: _Ints, *,
+    texcoords: NDArray[np.float64] | None = None, normals: NDArray[np.float64] | None = None,
+    lines: Sequence[_Ints] = (),
+) -> bytes:
     """An OBJ of a mesh that was not read from one: ``v`` (and ``vt``/``vn`` when the
     mesh has one per point) in point order, then one ``f`` per polygon in cell order.
 

@@ -110,7 +110,7 @@ def _mesh_from_inline(path: str, data: Any) -> "pv.PolyData":
     points = json_points(path, data["points"], "mesh points", columns=(2, 3))
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
-    kwargs = {}
+    kwargs: dict[str, NDArray[np.int64]] = {}
     for key in ("verts", "lines", "faces"):
         cells = data.get(key)
         if cells is None:
@@ -127,7 +127,8 @@ def _mesh_from_inline(path: str, data: Any) -> "pv.PolyData":
                 f"(there are {len(points)})"
             )
         kwargs[key] = np.array([x for c in cells for x in (len(c), *c)], dtype=np.int64)
-    return pv.PolyData(points, **kwargs)
+    return pv.PolyData(points, verts=kwargs.get("verts"), lines=kwargs.get("lines"),
+                       faces=kwargs.get("faces"))
 
 
 def write_scene(path: str | os.PathLike[str], scene: SceneFile) -> None:
@@ -156,7 +157,7 @@ def write_scene(path: str | os.PathLike[str], scene: SceneFile) -> None:
         mesh_entry = _inline_mesh(scene.mesh)
     isolines = scene.isolines
     if not isinstance(isolines, (int, np.integer)):
-        isolines = [float(v) for v in isolines]  # type: ignore[union-attr]
+        isolines = [float(v) for v in isolines]
     data = {
         "format": SCENE_FORMAT,
         "version": SCENE_VERSION,

@@ -205,7 +205,10 @@ def _extent(path: str, raw: str) -> list[int]:
     return values
 
 
-def _tuples(path, where, name, attrs, n_points, n_cells, counts) -> int | None:
+def _tuples(
+    path: str, where: str, name: str, attrs: dict[str, str], n_points: int | None,
+    n_cells: int | None, counts: dict[str, int],
+) -> int | None:
     """Declared number of tuples of an array (None when the header cannot tell)."""
     if where in ("PointData", "Points"):
         return n_points
@@ -241,7 +244,9 @@ def _block_sizes(path: str, header: bytes, header_bytes: int, compressed: bool) 
     return raw, int(sum(sizes)), need
 
 
-def _check_sizes(path, raw, stored, available, expected, compressed) -> None:
+def _check_sizes(
+    path: str, raw: int, stored: int, available: int, expected: int, compressed: bool
+) -> None:
     if stored > available:
         raise _bad(path, f"a data block claims {stored} bytes, {available} are there")
     if compressed and raw > stored * _ZLIB_RATIO + 64:
@@ -250,7 +255,7 @@ def _check_sizes(path, raw, stored, available, expected, compressed) -> None:
         raise _bad(path, f"a data block holds {raw} bytes, its array needs {expected}")
 
 
-def _check_block(path, appended: bytes, offset: int, expected: int, compressed: bool,
+def _check_block(path: str, appended: bytes, offset: int, expected: int, compressed: bool,
                  header_bytes: int, *, base64_encoded: bool) -> None:
     if offset >= len(appended):
         raise _bad(path, f"an array's offset {offset} is past the end of the appended data")
@@ -270,7 +275,9 @@ def _b64(path: str, text: bytes) -> bytes:
         raise _bad(path, "a data block is not valid base64") from None
 
 
-def _check_base64(path, text: bytes, expected, compressed, header_bytes) -> None:
+def _check_base64(
+    path: str, text: bytes, expected: int, compressed: bool, header_bytes: int
+) -> None:
     text = text.lstrip()
     if not compressed:
         head = _b64(path, text[: 4 * ((header_bytes + 2) // 3) + 4])
@@ -292,7 +299,10 @@ def _check_base64(path, text: bytes, expected, compressed, header_bytes) -> None
     _check_sizes(path, raw, stored, available, expected, True)
 
 
-def _check_inline(path, pending, content: bytes, compressed: bool, header_bytes: int) -> None:
+def _check_inline(
+    path: str, pending: tuple[dict[str, str], int, int], content: bytes, compressed: bool,
+    header_bytes: int,
+) -> None:
     attrs, expected, _ = pending
     if attrs.get("format") == "binary":
         _check_base64(path, content, expected, compressed, header_bytes)
