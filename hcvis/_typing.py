@@ -8,7 +8,6 @@ A leaf module: it imports nothing from hcvis, so every layer can use it.
   grid's ``point_data["label"]`` (see :mod:`hcvis.field`).
 * ``CELL_OUTSIDE`` / ``CELL_MULTILINEAR`` / ``CELL_OTHER`` — kinds of grid cells
   (:meth:`hcvis.CoordinateField.cell_kinds`).
-* ``FloatArray``, ``IntArray``, ``BoolArray`` — numpy arrays of float64, int64, bool.
 """
 
 from __future__ import annotations
@@ -27,9 +26,6 @@ __all__ = [
     "CELL_OUTSIDE",
     "CELL_MULTILINEAR",
     "CELL_OTHER",
-    "FloatArray",
-    "IntArray",
-    "BoolArray",
 ]
 
 #: ``progress(fraction, message)``: how far a long computation is, ``fraction`` in [0, 1].
@@ -60,7 +56,3 @@ CELL_OUTSIDE = 0
 CELL_MULTILINEAR = 1
 #: ... anything else (a cell the cage cuts).
 CELL_OTHER = 2
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
-BoolArray = NDArray[np.bool_]

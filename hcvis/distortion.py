@@ -44,15 +44,6 @@ __all__ = [
     "summarize",
 ]
 
-#: The arrays :func:`add_distortion_arrays` puts on a posed mesh (and the scene offers
-#: as colourings): name -> (where, what it is).
-ARRAYS = {
-    "displacement": ("point", "how far each point moved (a vector; its length is shown)"),
-    "area_ratio": ("cell", "posed area / rest area of each face"),
-    "angle_distortion": ("cell", "largest change of a corner angle of each face, degrees"),
-}
-
-
 def face_groups(mesh: "pv.DataSet") -> tuple[NDArray[np.int64], list[NDArray[np.int64]]]:
     """The polygon faces of a mesh, grouped by corner count.
 

@@ -92,15 +92,6 @@ class Diagnostics:
     max_coordinate: float
     n_points: int
 
-    def as_dict(self) -> dict[str, float]:
-        return {
-            "partition_of_unity_error": self.partition_of_unity_error,
-            "linear_reproduction_error": self.linear_reproduction_error,
-            "min_coordinate": self.min_coordinate,
-            "max_coordinate": self.max_coordinate,
-            "n_points": self.n_points,
-        }
-
 
 class CoordinateField:
     """Generalised barycentric coordinates of a cage, sampled on a grid.
@@ -523,10 +514,6 @@ class HarmonicField(CoordinateField):
 #: it, read coordinates one at a time (``field.coordinate(i)``) or by node
 #: (``field.node_values(ids)``).
 DENSE_GRID_MAX_BYTES = 1 << 30
-
-#: Store precision of 3D harmonic fields by default (2D fields are float64).
-STORE_DTYPE_3D = np.float32
-
 
 def harmonic_field(
     cage: Cage | ArrayLike,

@@ -226,6 +226,15 @@ class Model(EventSource):
         """2 or 3 (the cage's dimension), ``None`` without a cage."""
         return None if self.cage is None else self.cage.dim
 
+    @property
+    def mesh_dim(self) -> int | None:
+        """2 for a mesh in the z = 0 plane, 3 for any other, ``None`` for no mesh or no
+        points: the rule by which a 2D cage deforms a mesh only when every z is 0."""
+        mesh = self.mesh
+        if mesh is None or not mesh.n_points:
+            return None
+        return 2 if not np.any(np.asarray(mesh.points)[:, 2]) else 3
+
     # -- cage, mesh, field ----------------------------------------------------------
     def set_cage(self, cage: Cage | ArrayLike) -> None:
         """Replace the rest cage (one undo step).

@@ -44,7 +44,7 @@ import os
 from typing import TYPE_CHECKING, Any
 
 from .errors import HcvisInputError
-from .painters.mesh_alone import MeshAlone, mesh_dimension
+from .painters.mesh_alone import MeshAlone
 from .painters.mesh_colouring import MeshColouring
 from .model import Model, ModelEvent
 from .painters.base import COLORS, LABEL_COLORS
@@ -132,7 +132,7 @@ class Scene:
         dimension) while there is a mesh and no cage, or None (nothing to draw)."""
         if self.model.dim is not None:
             return ("cage", self.model.dim)
-        mesh_dim = mesh_dimension(self.model.mesh)
+        mesh_dim = self.model.mesh_dim
         return None if mesh_dim is None else ("mesh", mesh_dim)
 
     def _make_painter(self) -> None:

@@ -30,7 +30,6 @@ from typing import TYPE_CHECKING, Any
 from ._checks.polygon import crossing_edges
 from .interaction.drawing import CROSSING_COLOR, DRAFT_COLOR, DrawingTool, polygon_problem, subdivided_polygon
 from .interaction.handles import DRAGGED_HANDLE_COLOR, HANDLE_COLOR, SELECTED_HANDLE_COLOR, HandleSet
-from .painters.mesh_alone import mesh_dimension
 from .interaction.messages import MessageCallback, plain_message, warnings_to_messages
 from .interaction.picking import display_to_world, world_to_display
 
@@ -149,7 +148,7 @@ class Tools:
     def apply_style(self) -> None:
         """Pick the camera style for the model's dimension (2D: pan/zoom only); without a
         cage, for the mesh's (a 3D mesh alone rotates)."""
-        dim = self.model.dim or mesh_dimension(self.model.mesh) or 2
+        dim = self.model.dim or self.model.mesh_dim or 2
         if dim == self._style_dim:
             return
         self._style_dim = dim

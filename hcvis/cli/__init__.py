@@ -18,19 +18,7 @@ from typing import Sequence
 
 from .. import __version__
 from ..errors import Cancelled, HcvisInputError
-from ._common import (  # noqa: F401 (the sub-commands' helpers: hcvis.cli.parse_size, ...)
-    Terminated,
-    signals_raise,
-    add_common_options,
-    check_not_input,
-    check_output,
-    import_window,
-    one_line,
-    os_error_text,
-    parse_size,
-    progress_printer,
-    say,
-)
+from ._common import Terminated, one_line, os_error_text, signals_raise
 
 # Sub-commands, in the order --help lists them (module NAME_cmd of this package each).
 COMMANDS = ("gui", "demo", "compute", "deform", "animate", "render", "compare", "info", "cage")
@@ -74,11 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         # `hcvis` alone opens the window (or explains why it cannot).
-        if "gui" in parser._subparsers._group_actions[0].choices:  # type: ignore[union-attr]
-            args = parser.parse_args(["gui", *(["--quiet"] if args.quiet else [])])
-        else:
-            parser.print_help()
-            return EXIT_USAGE
+        args = parser.parse_args(["gui", *(["--quiet"] if args.quiet else [])])
     try:
         with signals_raise(enabled=args.command not in _WINDOW_COMMANDS):
             return int(args.func(args) or EXIT_OK)

@@ -87,12 +87,6 @@ class HandleSet:
         """(N, 3) float: where the handles are now."""
         return np.array([w.GetCenter() for w in self.widgets], dtype=np.float64).reshape(-1, 3)
 
-    def radii_pixels(self) -> NDArray[np.float64]:
-        """(N,) float: each handle's radius on screen now, in pixels."""
-        return np.array(
-            [w.GetRadius() / self.layer.world_per_pixel(w.GetCenter()) for w in self.widgets]
-        )
-
     # -- building -------------------------------------------------------------------
     def _clear(self) -> None:
         for widget in self.widgets:

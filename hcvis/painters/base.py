@@ -216,7 +216,7 @@ def colormap_lut(cmap: str, scalar_range: tuple[float, float]) -> Any:
     """A 256-colour lookup table (shared: never change it after it is made)."""
     import pyvista as pv
 
-    from ..model import check_cmap
+    from ..view import check_cmap
 
     lut = pv.LookupTable(cmap=check_cmap(cmap), n_values=256)
     lut.scalar_range = scalar_range

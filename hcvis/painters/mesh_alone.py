@@ -5,14 +5,14 @@ mesh but no cage (a mesh opened first, before Cage > Make cage around mesh... or
 drawn cage). A 3D mesh is drawn opaque and smooth-shaded as the 3D painter draws it
 (:func:`hcvis.painters.scene3d.shade_mesh`) and seen from the front with the view's up axis
 (:func:`hcvis.painters.camera3d.front_view`); a flat mesh (z = 0 everywhere,
-:func:`mesh_dimension`) is seen from above, its lines in the 2D painter's colour. It
+:attr:`hcvis.model.Model.mesh_dim`) is seen from above, its lines in the 2D painter's colour. It
 follows the model's mesh and view (``show_mesh``, ``show_edges``, ``up``); the scene
 swaps it for the cage's painter as soon as there is a cage.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,23 +26,12 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..model import Model, ModelEvent
 
-__all__ = ["MeshAlone", "mesh_dimension"]
+__all__ = ["MeshAlone"]
 
 #: The colour of a flat mesh's faces drawn without a cage (its edges: the 2D painter's).
 FLAT_MESH_COLOR = "#e6e6e6"
 #: The margin around a flat mesh seen from above, as a share of its larger side.
 FLAT_MARGIN = 0.08
-
-
-def mesh_dimension(mesh: Any) -> int | None:
-    """2 for a mesh in the z = 0 plane, 3 for any other, ``None`` for no mesh or no points.
-
-    The same rule as a 2D cage's: it deforms a mesh only when every z is 0.
-    """
-    if mesh is None or not getattr(mesh, "n_points", 0):
-        return None
-    z = np.asarray(mesh.points)[:, 2]
-    return 2 if not np.any(z) else 3
 
 
 class MeshAlone(Painter):
@@ -65,7 +54,7 @@ class MeshAlone(Painter):
     def __init__(self, plotter: "pv.BasePlotter", model: "Model") -> None:
         import pyvista as pv
 
-        dim = mesh_dimension(model.mesh)
+        dim = model.mesh_dim
         if dim is None or model.cage is not None:
             raise HcvisInputError("MeshAlone draws a mesh with no cage; this model has "
                                   + ("a cage" if model.cage is not None else "no mesh"))

@@ -172,7 +172,6 @@ class Scene3D(Painter):
         # id(dataset) -> (weights, cage vertices, points, updates): see _warped
         self._warp_states: dict[int, tuple[Any, NDArray[np.float64], NDArray[np.float64], int]] = {}
         self._influence_field: Any = None
-        self._mode_lut: Any = None
         self._slice_widgets: list[Any] = []
         self._mesh_point_ids: NDArray[np.int64] | None = None
 
@@ -523,7 +522,6 @@ class Scene3D(Painter):
             # one named swatch a vertex (more would not fit: then the plain bar)
             bar_lut = annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
         self._set_colour_bar(bar_lut, title)
-        self._mode_lut = lut
         self._update_isolines()
         self._update_isosurface()
 

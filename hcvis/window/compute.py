@@ -144,7 +144,7 @@ class ComputeCommands:
 
     # -- compute options ------------------------------------------------------------
     def ask_level(self) -> None:
-        from ..field import MAX_LEVEL
+        from ..grid import MAX_LEVEL
 
         top = MAX_LEVEL[self.model.dim or 2]
         level, ok = QtWidgets.QInputDialog.getInt(

@@ -15,8 +15,6 @@ os.environ.setdefault("QT_API", "pyqt6")
 
 from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 
-from ..painters.mesh_alone import mesh_dimension  # noqa: E402
-
 __all__ = ["ElidedLabel", "StatusBar"]
 
 
@@ -61,7 +59,7 @@ class StatusBar:
         if self.tools.drawing.problem is not None:
             return "drawing: not a valid cage yet (5 computes once it is)"
         if model.cage is None:
-            if mesh_dimension(model.mesh) == 3:  # drawing is 2D only
+            if model.mesh_dim == 3:  # drawing is 2D only
                 return "no cage: Cage > Make cage around mesh... makes one"
             return "no cage: press 2 and click to draw one"
         if model.field is None:
