@@ -70,6 +70,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .cage import Cage
     from .distortion import DistortionSummary
     from .field import CoordinateField
+    from .green import GreenBinding
 
 __all__ = ["Deformer", "blocked_product"]
 
@@ -165,7 +166,13 @@ class Deformer:
         self._scratch_array: NDArray[np.float64] | None = None
         #: What the last :meth:`deformed_mesh` did to the mesh (hcvis.distortion).
         self.last_distortion: "DistortionSummary | None" = None
-        self._bind(progress)
+        #: Green coordinates (family "green") bind vertex *and* face coordinates and
+        #: deform with the moved faces' normals: their own store (hcvis.green).
+        self._green: "GreenBinding | None" = None
+        if field.family == "green":
+            self._bind_green(progress)
+        else:
+            self._bind(progress)
         if self.outside.size:
             warnings.warn(
                 f"{self.outside.size} of {self.n_points} mesh points are outside the cage: "
@@ -210,6 +217,40 @@ class Deformer:
         self._node_weights_t.setflags(write=False)
 
     # -- binding ----------------------------------------------------------------------
+    def _bind_green(self, progress: "Callable[[float, str], None] | None") -> None:
+        """Bind every inside point's Green coordinates (closed form, exact at the point):
+        phi (M, N) and psi (M, F), kept by a :class:`hcvis.green.GreenBinding`."""
+        from .green import GreenBinding
+
+        field = self.field
+        n = self.cage.n_vertices
+        vertex_rows, face_rows = [], []
+        for start in range(0, self.n_points, _BIND_BLOCK):
+            if progress is not None:
+                progress(start / max(self.n_points, 1), "binding the mesh")
+            vertex, face = field.green_weights(self.points[start : start + _BIND_BLOCK])
+            vertex_rows.append(vertex)
+            face_rows.append(face)
+        vertex = np.concatenate(vertex_rows) if vertex_rows else np.zeros((0, n))
+        face = np.concatenate(face_rows) if face_rows else np.zeros((0, 0))
+        is_out = np.isnan(vertex).any(axis=1)
+        self.outside = np.flatnonzero(is_out)
+        self.outside.setflags(write=False)
+        inside_rows = np.flatnonzero(~is_out)
+        self._green = GreenBinding(self.cage, self.points[inside_rows], vertex[inside_rows],
+                                   face[inside_rows])
+        self._green_rows = inside_rows
+        # the generic store holds the vertex coordinates (weights(), vertex columns)
+        self._set_node_weights(vertex[inside_rows])
+        self.interpolation = sp.csr_matrix(
+            (np.ones(inside_rows.size), (inside_rows, np.arange(inside_rows.size))),
+            shape=(self.n_points, inside_rows.size),
+        )
+        self.n_grid_nodes = 0
+        self.n_own_rows = int(inside_rows.size)
+        if progress is not None:
+            progress(1.0, "binding the mesh")
+
     def _bind(self, progress: "Callable[[float, str], None] | None") -> None:
         field = self.field
         dim = self.dim
@@ -397,6 +438,8 @@ class Deformer:
         """
         moved = self.cage.moved(moved_vertices)
         result = self._output(out)
+        if self._green is not None:
+            return self._deform_green(moved, result)
         if np.array_equal(moved, self.rest_vertices):
             self._last = None  # the rest cage: the rest points, bit for bit
             np.copyto(result, self.points)
@@ -467,6 +510,20 @@ class Deformer:
 
         return deform_sequence(self, poses, times=times, frames=frames,
                                interpolation=interpolation, out=out)
+
+    def _deform_green(self, moved: NDArray[np.float64], result: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Green coordinates: sum phi_i v'_i + sum psi_j s_j n'_j at the inside points,
+        the rest points bit for bit for the rest cage; points outside stay put."""
+        assert self._green is not None
+        np.copyto(result, self.points)
+        if np.array_equal(moved, self.rest_vertices):
+            return result
+        rows = self._green_rows
+        if rows.size == self.n_points:
+            return self._green.deform(moved, result)
+        inside = self._scratch()[: rows.size]
+        result[rows] = self._green.deform(moved, inside)
+        return result
 
     def _output(self, out: NDArray[np.float64] | None) -> NDArray[np.float64]:
         shape = (self.n_points, self.dim)

@@ -59,7 +59,7 @@ __all__ = [
 ]
 
 #: Coordinate families known to :func:`coordinate_field` (``--family`` on the command line).
-FAMILIES = ("harmonic", "mean-value")
+FAMILIES = ("harmonic", "mean-value", "green")
 
 
 def check_family(family: str) -> str:
@@ -339,10 +339,26 @@ class CoordinateField:
             )
         from ._files.field_checks import check_loaded_field
 
+        face_coordinates = face_vectors = None
+        if family == "green":  # phi alone does not reproduce: the face terms come along
+            from .green import face_count, face_vectors as green_face_vectors
+
+            if "face_coordinates" not in grid.point_data:
+                raise FileFormatError(
+                    f"{path}: not an hcvis Green field (no 'face_coordinates' point array)"
+                )
+            face_coordinates = grid.point_data["face_coordinates"]
+            if face_coordinates.ndim != 2 or face_coordinates.shape[1] != face_count(cage):
+                raise FileFormatError(
+                    f"{path}: 'face_coordinates' has shape {face_coordinates.shape}, "
+                    f"expected (n_points, {face_count(cage)})"
+                )
+            face_vectors = green_face_vectors(cage)
         check_loaded_field(
             path, cage=cage, level=level, family=family, origin=grid.origin,
             spacing=grid.spacing, dimensions=grid.dimensions, coordinates=coords,
-            labels=grid.point_data["label"],
+            labels=grid.point_data["label"], face_coordinates=face_coordinates,
+            face_vectors=face_vectors,
         )
         field_class = _field_class(family, path)
         if cls is not CoordinateField and not issubclass(field_class, cls):
@@ -386,6 +402,10 @@ def _field_class(family: str, path: str = "") -> type[CoordinateField]:
         from .mean_value import MeanValueField
 
         return MeanValueField
+    if family == "green":
+        from .green import GreenField
+
+        return GreenField
     where = f"{path}: " if path else ""
     raise FileFormatError(f"{where}unknown coordinate family {family!r}")
 
@@ -600,11 +620,18 @@ def coordinate_field(
     level: int = 8,
     progress: ProgressCallback | None = None,
 ) -> CoordinateField:
-    """A field of the chosen coordinate ``family`` (``"harmonic"`` or ``"mean-value"``)."""
+    """A field of the chosen coordinate ``family``: ``"harmonic"``, ``"mean-value"`` or
+    ``"green"`` (Green coordinates, :mod:`hcvis.green`: the grid holds the vertex
+    coordinates, ``point_data["face_coordinates"]`` the face ones)."""
     if not isinstance(cage, Cage):
         cage = Cage(cage)
-    if check_family(family) == "mean-value":
+    family = check_family(family)
+    if family == "mean-value":
         from .mean_value import mean_value_field
 
         return mean_value_field(cage, level=level, progress=progress)
+    if family == "green":
+        from .green import green_field
+
+        return green_field(cage, level=level, progress=progress)
     return harmonic_field(cage, level=level, progress=progress)

@@ -82,6 +82,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .cage import Cage
 from .errors import HcvisInputError
+from .field import CoordinateField
 
 __all__ = [
     "NEAR_CAGE_DISTANCE",
@@ -159,24 +160,7 @@ def stretch_factors(cage: Cage, moved_vertices: ArrayLike) -> NDArray[np.float64
     ``sqrt(|u'|^2 |v|^2 - 2 (u'.v')(u.v) + |v'|^2 |u|^2) / (sqrt(8) area_j)``.
     Both are 1 for the rest cage and ``k`` for a cage scaled by ``k``.
     """
-    moved = cage.moved(moved_vertices)
-    rest = np.asarray(cage.vertices, dtype=np.float64)
-    if cage.dim == 2:
-        rest_edge = np.roll(rest, -1, axis=0) - rest
-        moved_edge = np.roll(moved, -1, axis=0) - moved
-        return np.hypot(moved_edge[:, 0], moved_edge[:, 1]) / np.hypot(
-            rest_edge[:, 0], rest_edge[:, 1]
-        )
-    faces = cage.faces
-    u, v = rest[faces[:, 1]] - rest[faces[:, 0]], rest[faces[:, 2]] - rest[faces[:, 0]]
-    u2, v2 = moved[faces[:, 1]] - moved[faces[:, 0]], moved[faces[:, 2]] - moved[faces[:, 0]]
-    area = 0.5 * np.linalg.norm(np.cross(u, v), axis=1)
-    numerator = (
-        np.einsum("ij,ij->i", u2, u2) * np.einsum("ij,ij->i", v, v)
-        - 2.0 * np.einsum("ij,ij->i", u2, v2) * np.einsum("ij,ij->i", u, v)
-        + np.einsum("ij,ij->i", v2, v2) * np.einsum("ij,ij->i", u, u)
-    )
-    return np.sqrt(np.maximum(numerator, 0.0)) / (np.sqrt(8.0) * area)
+    return _stretch(cage, cage.moved(moved_vertices), None)
 
 
 def face_vectors(cage: Cage, moved_vertices: ArrayLike | None = None) -> NDArray[np.float64]:
@@ -190,20 +174,9 @@ def face_vectors(cage: Cage, moved_vertices: ArrayLike | None = None) -> NDArray
     hcvis.HcvisInputError
         If a moved face has no normal (an edge or triangle collapsed to zero size).
     """
-    moved = np.asarray(cage.vertices if moved_vertices is None else cage.moved(moved_vertices))
-    normals = _outward_normals(cage, moved)  # length: |e| in 2D, 2 * area in 3D
-    length = np.linalg.norm(normals, axis=1)
-    if np.any(length <= 0.0):
-        j = int(np.flatnonzero(length <= 0.0)[0])
-        what = "edge" if cage.dim == 2 else "triangle"
-        raise HcvisInputError(
-            f"the moved cage's {what} {j} has collapsed to zero size: Green coordinates "
-            f"need its normal"
-        )
-    unit = normals / length[:, None]
     if moved_vertices is None:
-        return unit
-    return unit * stretch_factors(cage, moved)[:, None]
+        return _face_vectors(cage, None, None)
+    return _face_vectors(cage, cage.moved(moved_vertices), None)
 
 
 def green_deform(
@@ -230,14 +203,66 @@ def _scale(cage: Cage) -> float:
     return float(np.ptp(cage.vertices, axis=0).max())
 
 
-def _outward_normals(cage: Cage, vertices: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(F, dim): outward normals, of length |edge| (2D) or twice the area (3D)."""
+def _elements(cage: Cage, index: NDArray[np.int64] | None) -> NDArray[np.int64]:
+    """(K, 2) polygon edges (j, j + 1) or (K, 3) triangles: all, or those of ``index``."""
     if cage.dim == 2:
-        edge = np.roll(vertices, -1, axis=0) - vertices
+        j = np.arange(cage.n_vertices) if index is None else np.asarray(index)
+        return np.c_[j, (j + 1) % cage.n_vertices]
+    faces = np.asarray(cage.faces)
+    return faces if index is None else faces[index]
+
+
+def _stretch(
+    cage: Cage, moved: NDArray[np.float64], index: NDArray[np.int64] | None
+) -> NDArray[np.float64]:
+    """(K,) stretch factors of all faces or those of ``index`` (see stretch_factors)."""
+    rest = np.asarray(cage.vertices, dtype=np.float64)
+    e = _elements(cage, index)
+    if cage.dim == 2:
+        rest_edge, moved_edge = rest[e[:, 1]] - rest[e[:, 0]], moved[e[:, 1]] - moved[e[:, 0]]
+        return np.hypot(moved_edge[:, 0], moved_edge[:, 1]) / np.hypot(
+            rest_edge[:, 0], rest_edge[:, 1]
+        )
+    u, v = rest[e[:, 1]] - rest[e[:, 0]], rest[e[:, 2]] - rest[e[:, 0]]
+    u2, v2 = moved[e[:, 1]] - moved[e[:, 0]], moved[e[:, 2]] - moved[e[:, 0]]
+    area = 0.5 * np.linalg.norm(np.cross(u, v), axis=1)
+    dot = lambda x, y: np.einsum("ij,ij->i", x, y)  # noqa: E731
+    numerator = dot(u2, u2) * dot(v, v) - 2.0 * dot(u2, v2) * dot(u, v) + dot(v2, v2) * dot(u, u)
+    return np.sqrt(np.maximum(numerator, 0.0)) / (np.sqrt(8.0) * area)
+
+
+def _face_vectors(
+    cage: Cage, moved: NDArray[np.float64] | None, index: NDArray[np.int64] | None
+) -> NDArray[np.float64]:
+    """(K, dim) ``s_j n'_j`` of all faces or those of ``index``; unit rest normals when
+    ``moved`` is None."""
+    vertices = np.asarray(cage.vertices if moved is None else moved, dtype=np.float64)
+    normals = _outward_normals(cage, vertices, index)
+    length = np.linalg.norm(normals, axis=1)
+    if np.any(length <= 0.0):
+        k = int(np.flatnonzero(length <= 0.0)[0])
+        j = k if index is None else int(np.asarray(index)[k])
+        what = "edge" if cage.dim == 2 else "triangle"
+        raise HcvisInputError(
+            f"the moved cage's {what} {j} has collapsed to zero size: Green coordinates "
+            f"need its normal"
+        )
+    unit = normals / length[:, None]
+    if moved is None:
+        return unit
+    return unit * _stretch(cage, moved, index)[:, None]
+
+
+def _outward_normals(
+    cage: Cage, vertices: NDArray[np.float64], index: NDArray[np.int64] | None = None
+) -> NDArray[np.float64]:
+    """(K, dim): outward normals, of length |edge| (2D) or twice the area (3D)."""
+    e = _elements(cage, index)
+    if cage.dim == 2:
+        edge = vertices[e[:, 1]] - vertices[e[:, 0]]
         sign = 1.0 if cage.signed_area > 0 else -1.0
         return sign * np.c_[edge[:, 1], -edge[:, 0]]
-    f = cage.faces
-    return np.cross(vertices[f[:, 1]] - vertices[f[:, 0]], vertices[f[:, 2]] - vertices[f[:, 0]])
+    return np.cross(vertices[e[:, 1]] - vertices[e[:, 0]], vertices[e[:, 2]] - vertices[e[:, 0]])
 
 
 def _evaluate(
@@ -486,3 +511,236 @@ def _green_3d(
         face += t * lam_side[k]
     face /= _FOUR_PI
     return vertex, face
+
+
+# ----------------------------------------------------------------------------------
+# the field
+# ----------------------------------------------------------------------------------
+
+class GreenField(CoordinateField):
+    """Green coordinates of a cage, on the same grid as harmonic coordinates.
+
+    Made by :func:`green_field` (or ``hcvis.coordinate_field(cage, family="green")``) or
+    :meth:`CoordinateField.load`.
+
+    * ``grid.point_data["coordinates"]`` : (n_points, N): the *vertex* coordinates
+      ``phi_i`` at every node inside or on the cage (NaN outside): what the scene shows
+      for a selected vertex, like the other families' coordinates.
+    * ``grid.point_data["face_coordinates"]`` : (n_points, F): the *face* coordinates
+      ``psi_j`` (F = edges of a polygon, triangles in 3D; NaN outside). Saved with the
+      field; no picture shows them.
+
+    :meth:`weights` and :meth:`face_weights` evaluate the closed form *exactly* at the
+    given points. ``phi`` alone does not reproduce linear functions:
+    :meth:`diagnostics` checks ``phi C + psi n = p`` (the rest cage's normals).
+    """
+
+    family = "green"
+
+    @classmethod
+    def _from_grid(cls, cage: Cage, grid, level: int) -> "GreenField":
+        return cls(cage, grid, level)
+
+    def weights(self, points: ArrayLike) -> NDArray[np.float64]:
+        """(M, N) float64: the vertex coordinates ``phi``; NaN rows outside the cage."""
+        return self.green_weights(points)[0]
+
+    def face_weights(self, points: ArrayLike) -> NDArray[np.float64]:
+        """(M, F) float64: the face coordinates ``psi``; NaN rows outside the cage."""
+        return self.green_weights(points)[1]
+
+    def green_weights(
+        self, points: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(phi (M, N), psi (M, F)) in closed form; NaN rows outside the cage."""
+        from .mean_value import contains_or_on
+
+        p = self._points(points)
+        vertex, face = _evaluate(self.cage, p)
+        outside = ~contains_or_on(self.cage, p)
+        vertex[outside] = np.nan
+        face[outside] = np.nan
+        return vertex, face
+
+    def negative_fraction(self, index: int | None = None) -> float:
+        """Fraction of inside grid nodes where a vertex coordinate is below -1e-12
+        (``index``: one vertex's; by default any)."""
+        values = np.asarray(self.grid.point_data["coordinates"])
+        values = values[~np.isnan(values[:, 0])]
+        if index is not None:
+            values = values[:, [index]]
+        if len(values) == 0:
+            return 0.0
+        return float(np.mean((values < -1e-12).any(axis=1)))
+
+    def diagnostics(self, points: ArrayLike | None = None):
+        """As :meth:`CoordinateField.diagnostics`, with linear reproduction measured by
+        the whole Green deformation of the rest cage: ``|phi C + psi n - p|``."""
+        from .field import Diagnostics
+
+        if points is None:
+            values = np.asarray(self.grid.point_data["coordinates"])
+            faces = np.asarray(self.grid.point_data["face_coordinates"])
+            keep = ~np.isnan(values[:, 0])
+            pts = np.asarray(self.grid.points)[keep][:, : self.dim]
+            values, faces = values[keep], faces[keep]
+        else:
+            pts = self._points(points)
+            values, faces = self.green_weights(pts)
+            keep = ~np.isnan(values[:, 0])
+            pts, values, faces = pts[keep], values[keep], faces[keep]
+        if len(values) == 0:
+            return Diagnostics(0.0, 0.0, float("nan"), float("nan"), 0)
+        pou = float(np.abs(values.sum(axis=1) - 1.0).max())
+        reproduced = values @ self.cage.vertices + faces @ face_vectors(self.cage)
+        lin = float(np.abs(reproduced - pts).max())
+        return Diagnostics(pou, lin, float(values.min()), float(values.max()), len(values))
+
+
+def green_field(
+    cage: Cage | ArrayLike,
+    *,
+    level: int = 8,
+    progress=None,
+) -> GreenField:
+    """Green coordinates of ``cage`` at the nodes of the standard grid.
+
+    Parameters
+    ----------
+    cage : Cage or (N, 2) float
+    level : int, keyword-only
+        ``2**level`` cells along the longest side of the cage's bounding box, the grid
+        :func:`hcvis.harmonic_field` uses at that level.
+    progress : callable, keyword-only
+        ``progress(fraction, stage)`` between blocks of nodes; it may raise
+        :class:`hcvis.Cancelled` to stop.
+
+    Returns
+    -------
+    GreenField
+
+    Raises
+    ------
+    hcvis.ResourceError
+        If the two coordinate arrays would not fit in memory (choose a lower level).
+    """
+    from ._engine.memory import check_field
+    from .grid import check_level, make_grid
+    from .mean_value import closed_form_labels
+
+    if not isinstance(cage, Cage):
+        cage = Cage(cage)
+    level = check_level(level, cage.dim)
+    grid = make_grid(cage, level)
+    check_field(cage, level, itemsize=8, family="green")
+    if progress is not None:
+        progress(0.0, "finding where the cage cuts the grid")
+    label, evaluate_at = closed_form_labels(cage, grid)
+    n_points = int(grid.n_points)
+    vertex = np.full((n_points, cage.n_vertices), np.nan)
+    face = np.full((n_points, face_count(cage)), np.nan)
+    nodes = np.flatnonzero(evaluate_at)
+    points = np.asarray(grid.points)[nodes, : cage.dim]
+    pairs_per_point = cage.n_vertices if cage.dim == 2 else 3 * face_count(cage)
+    step = max(1, (4 * _CHUNK_2D) // max(pairs_per_point, 1))
+    for lo in range(0, len(nodes), step):
+        if progress is not None:
+            progress(0.05 + 0.95 * lo / max(len(nodes), 1), "Green coordinates")
+        block_vertex, block_face = _evaluate(cage, points[lo : lo + step])
+        vertex[nodes[lo : lo + step]] = block_vertex
+        face[nodes[lo : lo + step]] = block_face
+    grid.point_data["coordinates"] = vertex
+    grid.point_data["face_coordinates"] = face
+    grid.point_data["label"] = label
+    field = GreenField(cage, grid, level)
+    if progress is not None:
+        progress(1.0, "done")
+    return field
+
+
+# ----------------------------------------------------------------------------------
+# binding a mesh (the Deformer's store for this family)
+# ----------------------------------------------------------------------------------
+#: Rows per block of the deformation product (one OpenBLAS thread: see hcvis.deform).
+_PRODUCT_BLOCK = 4096
+#: A call that moves at most this many vertices since the last one updates the last
+#: result from their columns and their faces' columns; every this many such updates a
+#: full product is made again, so rounding never builds up.
+_INCREMENTAL_VERTICES = 4
+_REFRESH_STEPS = 64
+
+
+class GreenBinding:
+    """Points bound to a cage by Green coordinates: deform them by moving the cage.
+
+    Parameters
+    ----------
+    cage : Cage
+        The rest cage.
+    points : (M, dim) float
+        Rest positions, inside the cage.
+    vertex, face : (M, N), (M, F) float
+        Their Green coordinates (:func:`green_coordinates`).
+
+    The coordinates are kept as one (N + F, M) C-ordered array: a full deformation is
+    one product ``[v'; s n'].T @ it``; a drag of one vertex updates the last result
+    with that vertex's column and the columns of the faces around it (their normals and
+    stretches change), one pass over the points each.
+    """
+
+    def __init__(self, cage: Cage, points: ArrayLike, vertex: ArrayLike, face: ArrayLike) -> None:
+        self.cage = cage
+        self.points = np.ascontiguousarray(points, dtype=np.float64)
+        vertex = np.asarray(vertex, dtype=np.float64)
+        face = np.asarray(face, dtype=np.float64)
+        self.n_vertices = cage.n_vertices
+        self._weights_t = np.ascontiguousarray(np.hstack([vertex, face]).T)
+        self._weights_t.setflags(write=False)
+        elements = _elements(cage, None)
+        # the faces around each vertex (whose s_j n'_j change when it moves)
+        self._faces_of = [[] for _ in range(cage.n_vertices)]
+        for j, element in enumerate(elements):
+            for i in element:
+                self._faces_of[int(i)].append(j)
+        self._last: tuple | None = None  # (moved, face vectors, positions, updates)
+
+    @property
+    def vertex_weights(self) -> NDArray[np.float64]:
+        """(M, N) float, read-only view: ``phi`` of each point."""
+        return self._weights_t[: self.n_vertices].T
+
+    @property
+    def face_weights(self) -> NDArray[np.float64]:
+        """(M, F) float, read-only view: ``psi`` of each point."""
+        return self._weights_t[self.n_vertices :].T
+
+    def deform(self, moved: NDArray[np.float64], out: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Write the deformed points for checked ``moved`` (N, dim) vertices into ``out``
+        (M, dim) and return it."""
+        n = self.n_vertices
+        last = self._last
+        if last is not None:
+            last_moved, last_vectors, positions, steps = last
+            changed = np.flatnonzero(np.any(moved != last_moved, axis=1))
+            if changed.size == 0:
+                np.copyto(out, positions)
+                return out
+            if changed.size <= _INCREMENTAL_VERTICES and steps < _REFRESH_STEPS:
+                vectors = last_vectors.copy()
+                touched = sorted({j for i in changed for j in self._faces_of[int(i)]})
+                vectors[touched] = _face_vectors(self.cage, moved, np.asarray(touched))
+                for i in changed:
+                    positions += np.outer(self._weights_t[i], moved[i] - last_moved[i])
+                for j in touched:
+                    positions += np.outer(self._weights_t[n + j], vectors[j] - last_vectors[j])
+                self._last = (moved.copy(), vectors, positions, steps + 1)
+                np.copyto(out, positions)
+                return out
+        vectors = face_vectors(self.cage, moved)
+        right = np.ascontiguousarray(np.vstack([moved, vectors]).T)  # (dim, N + F)
+        for start in range(0, self._weights_t.shape[1], _PRODUCT_BLOCK):
+            stop = start + _PRODUCT_BLOCK
+            out[start:stop] = (right @ self._weights_t[:, start:stop]).T
+        self._last = (moved.copy(), vectors, out.copy(), 0)
+        return out
+

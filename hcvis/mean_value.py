@@ -145,7 +145,7 @@ class MeanValueField(CoordinateField):
         """
         p = self._points(points)
         values, on_cage = _evaluate(self.cage, p)
-        inside = _contains(self.cage, p) | on_cage
+        inside = contains_or_on(self.cage, p) | on_cage
         values[~inside] = np.nan
         return values
 
@@ -202,7 +202,7 @@ def mean_value_field(
     check_field(cage, level, itemsize=8, family="mean-value")
     if progress is not None:
         progress(0.0, "finding where the cage cuts the grid")
-    label, evaluate_at = _grid_labels(cage, grid)
+    label, evaluate_at = closed_form_labels(cage, grid)
     values = np.full((n_points, cage.n_vertices), np.nan)
     nodes = np.flatnonzero(evaluate_at)
     points = np.asarray(grid.points)[nodes, : cage.dim]
@@ -454,12 +454,12 @@ def _backend(cage: Cage):
     return _surface
 
 
-def _contains(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.bool_]:
+def contains_or_on(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.bool_]:  # (hcvis.green too)
     """(M,) bool: inside or on the cage, by the same geometry the harmonic engine uses."""
     return np.asarray(_backend(cage).contains(cage, points), dtype=bool)
 
 
-def _grid_labels(
+def closed_form_labels(
     cage: Cage, grid: "pv.ImageData"
 ) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
     """(label (n_points,) uint8, inside-or-on (n_points,) bool) for the grid's nodes.

@@ -119,8 +119,8 @@ def test_the_modules_below_the_window_load_no_qt():
 
 
 # The one circle left on purpose (#13): field.py looks a coordinate family up lazily in
-# mean_value.py, which returns the field's own types.
-ALLOWED_CIRCLE = {"hcvis.field", "hcvis.mean_value"}
+# mean_value.py or green.py, which return the field's own types.
+ALLOWED_CIRCLE = {"hcvis.field", "hcvis.mean_value", "hcvis.green"}
 
 
 def test_no_import_circle_but_the_family_lookup():

@@ -258,7 +258,7 @@ def test_coordinate_field_dispatches_on_family():
     field = hcvis.coordinate_field(HORSESHOE, family="mean-value", level=4)
     assert isinstance(field, MeanValueField)
     with pytest.raises(hcvis.HcvisInputError, match="unknown coordinate family"):
-        hcvis.coordinate_field(HORSESHOE, family="green", level=4)
+        hcvis.coordinate_field(HORSESHOE, family="cubic-mean", level=4)
 
 
 def test_save_and_load_round_trip(tmp_path, horseshoe_field):

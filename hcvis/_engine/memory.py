@@ -137,7 +137,7 @@ def plan_field(
         The file the field will be written to (its extension decides the write's cost).
     available : int, optional, keyword-only
         Bytes usable; the block size is chosen to fit them (default: 16 a block).
-    family : {"harmonic", "mean-value"}, keyword-only
+    family : {"harmonic", "mean-value", "green"}, keyword-only
     """
     from .solvers3d import choose_method
     from ..grid import make_grid
@@ -149,12 +149,15 @@ def plan_field(
     dim = cage.dim
     # inside nodes: measure / h^d, plus half the boundary layer (rounded up by 5 %)
     n_unknowns = int(min(n_points, 1.05 * _measure(cage) / spacing**dim + 64))
-    if family == "mean-value" or dim == 2:
-        # dense (n_points, N) float64 grid array (mean value; 2D harmonic), 2D factor
-        store = 8 * n_points * n
-        solver = 0 if family == "mean-value" else 12 * 30 * n_points + 16 * n_points * n
+    closed_form = family in ("mean-value", "green")
+    if closed_form or dim == 2:
+        # dense (n_points, N) float64 grid array (mean value; 2D harmonic), 2D factor;
+        # Green coordinates add an (n_points, F) array of face coordinates
+        faces = 0 if family != "green" else (n if dim == 2 else len(cage.faces))
+        store = 8 * n_points * (n + faces)
+        solver = 0 if closed_form else 12 * 30 * n_points + 16 * n_points * n
         threads, block, blocks = 1, n, 0
-        method = "closed form" if family == "mean-value" else "cholmod"
+        method = "closed form" if closed_form else "cholmod"
     else:
         from .store import NodeStore
 

@@ -49,6 +49,8 @@ def check_loaded_field(
     dimensions: ArrayLike,
     coordinates: ArrayLike,
     labels: ArrayLike,
+    face_coordinates: ArrayLike | None = None,
+    face_vectors: ArrayLike | None = None,
 ) -> None:
     """Raise :class:`hcvis.FileFormatError` if the stored field cannot be trusted.
 
@@ -67,6 +69,12 @@ def check_loaded_field(
         The stored coordinates, x-fastest node order.
     labels : (n_points,) int
         The stored node labels.
+    face_coordinates : (n_points, F) float, optional
+        Green coordinates' face coordinates: linear reproduction is then checked as
+        ``coordinates @ C + face_coordinates @ face_vectors = p`` (NaN exactly where
+        ``coordinates`` are).
+    face_vectors : (F, dim) float, optional
+        The rest cage's outward unit face normals, with ``face_coordinates``.
     """
     from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
     from ..grid import make_grid
@@ -151,7 +159,15 @@ def check_loaded_field(
         nodes = np.stack(np.unravel_index(block, tuple(int(d) for d in dims), order="F"),
                          axis=1)[:, :dim]
         points = origin_got[:dim] + nodes * spacing_got[:dim]
-        error = np.abs(rows @ np.asarray(cage.vertices, dtype=np.float64) - points).max(axis=1)
+        reproduced = rows @ np.asarray(cage.vertices, dtype=np.float64)
+        if face_coordinates is not None:
+            face_rows = np.asarray(face_coordinates[block], dtype=np.float64)
+            if not np.isfinite(face_rows).all():
+                raise FileFormatError(
+                    f"{path}: inside grid nodes have NaN or infinite face coordinates"
+                )
+            reproduced += face_rows @ np.asarray(face_vectors, dtype=np.float64)
+        error = np.abs(reproduced - points).max(axis=1)
         if error.max() > VALUE_TOLERANCE * size:
             node = int(block[int(np.argmax(error))])
             raise FileFormatError(
