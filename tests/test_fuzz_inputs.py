@@ -90,8 +90,8 @@ def test_a_tampered_field_is_refused_by_load_and_by_deform(run_cli, tmp_path, sa
     rng = np.random.default_rng(11)
     tried = 0
     for how in TAMPERINGS:
-        if family == "mean-value" and how == "negative":
-            continue  # mean value coordinates may be negative
+        if family in ("mean-value", "green") and how == "negative":
+            continue  # mean value and Green coordinates may be negative
         grid = pv.read(saved_fields[family])
         _tamper(grid, how, rng)
         bad = tmp_path / f"{how.replace(' ', '_')}.vti"
