@@ -21,6 +21,7 @@ __all__ = [
     "ViewSettings",
     "MODES",
     "UP_AXES",
+    "DEFAULT_UP",
     "MESH_COLOURINGS",
     "VIEW_FIELDS",
     "EXTRA_VIEW_FIELDS",
@@ -38,6 +39,8 @@ __all__ = [
 MODES = ("coordinate", "dominant", "pou-error")
 #: The up axes a 3D model may have (``ViewSettings.up``).
 UP_AXES = ("x", "y", "z")
+#: The up axis when nothing says otherwise: +Y, the OBJ/glTF convention.
+DEFAULT_UP = "y"
 #: What the mesh may be coloured by (``ViewSettings.mesh_colouring``): nothing, or one
 #: of the figures of :mod:`hcvis.distortion`.
 MESH_COLOURINGS = ("none", "displacement", "area_ratio", "angle_distortion")
@@ -93,7 +96,7 @@ class ViewSettings:
     show_field: bool = True
     deform_field: bool = True
     show_vertex_numbers: bool = False
-    up: str = "y"
+    up: str = DEFAULT_UP
     isosurfaces: int | list[float] = 0
     mesh_colouring: str = "none"
 

@@ -20,6 +20,7 @@ from hcvis import HcvisInputError
 from hcvis.field import LABEL_INSIDE
 from hcvis.model import Model
 from hcvis.scene import Scene
+from hcvis.view import DEFAULT_UP, UP_AXES, ViewSettings
 from hcvis.painters.scene3d import (
     COLOUR_BAR_SHARE,
     FRAME_FILL,
@@ -93,6 +94,12 @@ def test_front_view_looks_along_the_up_axis_convention(up, plotter):
     np.testing.assert_allclose(camera.direction, -np.asarray(towards), atol=1e-12)
     np.testing.assert_allclose(camera.up, view_up, atol=1e-12)
     assert not camera.parallel_projection
+
+
+def test_every_up_axis_of_the_view_has_a_front_view():
+    # one vocabulary: the view's up axes (and its default) are the camera's
+    assert tuple(FRONT_VIEWS) == UP_AXES
+    assert ViewSettings().up == DEFAULT_UP in FRONT_VIEWS
 
 
 def test_the_conventions_are_the_usual_front_views():

@@ -14,7 +14,7 @@ import os
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
-from ..model import MESH_COLOURINGS, MODES
+from ..view import MESH_COLOURINGS, MODES, UP_AXES
 from ._common import add_common_options, check_output, parse_size, progress_printer, say
 
 
@@ -68,7 +68,7 @@ def add_picture_options(parser: argparse.ArgumentParser, *, default_size: str = 
         "values (between 0 and 1, e.g. 0.05,0.1,0.2), drawn instead of the slices",
     )
     parser.add_argument(
-        "--up", choices=("x", "y", "z"),
+        "--up", choices=UP_AXES,
         help="3D: the model's up axis; the camera looks from the front with it up "
         "(default y, the OBJ/glTF convention, or the scene file's)",
     )

@@ -15,11 +15,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import HcvisInputError
+from ..view import DEFAULT_UP, UP_AXES
 
-__all__ = ["COLOUR_BAR_SHARE", "DEFAULT_UP", "FRAME_FILL", "FRONT_VIEWS", "front_view"]
+__all__ = ["COLOUR_BAR_SHARE", "FRAME_FILL", "FRONT_VIEWS", "front_view"]
 
 #: The camera's view-up vector and the direction from the model towards the camera, by
-#: the model's up axis. "y" is the OBJ/glTF convention (the viewer on +Z, +X to the
+#: the model's up axis (one entry for each of :data:`hcvis.view.UP_AXES`). "y" is the OBJ/glTF convention (the viewer on +Z, +X to the
 #: right); "z" is the Z-up convention (Blender's front view: the viewer on -Y, +X to the
 #: right); "x" puts the viewer on +Z with +X up.
 FRONT_VIEWS = {
@@ -27,8 +28,6 @@ FRONT_VIEWS = {
     "y": ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
     "z": ((0.0, 0.0, 1.0), (0.0, -1.0, 0.0)),
 }
-#: The up axis when nothing says otherwise (the OBJ/glTF convention).
-DEFAULT_UP = "y"
 #: The share of the frame (its height, or its width beside the colour bar) the model's
 #: picture spans after ``Scene3D.reset_camera``.
 FRAME_FILL = 0.92
@@ -65,8 +64,8 @@ def front_view(
     where t are the tangents of the half view angles times ``fill``. The picture is
     shifted left (``vtkCamera.SetWindowCenter``) into the free part of the frame.
     """
-    if up not in FRONT_VIEWS:
-        raise HcvisInputError(f"the up axis is one of {', '.join(FRONT_VIEWS)}, got {up!r}")
+    if up not in UP_AXES:
+        raise HcvisInputError(f"the up axis is one of {', '.join(UP_AXES)}, got {up!r}")
     view_up, towards = (np.array(v, dtype=np.float64) for v in FRONT_VIEWS[up])
     right = np.cross(view_up, towards)
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)

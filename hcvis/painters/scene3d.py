@@ -52,7 +52,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .camera3d import COLOUR_BAR_SHARE, DEFAULT_UP, FRAME_FILL, FRONT_VIEWS, front_view
+from .camera3d import COLOUR_BAR_SHARE, FRAME_FILL, FRONT_VIEWS, front_view
 from ..deform import blocked_product
 from ..errors import HcvisInputError
 from .base import (
@@ -82,7 +82,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "COLOUR_BAR_SHARE",
-    "DEFAULT_UP",
     "FRAME_FILL",
     "FRONT_VIEWS",
     "INFLUENCE_SHARE",
