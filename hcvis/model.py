@@ -48,8 +48,10 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._model import poses as poses_edit
 from ._model.events import EventSource
 from ._model.history import History
+from ._model.poses import Pose, same_poses
 from ._typing import ProgressCallback
 from .cage import Cage
 from .deform import Deformer
@@ -76,12 +78,13 @@ from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
+    from .animation import PoseSequence
     from .io import SceneFile
 
 __all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSettings"]
 
 #: Names of the events a :class:`Model` emits.
-EVENTS = ("cage", "mesh", "field", "moved", "view")
+EVENTS = ("cage", "mesh", "field", "moved", "view", "poses")
 #: Default grid level of a new model (2**level cells along the cage's longest side).
 DEFAULT_LEVEL = 7
 
@@ -115,6 +118,7 @@ class _State:
     moved: NDArray[np.float64] | None
     mesh: Any
     mesh_path: str | None
+    poses: tuple = ()
 
 
 class Model(EventSource):
@@ -180,6 +184,9 @@ class Model(EventSource):
         self.field: CoordinateField | None = None
         self.field_stale: bool = True
         self.deformer: "Deformer | None" = None
+        #: The kept poses, in time order (:mod:`hcvis._model.poses`; the pose list and
+        #: timeline of the window, the scene file's ``"poses"``).
+        self.poses: tuple[Pose, ...] = ()
         self.view = ViewSettings()
         self._level = _check_level_any(level, None)
         self._family = check_family(family)
@@ -255,6 +262,9 @@ class Model(EventSource):
             cage = Cage(cage)
         _check_fits(cage.dim, self.mesh)
         self._record()
+        if self.poses and self.poses[0].vertices.shape != np.shape(cage.vertices):
+            self.poses = ()  # kept for another cage: they go with it (undo brings them back)
+            self._emit("poses")
         self._replace_cage(cage)
 
     def _replace_cage(self, cage: Cage | None, moved: NDArray[np.float64] | None = None) -> None:
@@ -423,6 +433,72 @@ class Model(EventSource):
             return
         self.set_moved(None)
 
+    # -- poses (the pose list and the timeline) ---------------------------------------
+    def keep_pose(self, name: str | None = None, *, time: float | None = None) -> int:
+        """Keep the current cage (moved or at rest) as a pose; one undo step.
+
+        Parameters
+        ----------
+        name : str, optional
+            Default ``"pose K"``; names are unique.
+        time : float, keyword-only, optional
+            Seconds on the timeline (default one second after the last pose, 0 for the
+            first); two poses cannot share a time.
+
+        Returns
+        -------
+        int
+            The new pose's index (poses are kept in time order). Emits ``"poses"``.
+        """
+        self._require_cage()
+        poses, index = poses_edit.added(self.poses, self.current_vertices, name=name, time=time)
+        self._set_poses(poses)
+        return index
+
+    def go_to_pose(self, index: int) -> None:
+        """Move the cage to pose ``index`` (one undo step, as :meth:`set_moved`)."""
+        pose = self.poses[poses_edit.check_index(self.poses, index)]
+        self.set_moved(pose.vertices)
+
+    def rename_pose(self, index: int, name: str) -> None:
+        """Rename pose ``index`` (one undo step; emits ``"poses"``)."""
+        self._set_poses(poses_edit.renamed(self.poses, index, name))
+
+    def set_pose_time(self, index: int, time: float) -> None:
+        """Move pose ``index`` to ``time`` seconds (one undo step; the order follows)."""
+        self._set_poses(poses_edit.retimed(self.poses, index, time))
+
+    def delete_pose(self, index: int) -> None:
+        """Forget pose ``index`` (one undo step; emits ``"poses"``)."""
+        self._set_poses(poses_edit.removed(self.poses, index))
+
+    def _set_poses(self, poses: "tuple[Pose, ...]") -> None:
+        if poses_edit.same_poses(poses, self.poses):
+            return
+        self._record()
+        self.poses = poses
+        self._emit("poses")
+
+    def pose_sequence(self, interpolation: str = "linear") -> "PoseSequence":
+        """The kept poses as a :class:`hcvis.animation.PoseSequence` (their times).
+
+        Raises
+        ------
+        hcvis.HcvisInputError
+            With no pose kept.
+        """
+        from .animation import PoseSequence
+
+        if not self.poses:
+            raise HcvisInputError("no pose is kept: keep the current cage as a pose first")
+        return PoseSequence.make(self._require_cage(), [p.vertices for p in self.poses],
+                                 times=[p.time for p in self.poses], interpolation=interpolation)
+
+    def show_time(self, time: float, interpolation: str = "linear") -> None:
+        """Move the cage to the poses' interpolated cage at ``time`` seconds (a timeline
+        scrub; wrap a scrub in :meth:`begin_step`/:meth:`end_step` for one undo step)."""
+        self.set_moved(self.pose_sequence(interpolation).cages_at([float(time)])[0])
+
     def begin_step(self) -> None:
         """Start one undo step: the changes until :meth:`end_step` are undone together."""
         self._history.begin_step()
@@ -447,7 +523,7 @@ class Model(EventSource):
 
     def _snapshot(self) -> _State:
         moved = None if self.moved_vertices is None else self.moved_vertices.copy()
-        return _State(self.cage, moved, self.mesh, self.mesh_path)
+        return _State(self.cage, moved, self.mesh, self.mesh_path, self.poses)
 
     def _record(self) -> None:
         """Put the state before a change on the undo list (once per step)."""
@@ -456,6 +532,9 @@ class Model(EventSource):
     def _restore(self, state: _State) -> None:
         """Go to ``state`` and tell the listeners what changed."""
         moved = None if state.moved is None else state.moved.copy()
+        if not same_poses(state.poses, self.poses):
+            self.poses = state.poses
+            self._emit("poses")
         if state.cage is not self.cage:
             if state.mesh is not self.mesh:
                 self.mesh, self.mesh_path = state.mesh, state.mesh_path
@@ -601,13 +680,13 @@ class Model(EventSource):
     def _saved_key(self) -> tuple[Any, ...]:
         return saved_key(cage=self.cage, moved_vertices=self.moved_vertices, mesh=self.mesh,
                          mesh_path=self.mesh_path, level=self._level, family=self._family,
-                         view=self.view)
+                         view=self.view, poses=self.poses)
 
     def to_scene_file(self) -> "SceneFile":
         """A :class:`hcvis.io.SceneFile` of the current state (for ``write_scene``)."""
         return scene_file_of(cage=self._require_cage(), moved_vertices=self.moved_vertices,
                              mesh=self.mesh, mesh_path=self.mesh_path, level=self.level,
-                             family=self.family, view=self.view)
+                             family=self.family, view=self.view, poses=self.poses)
 
     @classmethod
     def from_scene_file(cls, scene: "SceneFile") -> "Model":
@@ -621,7 +700,8 @@ class Model(EventSource):
 
     def load_scene_file(self, scene: "SceneFile") -> None:
         """Make this model hold what ``scene`` describes: cage, moved cage, mesh, level,
-        family and every view setting (``extra["view"]`` included); no field yet.
+        family, the kept poses and every view setting (``extra["view"]`` included); no
+        field yet.
 
         The one path from a scene file to a model (``hcvis gui scene.json``, File > Open
         and dropped files alike). The view settings are checked first, so a scene file
@@ -646,6 +726,11 @@ class Model(EventSource):
         self.set_mesh(scene.mesh, path=scene.mesh_path)
         if scene.moved_vertices is not None:
             self.set_moved(scene.moved_vertices)
+        kept: tuple[Pose, ...] = ()
+        for entry in getattr(scene, "poses", ()):
+            kept, _ = poses_edit.added(kept, self._require_cage().moved(entry["vertices"]),
+                                       name=entry["name"], time=entry["time"])
+        self._set_poses(kept)
         self.set_view(**view)
         self.clear_history()
         self.mark_saved()

@@ -58,6 +58,10 @@ class SceneFile:
     extra : dict
         Any other top-level keys of the file (for example the window's ``"view"``
         settings), written back as they are. Must be JSON-serialisable.
+    poses : list of dict
+        The kept poses, in time order: ``{"name": str, "time": float (seconds, >= 0,
+        increasing), "vertices": (N, dim) float}`` (the file's ``"poses"``; none when
+        empty).
     """
 
     cage: Cage
@@ -72,6 +76,7 @@ class SceneFile:
     show_edges: bool = True
     show_labels: bool = False
     extra: dict[str, Any] = dataclass_field(default_factory=dict)
+    poses: list[dict[str, Any]] = dataclass_field(default_factory=list)
 
 
 def is_scene_file(path: str | os.PathLike[str]) -> bool:
@@ -173,12 +178,15 @@ def write_scene(path: str | os.PathLike[str], scene: SceneFile) -> None:
         "show_labels": bool(scene.show_labels),
         **{k: v for k, v in scene.extra.items() if k not in _SCENE_KEYS},
     }
+    if scene.poses:
+        data["poses"] = [{"name": str(p["name"]), "time": float(p["time"]),
+                          "vertices": cage.moved(p["vertices"]).tolist()} for p in scene.poses]
     atomic_write_text(path, dump_json(data) + "\n")
 
 
 _SCENE_KEYS = (
     "format", "version", "cage", "moved_vertices", "mesh", "level", "family",
-    "selected_vertex", "cmap", "isolines", "show_edges", "show_labels",
+    "selected_vertex", "cmap", "isolines", "show_edges", "show_labels", "poses",
 )
 
 
@@ -275,6 +283,7 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
     show_edges = get("show_edges", bool, True)
     show_labels = get("show_labels", bool, False)
     extra = {k: v for k, v in data.items() if k not in _SCENE_KEYS}
+    poses = _read_poses(path, data.get("poses", []), cage)
     return SceneFile(
         cage=cage,
         moved_vertices=moved,
@@ -288,4 +297,30 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
         show_edges=show_edges,
         show_labels=show_labels,
         extra=extra,
+        poses=poses,
     )
+
+
+def _read_poses(path: str, entries: Any, cage: Cage) -> list[dict[str, Any]]:
+    """The ``"poses"`` of a scene file, checked: names unique text, times increasing
+    numbers >= 0, vertices matching the cage."""
+    if not isinstance(entries, list):
+        raise FileFormatError(f"{shown_path(path)}: 'poses' must be a list, got {shown_value(entries)}")
+    poses: list[dict[str, Any]] = []
+    for k, entry in enumerate(entries):
+        where = f"{shown_path(path)}: pose {k}"
+        if not isinstance(entry, dict) or not {"name", "time", "vertices"} <= set(entry):
+            raise FileFormatError(f"{where} must be an object with 'name', 'time' and 'vertices'")
+        name, time = entry["name"], entry["time"]
+        if not isinstance(name, str) or not name.strip() or any(p["name"] == name for p in poses):
+            raise FileFormatError(f"{where}: 'name' must be a text of its own, got {shown_value(name)}")
+        if isinstance(time, bool) or not isinstance(time, (int, float)) or not math.isfinite(time) \
+                or time < 0 or (poses and time <= poses[-1]["time"]):
+            raise FileFormatError(f"{where}: 'time' must be a number of seconds >= 0, after the "
+                                  f"pose before, got {shown_value(time)}")
+        vertices = json_points(path, entry["vertices"], f"pose {k} vertices", columns=(2, 3))
+        if vertices.shape != cage.vertices.shape:
+            raise FileFormatError(f"{where} has {len(vertices)} vertices of dimension "
+                                  f"{vertices.shape[1]}, the cage {cage.n_vertices} of dimension {cage.dim}")
+        poses.append({"name": name, "time": float(time), "vertices": vertices})
+    return poses

@@ -37,6 +37,7 @@ def scene_file_of(
     level: int,
     family: str,
     view: ViewSettings,
+    poses: tuple = (),
 ) -> "SceneFile":
     """The scene file of a state: the cage, a copy of the moved cage, the mesh (by path
     when it has one), level, family and every saved view setting.
@@ -50,6 +51,7 @@ def scene_file_of(
     level : int
     family : str
     view : ViewSettings
+    poses : tuple of hcvis._model.poses.Pose
     """
     from ..io import SceneFile  # files load only when a scene is saved
 
@@ -66,6 +68,7 @@ def scene_file_of(
         show_edges=view.show_edges,
         show_labels=view.show_labels,
         extra={"view": {name: getattr(view, name) for name in EXTRA_VIEW_FIELDS}},
+        poses=[{"name": p.name, "time": p.time, "vertices": np.array(p.vertices)} for p in poses],
     )
 
 
@@ -98,6 +101,7 @@ def saved_key(
     level: int,
     family: str,
     view: ViewSettings,
+    poses: tuple = (),
 ) -> tuple[Any, ...]:
     """What a scene file keeps of a state, to compare with :func:`same_saved`.
 
@@ -109,7 +113,8 @@ def saved_key(
     if moved is not None and cage is not None and np.array_equal(moved, cage.vertices):
         moved = None  # every handle at rest: the same scene
     settings = tuple(getattr(view, name) for name in VIEW_FIELDS if name not in UNSAVED_VIEW_FIELDS)
-    return (cage, moved, _Same(mesh), mesh_path, level, family, settings)
+    kept = tuple((p.name, p.time, p.vertices) for p in poses)
+    return (cage, moved, _Same(mesh), mesh_path, level, family, settings, kept)
 
 
 def same_saved(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
