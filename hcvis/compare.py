@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._typing import ProgressCallback
 from .cage import Cage
 from .errors import HcvisInputError
+from .grid import INTERACTIVE_LEVEL
 from .model import Model, ModelEvent
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -463,7 +464,7 @@ def render_comparison_png(
     path: str | os.PathLike[str],
     *,
     vertex: int = 0,
-    level: int = 7,
+    level: int = INTERACTIVE_LEVEL,
     mesh: "pv.DataSet | None" = None,
     moved_vertices: ArrayLike | None = None,
     size: tuple[int, int] = (1600, 800),

@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .cage import Cage
-from .grid import MARGIN_CELLS, MAX_LEVEL, check_level, make_grid  # noqa: F401 (the field API too)
+from .grid import DEFAULT_LEVEL, MARGIN_CELLS, MAX_LEVEL, check_level, make_grid  # noqa: F401 (the field API too)
 from .errors import FileFormatError, HcvisInputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -538,7 +538,7 @@ DENSE_GRID_MAX_BYTES = 1 << 30
 def harmonic_field(
     cage: Cage | ArrayLike,
     *,
-    level: int = 8,
+    level: int = DEFAULT_LEVEL,
     solver: str = "auto",
     precision: str | None = None,
     memory_limit: float | None = None,
@@ -617,7 +617,7 @@ def coordinate_field(
     cage: Cage | ArrayLike,
     *,
     family: str = "harmonic",
-    level: int = 8,
+    level: int = DEFAULT_LEVEL,
     progress: ProgressCallback | None = None,
 ) -> CoordinateField:
     """A field of the chosen coordinate ``family``: ``"harmonic"``, ``"mean-value"`` or

@@ -83,6 +83,7 @@ from numpy.typing import ArrayLike, NDArray
 from .cage import Cage
 from .errors import HcvisInputError
 from .field import CoordinateField
+from .grid import DEFAULT_LEVEL
 
 __all__ = [
     "NEAR_CAGE_DISTANCE",
@@ -600,7 +601,7 @@ class GreenField(CoordinateField):
 def green_field(
     cage: Cage | ArrayLike,
     *,
-    level: int = 8,
+    level: int = DEFAULT_LEVEL,
     progress=None,
 ) -> GreenField:
     """Green coordinates of ``cage`` at the nodes of the standard grid.

@@ -19,10 +19,16 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .cage import Cage
 
-__all__ = ["MARGIN_CELLS", "make_grid", "check_level"]
+__all__ = ["MARGIN_CELLS", "DEFAULT_LEVEL", "INTERACTIVE_LEVEL", "MAX_LEVEL", "make_grid", "check_level"]
 
 #: Cells of margin around the cage's bounding box on every side.
 MARGIN_CELLS = 2
+#: The level a field is computed at when none is given: harmonic_field, coordinate_field
+#: and the commands that compute one (compute, deform, animate, demo).
+DEFAULT_LEVEL = 8
+#: The level of a model when none is given: the window, scene files, render, compare and
+#: the comparison picture (one level lower: an eighth of the work in 3D, a quarter in 2D).
+INTERACTIVE_LEVEL = 7
 
 
 def make_grid(cage: "Cage", level: int, *, margin: int = MARGIN_CELLS) -> "pv.ImageData":

@@ -47,7 +47,7 @@ from ._engine.memory import check_field
 from .errors import HcvisInputError
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .field import CoordinateField
-from .grid import check_level, make_grid
+from .grid import DEFAULT_LEVEL, check_level, make_grid
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -169,7 +169,7 @@ class MeanValueField(CoordinateField):
 def mean_value_field(
     cage: Cage | ArrayLike,
     *,
-    level: int = 8,
+    level: int = DEFAULT_LEVEL,
     progress: ProgressCallback | None = None,
 ) -> MeanValueField:
     """Mean value coordinates of ``cage`` at the nodes of the standard grid.

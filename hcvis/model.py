@@ -57,7 +57,7 @@ from .cage import Cage
 from .deform import Deformer
 from .errors import CageError, HcvisInputError
 from .field import CoordinateField, check_family
-from .grid import check_level
+from .grid import INTERACTIVE_LEVEL, check_level
 from ._model.saved_state import saved_key, same_saved, scene_file_of, view_of_scene
 from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model's API too)
     EXTRA_VIEW_FIELDS,
@@ -85,8 +85,6 @@ __all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSet
 
 #: Names of the events a :class:`Model` emits.
 EVENTS = ("cage", "mesh", "field", "moved", "view", "poses")
-#: Default grid level of a new model (2**level cells along the cage's longest side).
-DEFAULT_LEVEL = 7
 
 
 @dataclass(frozen=True)
@@ -173,7 +171,7 @@ class Model(EventSource):
         cage: Cage | None = None,
         mesh: "pv.DataSet | None" = None,
         *,
-        level: int = DEFAULT_LEVEL,
+        level: int = INTERACTIVE_LEVEL,
         family: str = "harmonic",
     ) -> None:
         self._init_events(EVENTS)

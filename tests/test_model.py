@@ -370,3 +370,22 @@ def test_disconnect_unsubscribes_a_listener_from_every_event():
     model.move_vertex(0, (0.3, 0.1))
     assert len(plain) == 2
     model.disconnect(one)  # nothing left of it: no error
+
+
+def test_the_default_levels_are_the_named_ones():
+    """A field computed by a call or command defaults to grid.DEFAULT_LEVEL; a model, a
+    scene file and the pictures to grid.INTERACTIVE_LEVEL (one home for each)."""
+    import inspect
+
+    from hcvis.cli import build_parser
+    from hcvis.grid import DEFAULT_LEVEL, INTERACTIVE_LEVEL
+    from hcvis.io import SceneFile
+
+    for function in (hcvis.harmonic_field, hcvis.coordinate_field):
+        assert inspect.signature(function).parameters["level"].default == DEFAULT_LEVEL
+    parser = build_parser()
+    assert parser.parse_args(["compute", "cage.csv", "-o", "f.vti"]).level == DEFAULT_LEVEL
+    assert parser.parse_args(["demo"]).level == DEFAULT_LEVEL
+    assert DEFAULT_LEVEL == 8 and INTERACTIVE_LEVEL == 7  # what the README and --help say
+    assert Model().level == INTERACTIVE_LEVEL
+    assert SceneFile(cage=hcvis.Cage([[0, 0], [1, 0], [0, 1]])).level == INTERACTIVE_LEVEL

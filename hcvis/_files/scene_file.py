@@ -26,6 +26,7 @@ from .point_files import (
 from .text import check_regular_file, shown_path, shown_value
 from ..cage import Cage
 from ..errors import CageError, FileFormatError, HcvisInputError
+from ..grid import INTERACTIVE_LEVEL
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -68,7 +69,7 @@ class SceneFile:
     moved_vertices: NDArray[np.float64] | None = None
     mesh: "pv.DataSet | None" = None
     mesh_path: str | None = None
-    level: int = 7
+    level: int = INTERACTIVE_LEVEL
     family: str = "harmonic"
     selected_vertex: int = 0
     cmap: str = "viridis"
@@ -259,7 +260,7 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
             raise FileFormatError(f"{shown_path(path)}: {key!r} has the wrong type ({shown_value(value)})")
         return value
 
-    level = get("level", int, 7)
+    level = get("level", int, INTERACTIVE_LEVEL)
     family = get("family", str, "harmonic")
     selected = get("selected_vertex", int, 0)
     if not 0 <= selected < cage.n_vertices:

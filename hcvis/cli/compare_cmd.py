@@ -14,6 +14,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
+from ..grid import INTERACTIVE_LEVEL
 from ._common import add_common_options, check_output, parse_size, progress_printer, say
 
 
@@ -45,7 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--level", type=int, default=None, metavar="S",
-        help="grid level: 2**S cells along the cage's longest side (default 7, or the scene's)",
+        help="grid level: 2**S cells along the cage's longest side "
+             f"(default {INTERACTIVE_LEVEL}, or the scene's)",
     )
     parser.add_argument(
         "--size", default="1600x800", metavar="WxH", help="picture size in pixels (1600x800)"
@@ -93,7 +95,7 @@ def _load(args: argparse.Namespace):
         raise HcvisInputError(
             f"--vertex {vertex}: the cage has vertices 0 to {cage.n_vertices - 1}"
         )
-    return cage, mesh, moved, vertex, 7 if level is None else level
+    return cage, mesh, moved, vertex, INTERACTIVE_LEVEL if level is None else level
 
 
 def run(args: argparse.Namespace) -> int:

@@ -9,6 +9,7 @@ import time
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
+from ..grid import DEFAULT_LEVEL
 from ._common import add_common_options, check_output, progress_printer, say
 
 
@@ -27,8 +28,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the cage: .csv/.txt (x, y a line), .json, .vtp/.vtk polyline; 3D: .obj .ply .stl ...",
     )
     parser.add_argument(
-        "--level", type=int, default=8, metavar="S",
-        help="grid level: 2**S cells along the cage's longest side (default 8)",
+        "--level", type=int, default=DEFAULT_LEVEL, metavar="S",
+        help=f"grid level: 2**S cells along the cage's longest side (default {DEFAULT_LEVEL})",
     )
     parser.add_argument(
         "--family", choices=FAMILIES, default="harmonic",

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..errors import CageError, HcvisInputError
 from ..field import FAMILIES
+from ..grid import DEFAULT_LEVEL
 from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
 from ._common import add_common_options, check_output, progress_printer, say
 
@@ -52,7 +53,7 @@ def add_field_options(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group()
     source.add_argument(
         "--level", type=int, default=None, metavar="S",
-        help="compute the field at this grid level (default 8)",
+        help=f"compute the field at this grid level (default {DEFAULT_LEVEL})",
     )
     source.add_argument(
         "--field", default=None, metavar="FIELD.vti|.vtkhdf",
@@ -72,7 +73,7 @@ def default_output(mesh_path: str) -> str:
 
 def field_for(args: argparse.Namespace, cage):
     """The field ``--field`` names (checked against ``cage`` and ``--family``), or one
-    computed at ``--level`` (default 8) -- for ``deform`` and ``animate``."""
+    computed at ``--level`` (default :data:`hcvis.grid.DEFAULT_LEVEL`) -- for ``deform`` and ``animate``."""
     from .. import CoordinateField, coordinate_field
 
     if args.field is not None:
@@ -90,7 +91,7 @@ def field_for(args: argparse.Namespace, cage):
                 f"({cage.n_vertices} vertices); compute it again with 'hcvis compute'"
             )
     else:
-        level = 8 if args.level is None else args.level
+        level = DEFAULT_LEVEL if args.level is None else args.level
         field = coordinate_field(
             cage, family=args.family or "harmonic", level=level, progress=progress_printer(args)
         )

@@ -14,6 +14,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
+from ..grid import DEFAULT_LEVEL
 from ._common import signals_raise, add_common_options, import_window, progress_printer, say
 from ._common import parse_size
 from .render_cmd import use_offscreen_rendering_without_display
@@ -41,8 +42,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="where the off-screen demo writes its files (default: here)")
     parser.add_argument("--no-window", action="store_true",
                         help="render off screen even when a display is available")
-    parser.add_argument("--level", type=int, default=8, metavar="S",
-                        help="grid level (default 8)")
+    parser.add_argument("--level", type=int, default=DEFAULT_LEVEL, metavar="S",
+                        help=f"grid level (default {DEFAULT_LEVEL})")
     parser.add_argument("--auto-cage", action="store_true",
                         help="start from the mesh alone and make its cage (hcvis cage): the "
                         "window opens Cage > Make cage around mesh...; off screen, the "
@@ -57,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def demo_model(*, level: int = 8, posed: bool = True):
+def demo_model(*, level: int = DEFAULT_LEVEL, posed: bool = True):
     """The demo's model: the figure example, its mesh, optionally its sample pose."""
     from .. import examples
     from ..model import Model
@@ -73,7 +74,7 @@ def demo_model(*, level: int = 8, posed: bool = True):
     return model
 
 
-def auto_cage_model(*, level: int = 8, cage: bool = True, n_vertices: int = 40):
+def auto_cage_model(*, level: int = DEFAULT_LEVEL, cage: bool = True, n_vertices: int = 40):
     """The figure's mesh alone (``cage=False``), or with a cage made around it by
     :func:`hcvis.make_cage` and the right arm raised by 35 degrees about the shoulder."""
     import numpy as np

@@ -11,6 +11,7 @@ import argparse
 import os
 
 from ..errors import HcvisInputError
+from ..grid import INTERACTIVE_LEVEL
 from ._common import add_common_options, check_output, import_window, parse_size, say
 
 
@@ -36,7 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--level", type=int, default=None, metavar="S",
-        help="grid level: 2**S cells along the cage's longest side (default 7, or the scene's)",
+        help="grid level: 2**S cells along the cage's longest side "
+             f"(default {INTERACTIVE_LEVEL}, or the scene's)",
     )
     parser.add_argument(
         "--example", default=None, metavar="NAME",

@@ -14,6 +14,7 @@ import os
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
+from ..grid import INTERACTIVE_LEVEL
 from ..view import MESH_COLOURINGS, MODES, UP_AXES
 from ._common import add_common_options, check_output, parse_size, progress_printer, say
 
@@ -43,7 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="draw the rest cage even if the scene has a moved one")
     add_picture_options(parser)
     parser.add_argument("--level", type=int, metavar="S",
-                        help="grid level: 2**S cells along the cage's longest side (default 7)")
+                        help="grid level: 2**S cells along the cage's longest side "
+                             f"(default {INTERACTIVE_LEVEL})")
     parser.add_argument("--family", choices=FAMILIES,
                         help="coordinate family (default harmonic)")
     parser.add_argument("-o", "--output", required=True, metavar="OUT.png",
