@@ -12,6 +12,8 @@ per face corner gets wrong.
   (UV seams on its edges).
 * ``character_posed_cage.obj``: the same cage, its upper right part (+X) raised 30 degrees
   about the shoulder: same records, only ``v`` lines changed.
+* ``character_wave_cage.obj``: a third pose, the right arm lowered 25 degrees and the left
+  raised 30 (for ``hcvis animate``'s example).
 * ``character.mtl``: the material the files name.
 
 Run from the repository's root: ``python3 data/make_character_obj.py [FOLDER]``
@@ -173,28 +175,32 @@ def cage_obj(vertices, quads) -> str:
     return "\n".join(lines) + "\n"
 
 
-def raised(vertices) -> np.ndarray:
-    """The cage with its upper right part (past the shoulder, above the hips) raised
-    about the shoulder."""
+def raised(vertices, degrees: float = RAISE_DEGREES, side: int = 1) -> np.ndarray:
+    """The cage with its upper right part (``side`` -1: left; past the shoulder, above
+    the hips) turned up by ``degrees`` about the shoulder (negative: down)."""
     out = np.array(vertices, dtype=np.float64)
-    angle = np.radians(RAISE_DEGREES)
-    right = (out[:, 0] > SHOULDER[0] + 1e-9) & (out[:, 1] > 1.0)
-    x, y = out[right, 0] - SHOULDER[0], out[right, 1] - SHOULDER[1]
-    out[right, 0] = SHOULDER[0] + np.cos(angle) * x - np.sin(angle) * y
-    out[right, 1] = SHOULDER[1] + np.sin(angle) * x + np.cos(angle) * y
+    angle = np.radians(degrees) * side
+    centre_x = side * SHOULDER[0]
+    part = (side * out[:, 0] > SHOULDER[0] + 1e-9) & (out[:, 1] > 1.0)
+    x, y = out[part, 0] - centre_x, out[part, 1] - SHOULDER[1]
+    out[part, 0] = centre_x + np.cos(angle) * x - np.sin(angle) * y
+    out[part, 1] = SHOULDER[1] + np.sin(angle) * x + np.cos(angle) * y
     return out
 
 
 def write(folder: str) -> list[str]:
-    """Write the four files into ``folder``; return their paths."""
+    """Write the five files into ``folder``; return their paths."""
     os.makedirs(folder, exist_ok=True)
     vertices, quads = _box_cage()
     rest = cage_obj(vertices, quads)
     posed = cage_obj(raised(vertices), quads)
+    # a third pose for 'hcvis animate' (README): right arm down, left arm up
+    wave = cage_obj(raised(raised(vertices, -25.0), 30.0, side=-1), quads)
     files = {
         "character_mesh.obj": character_obj(),
         "character_cage.obj": rest,
         "character_posed_cage.obj": posed,
+        "character_wave_cage.obj": wave,
         "character.mtl": "# Blender 4.1.1 MTL File\nnewmtl Skin\nKd 0.8 0.6 0.5\nnewmtl Cage\nKd 0.5 0.5 0.5\n",
     }
     paths = []

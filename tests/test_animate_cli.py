@@ -144,3 +144,14 @@ def test_a_glb_of_a_point_cloud_is_refused(run_cli, inputs, tmp_path):
                                inputs["field"], "-o", tmp_path / "walk.glb")
     assert status == 2 and "has no faces" in err
     assert sorted(os.listdir(tmp_path)) == ["cloud.csv"]
+
+
+def test_demo_animate_writes_a_gif_of_the_figure_moving(run_cli, tmp_path):
+    imageio = pytest.importorskip("imageio.v3")
+    status, out, err = run_cli("demo", "--animate", "--level", "5", "--size", "160x120",
+                               "-o", tmp_path)
+    assert status == 0, err
+    assert os.listdir(tmp_path) == ["hcvis-demo.gif"]
+    frames = imageio.imread(tmp_path / "hcvis-demo.gif", index=None)
+    assert frames.shape[1:3] == (120, 160) and frames.shape[0] >= 30
+    assert np.abs(frames[0].astype(int) - frames[12].astype(int)).max() > 50

@@ -462,3 +462,32 @@ def test_the_npz_alone_moves_the_mesh_as_documented(character, tmp_path):
                                                      step[data["indices"]])
     np.testing.assert_allclose(by_formula, sparse.deform(moved), atol=1e-12)
     assert np.linalg.norm(by_formula - deformer.deform(moved), axis=1).max() < 0.1
+
+
+@pytest.mark.slow
+def test_blender_imports_one_shape_key_per_keyframe(glb_file):
+    """scripts/blender_import_glb.py under Debian's Blender (skipped where there is none)."""
+    import shutil
+    import subprocess
+
+    blender = shutil.which("blender")
+    if blender is None:
+        pytest.skip("Blender is not installed (apt-get install blender python3-numpy)")
+    script = os.path.join(os.path.dirname(__file__), "..", "scripts", "blender_import_glb.py")
+    # Blender runs Debian's own Python, which it finds on PATH: none of this Python's
+    # variables, and no folder of this Python's on PATH (it would take that one's home)
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "PYENV"))}
+    ours = os.path.dirname(os.path.realpath(__import__("sys").executable))
+    env["PATH"] = os.pathsep.join(
+        d for d in os.environ.get("PATH", "").split(os.pathsep)
+        if d and os.path.realpath(d) != ours and ".pyenv" not in d and "venv" not in d)
+    done = subprocess.run([blender, "-b", "--factory-startup", "--python", script, "--",
+                           str(glb_file[0])], capture_output=True, text=True, timeout=600, env=env)
+    lines = [line for line in done.stdout.splitlines() if line.startswith("HCVIS-BLENDER ")]
+    assert lines, done.stdout[-2000:] + done.stderr[-2000:]
+    report = json.loads(lines[-1].split(" ", 1)[1])
+    (mesh,) = report["meshes"]
+    assert mesh["shape_keys"] == ["Basis", "pose_1", "pose_2", "pose_3"]
+    assert mesh["uv_layers"] and mesh["frame_range"] == [0.0, 3.0 * report["fps"]]
+    assert [c["key"] for c in mesh["frame_checks"]] == ["pose_1", "pose_2", "pose_3"]
+    assert max(c["largest_difference"] for c in mesh["frame_checks"]) < 1e-6
