@@ -7,7 +7,7 @@ Vertex ``i`` of the input is coordinate ``i`` of every field computed from the c
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -16,6 +16,9 @@ from ._checks.polygon import format_point
 from ._checks.polygon import validate_polygon
 from ._checks.surface import validate_surface
 from .errors import CageError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pyvista as pv
 
 __all__ = ["Cage"]
 
@@ -206,11 +209,73 @@ class Cage:
             raise HcvisInputError(f"point {bad} has a non-finite coordinate")
         return np.ascontiguousarray(p)
 
+    # -- plotting (pyvista's convention: plotting is imported only when asked for) ----
+    def plot(
+        self,
+        *,
+        mesh: "pv.DataSet | ArrayLike | None" = None,
+        moved: ArrayLike | None = None,
+        vertex: int | None = None,
+        plotter: "pv.BasePlotter | None" = None,
+        show: bool = True,
+        **pyvista_kwargs: Any,
+    ) -> Any:
+        """Draw the cage, its handles and a mesh as ``hcvis render`` and the window do.
+
+        Parameters
+        ----------
+        mesh : pyvista.DataSet or (M, dim) float, keyword-only, optional
+        moved : (N, dim) float, keyword-only, optional
+            Moved vertex positions: the moved cage is drawn over the rest cage.
+        vertex : int, keyword-only, optional
+            The vertex whose handle is highlighted.
+        plotter : pyvista.BasePlotter, keyword-only, optional
+            Draw on it and return it (not shown).
+        show : bool, keyword-only
+            False: return the new plotter without showing it.
+        **pyvista_kwargs
+            ``pv.Plotter`` options (``off_screen``, ``window_size``, ...) and
+            ``Plotter.show`` options (``jupyter_backend``, ``screenshot``, ...).
+
+        Returns
+        -------
+        What ``Plotter.show`` returns, or the plotter (see :mod:`hcvis.plotting`).
+        """
+        from .plotting import plot_cage
+
+        return plot_cage(self, mesh=mesh, moved=moved, vertex=vertex, plotter=plotter,
+                         show=show, **pyvista_kwargs)
+
     # -- dunder ---------------------------------------------------------------------
-    def __repr__(self) -> str:
+    def _summary(self) -> list[tuple[str, str]]:
+        from ._html import format_point
+
+        lower, upper = self.bounds
+        rows = [("dimension", f"{self.dim}D"), ("vertices", str(self.n_vertices))]
         if self._faces is None:
-            return f"Cage(polygon, n_vertices={self.n_vertices})"
-        return f"Cage(surface, n_vertices={self.n_vertices}, n_faces={len(self._faces)})"
+            area = self.signed_area
+            rows.append(("kind", "closed polygon, "
+                         + ("counter-clockwise" if area > 0 else "clockwise")))
+            rows.append(("area", f"{abs(area):.4g}"))
+        else:
+            rows.append(("kind", "closed triangle surface"
+                         + (" (given inward, flipped)" if self._flipped else "")))
+            rows.append(("faces", str(len(self._faces))))
+        rows.append(("bounds", f"{format_point(lower)} to {format_point(upper)}"))
+        return rows
+
+    def __repr__(self) -> str:
+        from ._html import format_point
+
+        lower, upper = self.bounds
+        kind = "polygon" if self._faces is None else f"surface, {len(self._faces)} faces"
+        return (f"Cage({self.dim}D {kind}, {self.n_vertices} vertices, "
+                f"bounds {format_point(lower)} to {format_point(upper)})")
+
+    def _repr_html_(self) -> str:
+        from ._html import html_table
+
+        return html_table("hcvis.Cage", self._summary())
 
     def __eq__(self, other: Any) -> bool:
         if not isinstance(other, Cage):

@@ -613,11 +613,88 @@ class Deformer:
         """
         return np.asarray(self.interpolation @ self.node_weights)
 
+    # -- notebooks ----------------------------------------------------------------------
+    def plot(
+        self,
+        moved: ArrayLike | None = None,
+        *,
+        vertex: int = 0,
+        cmap: str | None = None,
+        isolines: "int | list[float] | None" = None,
+        mesh_colouring: str | None = None,
+        plotter: "pv.BasePlotter | None" = None,
+        show: bool = True,
+        **pyvista_kwargs: Any,
+    ) -> Any:
+        """Draw the bound mesh deformed by ``moved``, over coordinate ``vertex``.
+
+        The same picture as ``hcvis render SCENE`` and the window
+        (:class:`hcvis.scene.Scene`, :mod:`hcvis.plotting`); this binding is used as it is.
+
+        Parameters
+        ----------
+        moved : (N, dim) float, optional
+            Moved cage vertices (default: the rest cage).
+        vertex : int, keyword-only
+            The cage vertex whose coordinate is drawn.
+        cmap, isolines, mesh_colouring : keyword-only, optional
+            View settings as for ``hcvis render`` (``mesh_colouring``: ``"displacement"``,
+            ``"area_ratio"`` or ``"angle_distortion"`` colours the mesh by the pose).
+        plotter : pyvista.BasePlotter, keyword-only, optional
+            Draw on it and return it (not shown).
+        show : bool, keyword-only
+            False: return the new plotter without showing it.
+        **pyvista_kwargs
+            ``pv.Plotter`` and ``Plotter.show`` options.
+
+        Returns
+        -------
+        What ``Plotter.show`` returns, or the plotter (``show=False``, or ``plotter``).
+        """
+        from .plotting import plot_deformer
+
+        return plot_deformer(self, moved=moved, vertex=vertex, cmap=cmap, isolines=isolines,
+                             mesh_colouring=mesh_colouring, plotter=plotter, show=show,
+                             **pyvista_kwargs)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the binding (node weights and the sparse interpolation)."""
+        sparse = self.interpolation
+        return int(self.node_weights.nbytes + sparse.data.nbytes + sparse.indices.nbytes
+                   + sparse.indptr.nbytes)
+
+    def _summary(self) -> list[tuple[str, str]]:
+        from ._html import format_bytes
+
+        field = self.field
+        mesh = "an array of points" if self.mesh is None else (
+            f"{type(self.mesh).__name__}, {self.mesh.n_cells} cells")
+        rows = [
+            ("bound points", str(self.n_points)),
+            ("outside the cage", f"{self.outside.size} (stay put; Deformer.outside)"),
+            ("mesh", mesh),
+            ("cage", f"{self.cage.dim}D, {self.cage.n_vertices} vertices"),
+            ("field", f"{field.family}, level {field.level}"),
+            ("memory", format_bytes(self.nbytes)),
+        ]
+        if self.last_distortion is not None:
+            rows.append(("last pose", self.last_distortion.line()))
+        return rows
+
     def __repr__(self) -> str:
+        from ._html import format_bytes
+
         return (
-            f"Deformer(n_points={self.n_points}, n_vertices={self.cage.n_vertices}, "
-            f"outside={self.outside.size}, stored_rows={self.n_stored_rows})"
+            f"Deformer({self.n_points} points bound to {self.cage.n_vertices} vertices, "
+            f"{self.outside.size} outside, {self.field.family} level {self.field.level}, "
+            f"{format_bytes(self.nbytes)})"
         )
+
+    def _repr_html_(self) -> str:
+        from ._html import html_table
+
+        return html_table("hcvis.Deformer", self._summary())
 
 
 def _blocked_product_t(left: NDArray[np.float64], matrix: NDArray[np.float64]) -> NDArray[np.float64]:

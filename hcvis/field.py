@@ -370,11 +370,137 @@ class CoordinateField:
         """Rebuild a field from a loaded grid (subclasses rebuild their caches here)."""
         raise NotImplementedError
 
+    # -- notebooks: one coordinate as pyvista data, plots, representations ----------
+    def coordinate_grid(self, index: int) -> "pv.ImageData":
+        """Coordinate ``index`` on a copy of the grid's geometry, as active scalars.
+
+        Plain pyvista code works on it (``grid.contour([0.5])``, ``grid.plot()``, a
+        slice in 3D). The point array is named ``"coordinate INDEX"``; nodes outside
+        the cage are NaN. ``"label"`` is carried over.
+
+        Parameters
+        ----------
+        index : int
+            The cage vertex.
+
+        Returns
+        -------
+        pyvista.ImageData
+            The grid's dimensions, origin and spacing; ``point_data["coordinate INDEX"]``
+            (n_points,) float64, the active scalars.
+        """
+        import pyvista as pv
+
+        values = self.coordinate(index)
+        grid = self._grid
+        out = pv.ImageData(dimensions=grid.dimensions, origin=grid.origin, spacing=grid.spacing)
+        out.point_data["label"] = grid.point_data["label"]
+        name = f"coordinate {int(index)}"
+        out.point_data[name] = np.asarray(values, dtype=np.float64)
+        out.set_active_scalars(name)
+        return out
+
+    def plot(
+        self,
+        vertex: int = 0,
+        *,
+        mesh: "pv.DataSet | ArrayLike | None" = None,
+        moved: ArrayLike | None = None,
+        cmap: str | None = None,
+        isolines: "int | list[float] | None" = None,
+        mode: str | None = None,
+        mesh_colouring: str | None = None,
+        plotter: "pv.BasePlotter | None" = None,
+        show: bool = True,
+        **pyvista_kwargs: Any,
+    ) -> Any:
+        """Draw coordinate ``vertex`` as ``hcvis render`` and the window draw it.
+
+        The colour map with isolines, the cage and its handles, and a mesh (deformed
+        when ``moved`` is given), through :class:`hcvis.scene.Scene` (pyvista's
+        ``DataSet.plot`` convention, :mod:`hcvis.plotting`).
+
+        Parameters
+        ----------
+        vertex : int
+            The cage vertex whose coordinate is drawn.
+        mesh : pyvista.DataSet or (M, dim) float, keyword-only, optional
+        moved : (N, dim) float, keyword-only, optional
+            A moved cage: the mesh and the field are drawn deformed by it.
+        cmap, isolines, mode, mesh_colouring : keyword-only, optional
+            View settings as for ``hcvis render`` (``isolines``: a count or the
+            values; ``mode``: ``"coordinate"``, ``"dominant"`` or ``"pou-error"``).
+        plotter : pyvista.BasePlotter, keyword-only, optional
+            Draw on it and return it (not shown).
+        show : bool, keyword-only
+            False: return the new plotter without showing it.
+        **pyvista_kwargs
+            ``pv.Plotter`` options (``off_screen``, ``window_size``, ``notebook``, ...)
+            and ``Plotter.show`` options (``jupyter_backend``, ``screenshot``, ...).
+
+        Returns
+        -------
+        What ``Plotter.show`` returns, or the plotter (``show=False``, or ``plotter``).
+
+        Examples
+        --------
+        >>> import hcvis
+        >>> field = hcvis.harmonic_field(hcvis.Cage([[0, 0], [1, 0], [0, 1]]), level=4)
+        >>> pl = field.plot(vertex=1, off_screen=True, show=False)
+        >>> pl.close()
+        """
+        from .plotting import plot_field
+
+        return plot_field(self, vertex=vertex, mesh=mesh, moved=moved, cmap=cmap,
+                          isolines=isolines, mode=mode, mesh_colouring=mesh_colouring,
+                          plotter=plotter, show=show, **pyvista_kwargs)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the field's coordinate values (the grid's arrays)."""
+        return int(sum(np.asarray(array).nbytes for array in self._grid.point_data.values()))
+
+    def _n_stored_values(self) -> int:
+        """How many coordinate values a full :meth:`diagnostics` reads."""
+        return int(self._grid.n_points) * self.n_vertices
+
+    #: Fields with at most this many stored values show their diagnostics in a notebook
+    #: (reading them takes well under a second); larger ones say how to ask for them.
+    REPR_DIAGNOSTICS_MAX_VALUES = 20_000_000
+
+    def _summary(self) -> list[tuple[str, str]]:
+        from ._html import format_bytes
+
+        dims = " x ".join(str(int(d)) for d in self._grid.dimensions[: self.dim])
+        rows = [
+            ("family", self.family), ("dimension", f"{self.dim}D"),
+            ("vertices", str(self.n_vertices)), ("level", str(self.level)),
+            ("grid", f"{dims} nodes, spacing {self.spacing:.4g}"),
+            ("memory", format_bytes(self.nbytes)),
+        ]
+        if self._n_stored_values() <= self.REPR_DIAGNOSTICS_MAX_VALUES:
+            d = self.diagnostics()
+            rows += [
+                ("partition of unity error", f"{d.partition_of_unity_error:.2e}"),
+                ("linear reproduction error", f"{d.linear_reproduction_error:.2e}"),
+                ("coordinate range", f"{d.min_coordinate:.3g} to {d.max_coordinate:.3g}"
+                                     f" over {d.n_points} inside nodes"),
+            ]
+        else:
+            rows.append(("diagnostics", "large field: field.diagnostics() reads them"))
+        return rows
+
     def __repr__(self) -> str:
-        return (
-            f"{type(self).__name__}(family={self.family!r}, n_vertices={self.n_vertices}, "
-            f"level={self.level}, dimensions={tuple(self._grid.dimensions)})"
-        )
+        from ._html import format_bytes
+
+        dims = " x ".join(str(int(d)) for d in self._grid.dimensions[: self.dim])
+        return (f"{type(self).__name__}({self.family}, {self.dim}D, {self.n_vertices} vertices, "
+                f"level {self.level}, grid {dims}, {format_bytes(self.nbytes)})")
+
+    def _repr_html_(self) -> str:
+        from ._html import html_table
+
+        return html_table(f"hcvis.{type(self).__name__}", self._summary())
 
 
 def _stored_value(path: str, grid: "pv.ImageData", key: str, kind: type) -> Any:

@@ -46,6 +46,8 @@ packages=(
   # CHOLMOD (sparse Cholesky) for scikit-sparse, with an optimised BLAS
   libsuitesparse-dev libopenblas0-pthread
 )
+# the browser tests (tests/test_web.py) drive Debian's chromium headless
+[ "${1:-}" = "test" ] && packages+=(chromium)
 [ -n "$(hcvis_base_python)" ] || packages+=(python3)
 apt_install_missing "${packages[@]}"
 

@@ -76,12 +76,14 @@ def _contracts() -> list[dict]:
 
 
 def _below_the_window() -> list[str]:
-    """hcvis modules and packages on the house's floors from widgets down (the order of
-    the layers contract whose container is hcvis itself)."""
+    """hcvis modules and packages that hold no Qt: the house's floors from the window's
+    down, the window itself excepted (the web view sits beside it), in the order of the
+    layers contract whose container is hcvis itself."""
     (layers,) = [c["layers"] for c in _contracts()
                  if c["type"] == "layers" and c["containers"] == ["hcvis"]]
     floors = [re.split(r"\s*[:|]\s*", floor.strip()) for floor in layers]
-    return [f"hcvis.{m}" for floor in floors[floors.index(["widgets"]):] for m in floor]
+    window = next(i for i, floor in enumerate(floors) if "window" in floor)
+    return [f"hcvis.{m}" for floor in floors[window:] for m in floor if m != "window"]
 
 
 def _with_submodules(names: list[str]) -> list[str]:
@@ -103,7 +105,7 @@ def test_every_module_below_the_window_is_in_the_no_qt_contract():
 def test_the_modules_below_the_window_load_no_qt():
     modules = _with_submodules(_below_the_window())
     assert {"hcvis.widgets", "hcvis.scene", "hcvis.field", "hcvis.painters.scene3d",
-            "hcvis._engine.lattice"} <= set(modules)
+            "hcvis._engine.lattice", "hcvis.web.app", "hcvis.plotting"} <= set(modules)
     code = (
         "import importlib, sys\n"
         f"for name in {modules!r}:\n"
@@ -126,6 +128,12 @@ ALLOWED_CIRCLE = {"hcvis.field", "hcvis.mean_value", "hcvis.green"}
 def test_no_import_circle_but_the_family_lookup():
     grimp = pytest.importorskip("grimp", reason="grimp comes with import-linter (pip install 'hcvis[test]')")
     graph = grimp.build_graph("hcvis")
+    # the core's .plot() methods import hcvis.plotting inside the method (pyvista's
+    # convention): the house's contract names these lazy imports; no other way up
+    (house,) = [c for c in _contracts() if c["type"] == "layers" and c["containers"] == ["hcvis"]]
+    for lazy in house.get("ignore_imports", []):
+        importer, imported = (part.strip() for part in lazy.split("->"))
+        graph.remove_import(importer=importer, imported=imported)
     in_a_circle = set()
     for importer in graph.modules:
         for imported in graph.find_modules_directly_imported_by(importer):

@@ -21,7 +21,8 @@ from ..errors import Cancelled, HcvisInputError
 from ._common import Terminated, one_line, os_error_text, signals_raise
 
 # Sub-commands, in the order --help lists them (module NAME_cmd of this package each).
-COMMANDS = ("gui", "demo", "compute", "deform", "animate", "render", "compare", "info", "cage")
+COMMANDS = ("gui", "demo", "compute", "deform", "animate", "render", "compare", "info", "cage",
+            "serve")
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -47,10 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     from ..cli import (animate_cmd, cage_cmd, compare_cmd, compute_cmd, deform_cmd, demo_cmd,
-                       gui_cmd, info_cmd, render_cmd)
+                       gui_cmd, info_cmd, render_cmd, serve_cmd)
 
     modules = {"gui": gui_cmd, "demo": demo_cmd, "compute": compute_cmd, "deform": deform_cmd,
-               "animate": animate_cmd, "render": render_cmd, "compare": compare_cmd, "info": info_cmd, "cage": cage_cmd}
+               "animate": animate_cmd, "render": render_cmd, "compare": compare_cmd, "info": info_cmd,
+               "cage": cage_cmd, "serve": serve_cmd}
     for name in COMMANDS:
         modules[name].register(sub)
     return parser
