@@ -80,7 +80,10 @@ def main() -> None:
     import warnings
 
     import hcvis
-    from hcvis.deform import blocked_product
+    try:
+        from hcvis._engine.carried import blocked_product
+    except ImportError:  # an older --tree baseline
+        from hcvis.deform import blocked_product
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats, 1e5 points only")

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._typing import ProgressCallback
+from ._engine.carried import CarriedPoints
 from .cage import Cage
 from .errors import HcvisInputError
 from .grid import INTERACTIVE_LEVEL
@@ -127,7 +128,7 @@ class Comparison:
         self._outside_cache: tuple[Any, NDArray[np.float64], Any] | None = None
         # overlay points at rest, their mean value coordinates (lazily), warped or not
         self._overlay_rest: dict[str, NDArray[np.float64]] = {}
-        self._overlay_weights: dict[str, NDArray[np.float64]] = {}
+        self._overlay_carried: dict[str, CarriedPoints] = {}
         self._overlay_warped = False
         previous = _active_index(plotter)
         for column, family in enumerate(SIDES):
@@ -325,7 +326,7 @@ class Comparison:
             name: np.array(self.datasets[name].points[:, :2])
             for name in ("negative", "zero_line") if self.datasets[name].n_points
         }
-        self._overlay_weights = {}
+        self._overlay_carried = {}
         self._overlay_warped = False
         self._warp_overlays()
 
@@ -348,9 +349,10 @@ class Comparison:
             if dataset.n_points != len(rest):
                 continue
             if follows:
-                if name not in self._overlay_weights:
-                    self._overlay_weights[name] = mean_value_coordinates(side.cage, rest)
-                xy = self._overlay_weights[name] @ side.current_vertices
+                if name not in self._overlay_carried:
+                    self._overlay_carried[name] = CarriedPoints.dense(
+                        mean_value_coordinates(side.cage, rest))
+                xy = self._overlay_carried[name].place(np.asarray(side.current_vertices))
             else:
                 xy = rest
             dataset.points[:, :2] = xy

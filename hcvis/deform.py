@@ -45,8 +45,9 @@ is smaller, and the deformer stores that instead.
 During a drag, when only one or a few vertices moved since the last call, the last result
 is updated with those vertices' weight columns ``interpolation @ node_weights[:, i]``
 (made once per dragged vertex and kept for the last few): one pass over the points,
-nothing else read. A full product is made again every ``_REFRESH_STEPS`` updates, so
-rounding never builds up. This keeps state between calls: a deformer is not meant to be
+nothing else read (:class:`hcvis._engine.carried.CarriedPoints`, which the painters use
+too). A full product is made again every ``REFRESH_STEPS`` updates, so rounding never
+builds up. This keeps state between calls: a deformer is not meant to be
 shared between threads.
 """
 
@@ -60,6 +61,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from ._files.mesh_files import recompute_normals
+from ._engine.carried import INCREMENTAL_VERTICES, CarriedPoints, blocked_product, blocked_product_t
 from ._typing import CELL_MULTILINEAR, CELL_OTHER, CELL_OUTSIDE
 from .errors import HcvisInputError
 
@@ -72,19 +74,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from .field import CoordinateField
     from .green import GreenBinding
 
-__all__ = ["Deformer", "blocked_product"]
+__all__ = ["Deformer"]
 
 #: Points bound per block while binding (bounds the (block, N) dense weights in memory).
 _BIND_BLOCK = 32768
-#: Rows per block of the dense product. OpenBLAS splits a larger product over threads,
-#: which on a busy 2-core machine made it 20 times slower (25 ms instead of 1.2 ms for
-#: 31,000 x 64 rows, benchmarks/bench_deform.py); blocks this size run on one thread.
-_PRODUCT_BLOCK = 4096
-#: A call that moves at most this many vertices since the last one updates the last
-#: result from those vertices' weight columns (a drag moves one vertex) ...
-_INCREMENTAL_VERTICES = 4
-#: ... and after this many such updates a full product is made again.
-_REFRESH_STEPS = 64
 #: Cut cells whose corner values are read from the field at once while binding.
 _COMBINE_CHUNK = 512
 #: A point's weights count as multilinear in its cell when they agree to this much.
@@ -160,8 +153,9 @@ class Deformer:
         self.points = _check_points(points3, self.cage.dim)
         self.points.setflags(write=False)
         self._z = points3[:, 2].copy() if points3.shape[1] == 3 else None
-        # (moved, its points, updates since a full product)
-        self._last: tuple[NDArray[np.float64], NDArray[np.float64], int] | None = None
+        # the positions for the last cage, updated in place on a drag
+        self._carried = CarriedPoints(self._full_positions, self._column, len(self.points),
+                                      self.cage.dim)
         self._columns: dict[int, NDArray[np.float64]] = {}  # weight columns of dragged vertices
         self._scratch_array: NDArray[np.float64] | None = None
         #: What the last :meth:`deformed_mesh` did to the mesh (hcvis.distortion).
@@ -441,40 +435,23 @@ class Deformer:
         if self._green is not None:
             return self._deform_green(moved, result)
         if np.array_equal(moved, self.rest_vertices):
-            self._last = None  # the rest cage: the rest points, bit for bit
+            self._carried.forget()  # the rest cage: the rest points, bit for bit
             np.copyto(result, self.points)
             return result
-        last = self._last
-        if last is not None:
-            last_moved, last_points, steps = last
-            changed = np.flatnonzero(np.any(moved != last_moved, axis=1))
-            if changed.size == 0:
-                np.copyto(result, last_points)
-                return result
-            if changed.size <= _INCREMENTAL_VERTICES and steps < _REFRESH_STEPS:
-                # a drag: p' = last p' + sum over moved vertices of h_i(p) * step_i,
-                # in place in the kept positions (no (M, dim) array is made)
-                scratch = self._scratch()
-                for vertex in (int(v) for v in changed):
-                    # (an outer product: einsum's is twice as fast as broadcasting's)
-                    np.einsum("i,j->ij", self._column(vertex), moved[vertex] - last_moved[vertex],
-                              out=scratch)
-                    last_points += scratch
-                self._last = (moved, last_points, steps + 1)
-                np.copyto(result, last_points)
-                return result
+        # a drag updates the kept positions from the moved vertices' columns
+        np.copyto(result, self._carried.place(moved))
+        return result
+
+    def _full_positions(self, moved: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+        """Write ``p + interpolation @ (node_weights @ (C' - C))`` into ``out`` (M, dim)."""
         # (dim, R): node displacements, one contiguous row per axis
-        node_displacement = _blocked_product_t(
+        node_displacement = blocked_product_t(
             np.ascontiguousarray((moved - self.rest_vertices).T), self._node_weights_t
         )
-        np.copyto(result, self.points)
-        for axis in range(result.shape[1]):  # one sparse matrix-vector product per axis:
+        np.copyto(out, self.points)
+        for axis in range(out.shape[1]):  # one sparse matrix-vector product per axis:
             # faster than one product with a (R, dim) block (scipy's csr_matvecs)
-            result[:, axis] += self.interpolation @ node_displacement[axis]
-        kept = last[1] if last is not None else np.empty_like(result)
-        np.copyto(kept, result)
-        self._last = (moved, kept, 0)
-        return result
+            out[:, axis] += self.interpolation @ node_displacement[axis]
 
     def deform_sequence(
         self,
@@ -555,7 +532,7 @@ class Deformer:
         column = columns.pop(vertex, None)
         if column is None:
             column = self.interpolation @ self._node_weights_t[vertex]
-            if len(columns) >= _INCREMENTAL_VERTICES:
+            if len(columns) >= INCREMENTAL_VERTICES:
                 columns.pop(next(iter(columns)))  # the least recently used
         columns[vertex] = column  # most recently used last
         return column
@@ -695,26 +672,6 @@ class Deformer:
         from ._html import html_table
 
         return html_table("hcvis.Deformer", self._summary())
-
-
-def _blocked_product_t(left: NDArray[np.float64], matrix: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``left @ matrix`` for a wide ``matrix`` (N, R), in blocks of columns (see above)."""
-    out = np.empty((left.shape[0], matrix.shape[1]))
-    for start in range(0, matrix.shape[1], _PRODUCT_BLOCK):
-        stop = start + _PRODUCT_BLOCK
-        np.matmul(left, matrix[:, start:stop], out=out[:, start:stop])
-    return out
-
-
-def blocked_product(matrix: NDArray[np.float64], right: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``matrix @ right`` for a tall ``matrix`` (R, N) and a thin ``right`` (N, k), in
-    blocks of rows that OpenBLAS runs on one thread: on a busy 2-core machine its threaded
-    product was 10-20 times slower (``_PRODUCT_BLOCK``)."""
-    out = np.empty((matrix.shape[0], right.shape[1]))
-    for start in range(0, matrix.shape[0], _PRODUCT_BLOCK):
-        stop = start + _PRODUCT_BLOCK
-        np.matmul(matrix[start:stop], right, out=out[start:stop])
-    return out
 
 
 class _CellGeometry:

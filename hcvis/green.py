@@ -80,6 +80,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._engine.carried import INCREMENTAL_VERTICES, PRODUCT_BLOCK, REFRESH_STEPS
 from .cage import Cage
 from .errors import HcvisInputError
 from .field import CoordinateField
@@ -662,13 +663,10 @@ def green_field(
 # ----------------------------------------------------------------------------------
 # binding a mesh (the Deformer's store for this family)
 # ----------------------------------------------------------------------------------
-#: Rows per block of the deformation product (one OpenBLAS thread: see hcvis.deform).
-_PRODUCT_BLOCK = 4096
-#: A call that moves at most this many vertices since the last one updates the last
-#: result from their columns and their faces' columns; every this many such updates a
-#: full product is made again, so rounding never builds up.
-_INCREMENTAL_VERTICES = 4
-_REFRESH_STEPS = 64
+# A call that moves at most INCREMENTAL_VERTICES vertices since the last one updates the
+# last result from their columns and their faces' columns; every REFRESH_STEPS such
+# updates a full product is made again, in blocks of PRODUCT_BLOCK points (the carried
+# points' constants, hcvis._engine.carried, which the Deformer and painters use).
 
 
 class GreenBinding:
@@ -726,7 +724,7 @@ class GreenBinding:
             if changed.size == 0:
                 np.copyto(out, positions)
                 return out
-            if changed.size <= _INCREMENTAL_VERTICES and steps < _REFRESH_STEPS:
+            if changed.size <= INCREMENTAL_VERTICES and steps < REFRESH_STEPS:
                 vectors = last_vectors.copy()
                 touched = sorted({j for i in changed for j in self._faces_of[int(i)]})
                 vectors[touched] = _face_vectors(self.cage, moved, np.asarray(touched))
@@ -739,8 +737,8 @@ class GreenBinding:
                 return out
         vectors = face_vectors(self.cage, moved)
         right = np.ascontiguousarray(np.vstack([moved, vectors]).T)  # (dim, N + F)
-        for start in range(0, self._weights_t.shape[1], _PRODUCT_BLOCK):
-            stop = start + _PRODUCT_BLOCK
+        for start in range(0, self._weights_t.shape[1], PRODUCT_BLOCK):
+            stop = start + PRODUCT_BLOCK
             out[start:stop] = (right @ self._weights_t[:, start:stop]).T
         self._last = (moved.copy(), vectors, out.copy(), 0)
         return out

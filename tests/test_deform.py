@@ -380,3 +380,29 @@ def test_a_handle_dragged_back_to_rest_gives_back_the_rest_mesh_bit_for_bit(boun
         moved[3] += step
         bound.deform(moved)  # drag steps update the last result in place
     np.testing.assert_array_equal(bound.deform(figure.cage.vertices), bound.points)
+
+
+def test_carried_points_follow_every_move_and_refresh_after_the_drag_updates():
+    """The one helper the Deformer and the painters carry points with: each placement is
+    weights @ moved; a drag (a few vertices) updates the kept positions, and a full
+    product is made again every REFRESH_STEPS updates."""
+    from hcvis._engine.carried import INCREMENTAL_VERTICES, REFRESH_STEPS, CarriedPoints
+
+    rng = np.random.default_rng(3)
+    weights = rng.random((500, 9))
+    full_products = []
+    carried = CarriedPoints.dense(weights)
+    dense_full = carried._full
+    carried._full = lambda moved, out: (full_products.append(1), dense_full(moved, out))
+    moved = rng.random((9, 2))
+    drags = 2 * (REFRESH_STEPS + 1)
+    for step in range(1 + drags):  # one vertex at a time
+        moved = moved.copy()
+        moved[step % 9] += rng.normal(size=2)
+        np.testing.assert_allclose(carried.place(moved), weights @ moved, rtol=0, atol=1e-12)
+    # the first placement, then one full product after each REFRESH_STEPS updates
+    assert len(full_products) == 1 + 2
+    moved = moved + rng.normal(size=moved.shape)  # all vertices: more than a drag moves
+    assert INCREMENTAL_VERTICES < len(moved)
+    np.testing.assert_allclose(carried.place(moved), weights @ moved, rtol=0, atol=1e-12)
+    assert len(full_products) == 4

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .._engine.carried import CarriedPoints
 from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -89,6 +90,22 @@ class Painter:
         self.actors: dict[str, Any] = {}
         self.datasets: dict[str, Any] = {}
         self._attached = True
+        # name -> (the weights, the points they carry): see carried_points
+        self._carried: dict[str, tuple[NDArray[np.float64], CarriedPoints]] = {}
+
+    def carried_points(self, name: str, weights: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(P, dim) float: the points of dataset ``name`` carried by the current cage with
+        ``weights`` (P, N), as the deformer carries a mesh (updated from the last positions
+        when a drag moved a few vertices; made anew when ``weights`` is another array)."""
+        state = self._carried.get(name)
+        if state is None or state[0] is not weights:
+            state = (weights, CarriedPoints.dense(weights))
+            self._carried[name] = state
+        return state[1].place(np.asarray(self.model.current_vertices, dtype=np.float64))
+
+    def forget_carried(self, name: str) -> None:
+        """Drop what :meth:`carried_points` keeps for ``name`` (its points are at rest)."""
+        self._carried.pop(name, None)
 
     def _add(self, name: str, dataset: Any, *, scalars: bool = False) -> Any:
         """An unpickable actor named ``name`` showing ``dataset`` (kept in actors/datasets)."""

@@ -53,7 +53,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .camera3d import COLOUR_BAR_SHARE, FRAME_FILL, FRONT_VIEWS, front_view
-from ..deform import blocked_product
 from ..errors import HcvisInputError
 from .base import (
     COLORS,
@@ -168,8 +167,6 @@ class Scene3D(Painter):
         self._iso_weights: NDArray[np.float64] | None = None  # (K, N)
         self._iso_rest: NDArray[np.float64] | None = None  # (K, 3)
         self._influence_cache: dict[int, tuple[NDArray[np.float64] | None, float]] = {}
-        # id(dataset) -> (weights, cage vertices, points, updates): see _warped
-        self._warp_states: dict[int, tuple[Any, NDArray[np.float64], NDArray[np.float64], int]] = {}
         self._influence_field: Any = None
         self._slice_widgets: list[Any] = []
         self._mesh_point_ids: NDArray[np.int64] | None = None
@@ -572,7 +569,7 @@ class Scene3D(Painter):
         ds = self.datasets["slices"]
         if self._slice_weights is None or ds.n_points != len(self._slice_rest):
             return
-        self._warp(ds, self._slice_weights, self._slice_rest)
+        self._warp("slices", self._slice_weights, self._slice_rest)
         self._update_isolines()
 
     def _warp_isosurface(self) -> None:
@@ -580,40 +577,17 @@ class Scene3D(Painter):
         ds = self.datasets["isosurface"]
         if self._iso_weights is None or ds.n_points != len(self._iso_rest):
             return
-        self._warp(ds, self._iso_weights, self._iso_rest)
+        self._warp("isosurface", self._iso_weights, self._iso_rest)
 
-    def _warp(self, ds: Any, weights: NDArray[np.float64], rest: NDArray[np.float64]) -> None:
+    def _warp(self, name: str, weights: NDArray[np.float64], rest: NDArray[np.float64]) -> None:
+        ds = self.datasets[name]
         model = self.model
         if model.moved_vertices is not None and model.view.deform_field:
-            ds.points[:] = self._warped(ds, weights, np.asarray(model.current_vertices))
+            ds.points[:] = self.carried_points(name, weights)
         else:
-            self._warp_states.pop(id(ds), None)
+            self.forget_carried(name)
             ds.points[:] = rest
         ds.GetPoints().Modified()
-
-    def _warped(
-        self, ds: Any, weights: NDArray[np.float64], current: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """``weights @ current`` (P, 3), updated from the last result when a drag moved
-        only a few vertices, as the deformer does (made afresh every 64 updates).
-
-        A drag step then calls no BLAS: OpenBLAS's threads, spinning after a threaded
-        product, made the rest of a 1,000,000-point drag step twice as slow on this
-        2-core machine (59 ms against 23 ms with one BLAS thread, benchmarks/bench_bind.py).
-        """
-        state = self._warp_states.get(id(ds))
-        if state is not None and state[0] is weights:
-            _, last_current, points, steps = state
-            changed = np.flatnonzero(np.any(current != last_current, axis=1))
-            if changed.size <= 4 and steps < 64:
-                for vertex in changed:
-                    points += np.einsum("i,j->ij", weights[:, vertex],
-                                        current[vertex] - last_current[vertex])
-                self._warp_states[id(ds)] = (weights, current.copy(), points, steps + 1)
-                return points
-        points = blocked_product(weights, current)
-        self._warp_states[id(ds)] = (weights, current.copy(), points, 0)
-        return points
 
     # -- small parts ---------------------------------------------------------------------
     def _update_selected(self) -> None:
