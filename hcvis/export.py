@@ -48,7 +48,7 @@ import io
 import os
 import xml.sax.saxutils
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -213,7 +213,7 @@ def write_glb(
     sparse: SparseWeights | None = None,
     name: str = "hcvis",
     progress: Progress | None = None,
-) -> dict:
+) -> dict[str, int]:
     """Write a ``.glb``: the rest mesh, morph targets and an animation playing them.
 
     Parameters
@@ -280,7 +280,7 @@ def write_glb(
         target_positions.append(layout.per_vertex(posed - rest))
         target_normals.append(layout.per_vertex(_obj.point_normals(posed, offsets, corners)
                                                 - rest_normals))
-    attributes = {}
+    attributes: dict[str, NDArray[Any]] = {}
     if sparse is not None:
         attributes = _sparse_attributes(sparse, layout.point_of_vertex, deformer.cage.n_vertices)
     data = glb_bytes(
@@ -305,7 +305,8 @@ def write_glb(
             "triangles": int(len(layout.triangles)), "times": int(len(at))}
 
 
-def _sparse_attributes(sparse: SparseWeights, point_of_vertex, n_cage_vertices) -> dict:
+def _sparse_attributes(sparse: SparseWeights, point_of_vertex: NDArray[np.int64],
+                       n_cage_vertices: int) -> dict[str, NDArray[Any]]:
     if n_cage_vertices > 65535:
         raise HcvisInputError("sparse weights in a .glb need a cage of at most 65,535 vertices")
     k = sparse.k
@@ -314,7 +315,7 @@ def _sparse_attributes(sparse: SparseWeights, point_of_vertex, n_cage_vertices) 
     weights = np.zeros((len(sparse.indices), width), dtype=np.float32)
     indices[:, :k] = sparse.indices
     weights[:, :k] = sparse.weights
-    attributes = {}
+    attributes: dict[str, NDArray[Any]] = {}
     for j in range(width // 4):
         attributes[f"_HCVIS_CAGE_INDICES_{j}"] = indices[point_of_vertex, 4 * j:4 * j + 4]
         attributes[f"_HCVIS_CAGE_WEIGHTS_{j}"] = weights[point_of_vertex, 4 * j:4 * j + 4]

@@ -448,8 +448,9 @@ class Model(EventSource):
         int
             The new pose's index (poses are kept in time order). Emits ``"poses"``.
         """
-        self._require_cage()
-        poses, index = poses_edit.added(self.poses, self.current_vertices, name=name, time=time)
+        cage = self._require_cage()
+        current = cage.vertices if self.moved_vertices is None else self.moved_vertices
+        poses, index = poses_edit.added(self.poses, current, name=name, time=time)
         self._set_poses(poses)
         return index
 

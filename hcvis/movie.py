@@ -92,7 +92,7 @@ def render_movie(
     if ext == ".mp4":  # H.264 wants even sizes (and macro blocks of 16: imageio pads)
         width, height = width + width % 2, height + height % 2
     before = None if model.moved_vertices is None else np.array(model.moved_vertices)
-    pl = pv.Plotter(off_screen=True, window_size=(width, height))
+    pl = pv.Plotter(off_screen=True, window_size=[width, height])
     scene = None
     try:
         scene = Scene(pl, model)
@@ -101,14 +101,18 @@ def render_movie(
             if ext == ".gif":
                 pl.open_gif(tmp, fps=float(fps), loop=0)
             else:
-                pl.open_movie(tmp, framerate=float(fps), quality=7, macro_block_size=1)
+                # (pyvista annotates an int; ffmpeg takes any rate, a --frames count gives 5.5)
+                pl.open_movie(tmp, framerate=float(fps), quality=7,  # type: ignore[arg-type]
+                              macro_block_size=1)
             for index, cage in enumerate(cages):
                 if progress is not None:
                     progress(index / len(cages), "rendering frames")
                 model.set_moved(cage)
                 pl.render()
                 pl.write_frame()
-            pl.mwriter.close()
+            writer = pl.mwriter
+            if writer is not None:
+                writer.close()
         if progress is not None:
             progress(1.0, "rendering frames")
     finally:

@@ -22,7 +22,7 @@ The JSON and the binary chunk are assembled by pygltflib (the ``animate`` extra)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,7 +38,7 @@ __all__ = ["GltfLayout", "gltf_layout", "glb_bytes", "require_pygltflib"]
 CUSTOM_PREFIX = "_HCVIS_"
 
 
-def require_pygltflib():
+def require_pygltflib() -> Any:
     """The pygltflib module, or a one-line error saying how to install it."""
     try:
         import pygltflib
@@ -71,7 +71,7 @@ class GltfLayout:
     def n_vertices(self) -> int:
         return int(len(self.point_of_vertex))
 
-    def per_vertex(self, point_values: NDArray) -> NDArray:
+    def per_vertex(self, point_values: NDArray[Any]) -> NDArray[Any]:
         """(G, ...) from per-point values (M, ...)."""
         return np.asarray(point_values)[self.point_of_vertex]
 
@@ -134,9 +134,9 @@ def glb_bytes(
     target_names: Sequence[str],
     times: NDArray[np.float64],
     weights: NDArray[np.float64],
-    attributes: dict[str, NDArray] | None = None,
+    attributes: dict[str, NDArray[Any]] | None = None,
     name: str = "hcvis",
-    extras: dict | None = None,
+    extras: dict[str, Any] | None = None,
 ) -> bytes:
     """A ``.glb`` file's bytes (see the module's notes).
 
@@ -167,10 +167,11 @@ def glb_bytes(
     positions = np.ascontiguousarray(positions, dtype=np.float32)
     n_vertices = len(positions)
     blob = bytearray()
-    buffer_views: list = []
-    accessors: list = []
+    buffer_views: list[Any] = []
+    accessors: list[Any] = []
 
-    def add(array: NDArray, component: int, kind: str, *, target: int | None, bounds: bool = False) -> int:
+    def add(array: NDArray[Any], component: int, kind: str, *, target: int | None,
+            bounds: bool = False) -> int:
         data = np.ascontiguousarray(array)
         while len(blob) % 4:
             blob.append(0)

@@ -180,6 +180,7 @@ def run(args: argparse.Namespace) -> int:
     if ext in _MOVIES:
         from ..movie import render_movie
 
+        assert model is not None
         model.set_field(field, deformer=deformer)
         use_offscreen_rendering_without_display()
         written = render_movie(model, sequence.cages_at(at), output, fps=fps, size=size,
@@ -198,6 +199,7 @@ def run(args: argparse.Namespace) -> int:
                 f"{info['vertices']} vertices, {info['triangles']} triangles, an animation "
                 f"of {info['times']} keys over {sequence.duration:g} s")
     elif ext == ".npz":
+        assert sparse is not None
         export.write_weights_npz(output, sparse, outside=deformer.outside, errors=errors)
         what = f"{sparse.k} weights for each of {deformer.n_points} points"
     else:
