@@ -270,7 +270,9 @@ class NodeStore:
         """What the correction adds to ``raw`` (stored rows ``rows``, cage columns ``columns``)."""
         if self.multipliers is None or self.weighted is None:
             raise RuntimeError("NodeStore.finish() was not called")
-        change = self.multipliers[rows] @ self._a[:, columns]
+        # an inner axis of dim + 1: einsum, not BLAS (whose threads made this 40 times
+        # slower for a few thousand rows on a busy 2-core machine)
+        change = np.einsum("ij,j...->i...", self.multipliers[rows], self._a[:, columns])
         weighted = self.weighted[rows]
         if change.ndim == 2:
             weighted = weighted[:, None]

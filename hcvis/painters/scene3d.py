@@ -13,10 +13,12 @@ What it shows
   and colour-mapped with the selected vertex's coordinate on [0, top], where top is the
   coordinate's largest value inside the cage rounded up to 1, 2, 2.5 or 5 times a power
   of ten (:meth:`Scene3D.colour_range`): a coordinate that never exceeds 0.3 inside a
-  110-vertex cage still spans the whole colour map. The coordinates of every slice point are read once
-  per field and slice position (``field.weights``), so changing the selected vertex,
-  the colour map or the mode only changes scalars; a moved cage carries the slices along
-  (``view.deform_field``) by one matrix product.
+  110-vertex cage still spans the whole colour map. The planes and the coordinates at
+  their points come from :class:`hcvis.painters.slices3d.SliceCutter` (made once per
+  field; each grid plane cut once and kept), so changing the colour map or the mode
+  only changes scalars, and selecting another vertex reads its planes back or cuts
+  three new ones; a moved cage carries the slices along (``view.deform_field``) by one
+  matrix product.
   Modes as in 2D: ``"coordinate"``, ``"dominant"`` (largest coordinate) and
   ``"pou-error"`` (log10 |sum_i h_i - 1|).
 * ``"isolines"``: contour lines of the selected coordinate on the slices (a count of
@@ -66,11 +68,10 @@ from .base import (
 )
 from .slices3d import (
     INFLUENCE_SHARE,
-    cut_slices,
+    SliceCutter,
+    contour_lines,
     isosurfaces,
     label_planes,
-    region_of_influence,
-    slice_weights,
     weights_up_to_the_cage,
 )
 
@@ -168,6 +169,8 @@ class Scene3D(Painter):
         self._iso_rest: NDArray[np.float64] | None = None  # (K, 3)
         self._influence_cache: dict[int, tuple[NDArray[np.float64] | None, float]] = {}
         self._influence_field: Any = None
+        self._slice_cutter: SliceCutter | None = None
+        self._slice_faces: NDArray[np.int64] | None = None
         self._slice_widgets: list[Any] = []
         self._mesh_point_ids: NDArray[np.int64] | None = None
 
@@ -383,6 +386,7 @@ class Scene3D(Painter):
             self._slice_weights = None
             self._influence_cache.clear()
             self._influence_field = None
+            self._slice_cutter = None
             for name in ("slices", "isolines", "isosurface", "labels"):
                 self.datasets[name].copy_from(_empty())
         self._apply_visibility()
@@ -427,6 +431,8 @@ class Scene3D(Painter):
             self._warp_isosurface()
         if "selected_vertex" in changed:
             self._update_selected()
+        if "show_labels" in changed and self._slice_field is not None:
+            self._build_labels(self._slice_field, self.slice_origin)
         if "up" in changed:
             self.reset_camera()
         self._apply_visibility()
@@ -438,15 +444,23 @@ class Scene3D(Painter):
         ``origin`` is None (and top 1) without a current field. Cached per field
         (:func:`hcvis.painters.slices3d.region_of_influence`).
         """
+        cutter = self._cutter()
+        if cutter is None:
+            return None, 1.0
+        if index not in self._influence_cache:
+            self._influence_cache[index] = cutter.influence(index)
+        return self._influence_cache[index]
+
+    def _cutter(self) -> SliceCutter | None:
+        """The current field's :class:`hcvis.slices3d.SliceCutter` (None without one)."""
         field = self.model.field
         if field is None or self.model.field_stale:
-            return None, 1.0
+            return None
         if self._influence_field is not field:
             self._influence_cache.clear()
             self._influence_field = field
-        if index not in self._influence_cache:
-            self._influence_cache[index] = region_of_influence(field, index)
-        return self._influence_cache[index]
+            self._slice_cutter = SliceCutter(field)
+        return self._slice_cutter
 
     # -- slices --------------------------------------------------------------------------
     def _build_slices(self) -> None:
@@ -455,21 +469,25 @@ class Scene3D(Painter):
         if field is None or self.model.field_stale:
             return
         at = self.slice_origin
-        merged = cut_slices(field, at)
+        merged, weights = self._cutter().slices(at)
         rest = np.array(merged.points, dtype=np.float64)
-        weights = slice_weights(field, rest) if len(rest) else np.zeros((0, field.n_vertices))
         self._slice_rest = rest
         self._slice_weights = weights
         self._slice_field = field
         merged.point_data["value"] = np.zeros(len(rest))
         self.datasets["slices"].copy_from(merged)
+        self._slice_faces = None  # (T, 3) int, read when first needed
         self._place_slice_widgets()
         self._build_labels(field, at)
+        self._warp_slices(isolines=False)  # the scalars' update draws the isolines
         self._update_scalars()
-        self._warp_slices()
 
     def _build_labels(self, field: Any, at: NDArray[np.float64]) -> None:
-        """The grid nodes of the three grid planes nearest the slices, coloured by label."""
+        """The grid nodes of the three grid planes nearest the slices, coloured by label
+        (made when shown: ``view.show_labels``)."""
+        if not self.model.view.show_labels:
+            self.datasets["labels"].copy_from(_empty())
+            return
         self.datasets["labels"].copy_from(label_planes(field, at))
         mapper = self.actors["labels"].mapper
         mapper.SetScalarModeToUsePointFieldData()
@@ -538,8 +556,10 @@ class Scene3D(Painter):
         if ds.n_points == 0 or values.size == 0:
             self.datasets["isolines"].copy_from(_empty())
             return
-        lines = ds.contour(isosurfaces=list(values), scalars="value")
-        lines.clear_data()
+        if self._slice_faces is None:
+            self._slice_faces = np.asarray(ds.regular_faces, dtype=np.int64)
+        lines = contour_lines(np.asarray(ds.points, dtype=np.float64), self._slice_faces,
+                              np.asarray(ds.point_data["value"], dtype=np.float64), values)
         self.datasets["isolines"].copy_from(lines)
 
     def _update_isosurface(self) -> None:
@@ -564,13 +584,14 @@ class Scene3D(Painter):
         mapper.SelectColorArray("h")
         self._warp_isosurface()
 
-    def _warp_slices(self) -> None:
+    def _warp_slices(self, *, isolines: bool = True) -> None:
         """Carry the slices (and their isolines) along with a moved cage."""
         ds = self.datasets["slices"]
         if self._slice_weights is None or ds.n_points != len(self._slice_rest):
             return
         self._warp("slices", self._slice_weights, self._slice_rest)
-        self._update_isolines()
+        if isolines:
+            self._update_isolines()
 
     def _warp_isosurface(self) -> None:
         """Carry the isosurfaces along with a moved cage."""
