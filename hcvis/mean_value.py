@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .cage import Cage
+from ._engine.geometry import backend
 from ._engine.memory import check_field
 from .errors import HcvisInputError
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
@@ -444,19 +445,9 @@ def _mvc_3d(
     return values, on_cage
 
 
-def _backend(cage: Cage):
-    if cage.dim == 2:
-        from ._engine import polygon as _polygon
-
-        return _polygon
-    from ._engine import surface as _surface
-
-    return _surface
-
-
 def contains_or_on(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.bool_]:  # (hcvis.green too)
     """(M,) bool: inside or on the cage, by the same geometry the harmonic engine uses."""
-    return np.asarray(_backend(cage).contains(cage, points), dtype=bool)
+    return np.asarray(backend(cage).contains(cage, points), dtype=bool)
 
 
 def closed_form_labels(
@@ -471,7 +462,7 @@ def closed_form_labels(
     origin = np.asarray(grid.origin, dtype=np.float64)[:dim]
     spacing = float(grid.spacing[0])
     dims = np.asarray(grid.dimensions, dtype=np.int64)[:dim]
-    ras = _backend(cage).rasterize(cage, origin, spacing, dims)
+    ras = backend(cage).rasterize(cage, origin, spacing, dims)
     inside = np.asarray(ras.inside, dtype=bool)
     on_cage = np.asarray(ras.on_cage, dtype=bool)
     strides = np.concatenate([[1], np.cumprod(dims[:-1])]).astype(np.int64)

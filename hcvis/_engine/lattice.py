@@ -17,13 +17,13 @@ inside the cage, or the exact boundary values where a segment meets the cage —
 result is a convex combination of exact boundary values and node values: it keeps
 partition of unity, linear reproduction and [0, 1] right up to the cage.
 
-The geometry backend (``_polygon`` in 2D, ``_surface`` in 3D) supplies ``rasterize``,
-``first_crossing`` and ``contains`` with the same shapes in both dimensions.
+The geometry backend (:func:`hcvis._engine.geometry.backend`: ``polygon`` in 2D,
+``surface`` in 3D) supplies ``rasterize``, ``first_crossing`` and ``contains`` with the
+same shapes in both dimensions.
 """
 
 from __future__ import annotations
 
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,6 +40,7 @@ from .._typing import (
     ProgressCallback,
 )
 from ..cage import Cage
+from .geometry import backend
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -49,17 +50,6 @@ __all__ = ["Lattice", "solve_harmonic", "assemble", "rasterize_cage"]
 #: Cells whose corners are looked at together when cut cells and cell kinds are made
 #: (bounds those temporaries to a few tens of MB at any level).
 CELLS_PER_SLAB = 1 << 20
-
-def backend(cage: Cage) -> ModuleType:
-    """The geometry module for the cage's dimension."""
-    if cage.dim == 2:
-        from . import polygon as _polygon
-
-        return _polygon
-    from . import surface as _surface
-
-    return _surface
-
 
 def grid_geometry(grid: "pv.ImageData", dim: int):
     """(origin (d,), spacing, dims (d,)) of an ImageData for a d-dimensional cage."""
@@ -182,7 +172,7 @@ def _fix_stray(cage, ras, dims, strides, nodes, axis, sign, r, diag, near,
     dim = len(dims)
     # positions are needed: recover them from the flat index
     coords = np.stack(np.unravel_index(nodes, tuple(dims), order="F"), axis=1).astype(float)
-    origin, spacing = ras._origin, ras._spacing  # type: ignore[attr-defined]
+    origin, spacing = ras._origin, ras._spacing  # set by rasterize_cage
     start = origin + coords * spacing
     end = start.copy()
     end[:, axis] += sign * 1.5 * spacing
