@@ -21,7 +21,7 @@ from hcvis._engine.surface import (
     first_crossing,
     rasterize,
 )
-from hcvis._checks.surface import validate_surface
+from hcvis._checks.surface import segment_triangle_hits, validate_surface
 from hcvis.field import make_grid
 
 from shapes import TET_F, TET_V
@@ -352,3 +352,16 @@ def test_harmonic_field_accepts_a_3d_cage_api():
     field = hcvis.harmonic_field(Cage(TET_V, TET_F), level=3)
     assert field.dim == 3
     assert tuple(field.grid.dimensions)[2] > 1
+
+
+def test_the_one_segment_triangle_test_finds_where_a_segment_meets_a_triangle():
+    corner = np.zeros((4, 3))
+    e1 = np.tile([1.0, 0.0, 0.0], (4, 1))
+    e2 = np.tile([0.0, 1.0, 0.0], (4, 1))
+    starts = np.array([[0.25, 0.25, -1.0], [0.25, 0.25, 0.5], [0.9, 0.9, -1.0], [0.5, 0.0, -1.0]])
+    directions = np.tile([0.0, 0.0, 2.0], (4, 1))  # through z = 0 at t = 0.5 (the first)
+    hit, u, w, t = segment_triangle_hits(starts, directions, corner, e1, e2, slack=1e-12, t_slack=0.0)
+    # through the face; starting above it; beside it (u + w = 1.8); on its edge (w = 0)
+    np.testing.assert_array_equal(hit, [True, False, False, True])
+    np.testing.assert_allclose([u[0], w[0], t[0]], [0.25, 0.25, 0.5])
+    np.testing.assert_allclose([u[3], w[3], t[3]], [0.5, 0.0, 0.5])

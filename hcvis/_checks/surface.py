@@ -17,7 +17,7 @@ from .polygon import format_point
 from .sweep import candidate_pairs
 from ..errors import CageError
 
-__all__ = ["validate_surface"]
+__all__ = ["validate_surface", "segment_triangle_hits"]
 
 
 
@@ -282,6 +282,40 @@ def validate_surface(
     return np.ascontiguousarray(tri, dtype=np.int64), bool(flipped)
 
 
+def segment_triangle_hits(
+    starts: NDArray[np.float64],
+    directions: NDArray[np.float64],
+    corners: NDArray[np.float64],
+    edges_1: NDArray[np.float64],
+    edges_2: NDArray[np.float64],
+    *,
+    slack: float,
+    t_slack: float,
+    min_det: float = 0.0,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Moeller-Trumbore, pair by pair: where segment ``starts + t directions`` meets the
+    triangle ``corners, corners + edges_1, corners + edges_2`` (all (K, 3)).
+
+    Returns ``(hit, u, w, t)`` (K,): the meeting point is ``corners + u edges_1 + w
+    edges_2`` at ``t`` along the segment; ``hit`` where ``|det| > min_det``, ``u, w >=
+    -slack``, ``u + w <= 1 + slack`` and ``-t_slack <= t <= 1 + t_slack``. The one
+    segment-triangle test of the 3D geometry backend (:func:`hcvis._engine.surface.
+    first_crossing`) and of the self-intersection check here.
+    """
+    pvec = np.cross(directions, edges_2)
+    det = np.einsum("ij,ij->i", edges_1, pvec)
+    tvec = starts - corners
+    qvec = np.cross(tvec, edges_1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        u = np.einsum("ij,ij->i", tvec, pvec) * inv
+        w = np.einsum("ij,ij->i", directions, qvec) * inv
+        t = np.einsum("ij,ij->i", edges_2, qvec) * inv
+        hit = (np.abs(det) > min_det) & (u >= -slack) & (w >= -slack) & (u + w <= 1 + slack)
+        hit &= (t >= -t_slack) & (t <= 1 + t_slack)
+    return hit, u, w, t
+
+
 def _self_intersection(
     v: NDArray[np.float64], tri: NDArray[np.int64]
 ) -> tuple[tuple[int, int], int, NDArray[np.float64]] | None:
@@ -291,8 +325,8 @@ def _self_intersection(
     ends lie on edges of one or the other, so testing every edge against every triangle
     sharing no vertex with it finds every crossing (faces overlapping in one plane
     excepted). Pairs whose bounding boxes are apart are skipped; the rest go through
-    Moeller-Trumbore, inclusively (an edge touching a face counts). The pairs whose
-    boxes overlap come from one sort-and-sweep (:func:`hcvis._checks.sweep.candidate_pairs`).
+    Moeller-Trumbore (:func:`segment_triangle_hits`), inclusively (an edge touching a face
+    counts). The pairs whose boxes overlap come from one sort-and-sweep (:func:`hcvis._checks.sweep.candidate_pairs`).
     """
     edges = np.unique(np.sort(tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
     a, b = v[edges[:, 0]], v[edges[:, 1]]
@@ -319,16 +353,8 @@ def _self_intersection(
         if ei.size == 0:
             continue
         d = b[ei] - a[ei]
-        pvec = np.cross(d, e2[fi])
-        det = np.einsum("ij,ij->i", e1[fi], pvec)
-        tvec = a[ei] - t0[fi]
-        qvec = np.cross(tvec, e1[fi])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = np.einsum("ij,ij->i", tvec, pvec) / det
-            w = np.einsum("ij,ij->i", d, qvec) / det
-            t = np.einsum("ij,ij->i", e2[fi], qvec) / det
-            hit = (np.abs(det) > 1e-14 * scale**3) & (u >= -eps) & (w >= -eps)
-            hit &= (u + w <= 1 + eps) & (t >= -eps) & (t <= 1 + eps)
+        hit, _, _, t = segment_triangle_hits(a[ei], d, t0[fi], e1[fi], e2[fi], slack=eps,
+                                             t_slack=eps, min_det=1e-14 * scale**3)
         if hit.any():
             # the first hit in (edge, face) order, as the block-by-block search found it
             hits = np.flatnonzero(hit)

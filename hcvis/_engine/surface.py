@@ -44,6 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .raster import Rasterization
+from .._checks.surface import segment_triangle_hits
 from .._checks.sweep import first_of_each, overlapping
 from ..cage import Cage
 
@@ -473,18 +474,8 @@ def first_crossing(
         best_u = np.zeros(len(p))
         best_w = np.zeros(len(p))
         if si.size:
-            d = q[si] - p[si]
-            pvec = np.cross(d, e2[fi])
-            det = np.einsum("ij,ij->i", e1[fi], pvec)
-            tvec = p[si] - ta[fi]
-            qvec = np.cross(tvec, e1[fi])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                inv = 1.0 / det
-                u = np.einsum("ij,ij->i", tvec, pvec) * inv
-                w = np.einsum("ij,ij->i", d, qvec) * inv
-                t = np.einsum("ij,ij->i", e2[fi], qvec) * inv
-                ok = (det != 0) & (u >= -eps) & (w >= -eps) & (u + w <= 1 + eps)
-                ok &= (t >= 0) & (t <= 1)
+            ok, u, w, t = segment_triangle_hits(p[si], q[si] - p[si], ta[fi], e1[fi], e2[fi],
+                                                slack=eps, t_slack=0.0)
             si, fi, u, w, t = si[ok], fi[ok], u[ok], w[ok], t[ok]
             if si.size:
                 first = first_of_each(si, t)
