@@ -110,3 +110,18 @@ def test_a_bad_colouring_is_refused_and_kept_in_scene_files(posed_model, tmp_pat
     write_scene(path, posed_model.to_scene_file())
     again = Model.from_scene_file(read_scene(path))
     assert again.view.mesh_colouring == "angle_distortion"
+
+
+def test_mesh_colouring_leaves_the_painters_shared_lookup_tables_unchanged(posed_model, plotter):
+    """colormap_lut's tables are cached and shared by every painter: the area-ratio
+    colouring (log scale, grey NaN) works on its own copy."""
+    from hcvis.painters.base import colormap_lut
+
+    scene = Scene(plotter, posed_model)
+    posed_model.set_view(mesh_colouring="area_ratio")
+    used = scene.painter.actors["mesh"].mapper.GetLookupTable()
+    shared = colormap_lut("coolwarm", tuple(used.GetRange()))
+    fresh = pv.LookupTable(cmap="coolwarm", n_values=256)
+    assert used.GetScale() == 1  # VTK_SCALE_LOG10 on the colouring's table
+    assert shared.GetScale() == fresh.GetScale() == 0  # linear, as colormap_lut made it
+    assert shared.GetNanColor() == fresh.GetNanColor()

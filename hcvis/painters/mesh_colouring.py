@@ -116,6 +116,8 @@ class MeshColouring:
 
     def update(self) -> None:
         """Recolour the mesh (or give the painter its own colour back)."""
+        import pyvista as pv
+
         actor = self.painter.actors.get("mesh")
         drawn = self.painter.datasets.get("mesh")
         if actor is None or drawn is None:
@@ -136,7 +138,9 @@ class MeshColouring:
         else:
             data[_ARRAY] = values
         lo, hi = _colour_range(kind, values)
-        lut = colormap_lut(_CMAPS[kind], (lo, hi))
+        lut = pv.LookupTable()
+        # colormap_lut's table is cached and shared by every painter: change a copy
+        lut.DeepCopy(colormap_lut(_CMAPS[kind], (lo, hi)))
         if kind == "area_ratio":
             lut.SetScaleToLog10()
         lut.SetNanColor(0.85, 0.85, 0.85, 1.0)
