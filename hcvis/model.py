@@ -14,10 +14,12 @@ Events
 * ``"mesh"``  -- the mesh was replaced (or removed);
 * ``"field"`` -- a field was set, or it became stale;
 * ``"moved"`` -- the moved cage changed (a drag step, undo/redo, reset);
-* ``"view"``  -- view settings changed (``event.changed`` names them).
+* ``"view"``  -- view settings changed (``event.changed`` names them);
+* ``"options"`` -- the level or the family the next computation uses changed
+  (``event.changed`` names which: ``"level"``, ``"family"``).
 
 ``event`` is a :class:`ModelEvent` with ``.type``, ``.model``, ``.changed`` (the view
-settings that changed, for ``"view"``) and ``.index`` (the vertex that moved, when a
+settings that changed, for ``"view"``; the options, for ``"options"``) and ``.index`` (the vertex that moved, when a
 single vertex moved). Callbacks run synchronously, in registration order, on the
 thread that changed the model: change the model from the interface thread only
 (compute a field elsewhere with :func:`hcvis.coordinate_field`, then hand it to
@@ -84,7 +86,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSettings"]
 
 #: Names of the events a :class:`Model` emits.
-EVENTS = ("cage", "mesh", "field", "moved", "view", "poses")
+EVENTS = ("cage", "mesh", "field", "moved", "view", "poses", "options")
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,8 @@ class ModelEvent:
         One of :data:`EVENTS`.
     model : Model
     changed : frozenset of str
-        For ``"view"``: the names of the view settings that changed.
+        For ``"view"``: the names of the view settings that changed; for
+        ``"options"``: ``"level"`` and/or ``"family"``.
     index : int or None
         For ``"moved"``: the vertex that moved when exactly one did, else ``None``.
     """
@@ -211,7 +214,7 @@ class Model(EventSource):
     @level.setter
     def level(self, level: int) -> None:
         level = _check_level_any(level, self.cage.dim if self.cage is not None else None)
-        self._level = level
+        self._set_options(level=level)
 
     @property
     def family(self) -> str:
@@ -220,7 +223,19 @@ class Model(EventSource):
 
     @family.setter
     def family(self, family: str) -> None:
-        self._family = check_family(family)
+        self._set_options(family=check_family(family))
+
+    def _set_options(self, *, level: int | None = None, family: str | None = None) -> None:
+        """Change the level and/or the family; emits ``"options"`` naming what changed."""
+        changed = []
+        if level is not None and level != self._level:
+            self._level = level
+            changed.append("level")
+        if family is not None and family != self._family:
+            self._family = family
+            changed.append("family")
+        if changed:
+            self._emit("options", changed=changed)
 
     def mesh_fits(self, dim: int) -> bool:
         """True if the mesh (or no mesh) can be deformed by a ``dim``-D cage."""
@@ -325,6 +340,8 @@ class Model(EventSource):
             raise HcvisInputError(
                 f"set_field needs a CoordinateField, got {type(field).__name__}"
             )
+        options = {"level": field.level, "family": field.family or self._family}
+        options = {name: value for name, value in options.items() if value != getattr(self, name)}
         self._level = field.level
         self._family = field.family or self._family
         self.field = field
@@ -340,6 +357,8 @@ class Model(EventSource):
             else:
                 self._bind()
             self._emit("field")
+        if options:  # after the field: listeners see the model whole
+            self._emit("options", changed=tuple(options))
 
     def compute(self, progress: ProgressCallback | None = None) -> CoordinateField:
         """Compute the field of the current cage at :attr:`level` and use it.

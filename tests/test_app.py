@@ -179,12 +179,12 @@ def test_crossing_edges_are_highlighted_and_computing_is_refused(make_window, qt
 
 def test_editing_the_rest_cage_after_computing_marks_the_field_stale(make_window, qtbot):
     window = make_window(computed=True)
-    assert "level 5" in window.field_label.text()
+    assert "level 5" in window.status.field_label.text()
     _key(qtbot, window, Qt.Key.Key_2)
     for point in [[0.2, 0.2], [1.5, 0.2], [1.0, 1.2]]:
         _click(qtbot, window, point)
     assert window.model.field_stale
-    assert "stale" in window.field_label.text()
+    assert "stale" in window.status.field_label.text()
 
 
 # -- keys ------------------------------------------------------------------------------
@@ -198,8 +198,8 @@ def test_key_5_computes_off_the_interface_thread(make_window, qtbot):
     assert window.model.field is not None and not window.model.field_stale
     assert window.model.field.level == LEVEL
     assert window.model.deformer is not None
-    assert "harmonic, level 5" in window.field_label.text()
-    assert not window.progress_bar.isVisible()
+    assert "harmonic, level 5" in window.status.field_label.text()
+    assert not window.status.progress_bar.isVisible()
 
 
 def test_the_window_answers_while_computing_and_cancel_stops_it(make_window, qtbot):
@@ -207,11 +207,11 @@ def test_the_window_answers_while_computing_and_cancel_stops_it(make_window, qtb
     window.set_level(10)  # long enough to still be running when we cancel
     with qtbot.waitSignal(window.compute_finished, timeout=120_000) as blocker:
         assert window.compute()
-        assert window.progress_bar.isVisible() and window.cancel_button.isVisible()
+        assert window.status.progress_bar.isVisible() and window.status.cancel_button.isVisible()
         edges = window.model.view.show_edges
         _key(qtbot, window, Qt.Key.Key_4)  # the interface still answers
         assert window.model.view.show_edges is (not edges)
-        qtbot.mouseClick(window.cancel_button, Qt.MouseButton.LeftButton)
+        qtbot.mouseClick(window.status.cancel_button, Qt.MouseButton.LeftButton)
     assert blocker.args == ["cancelled"]
     assert window.model.field is None and not window.computing
     assert "cancelled" in window.status_message()

@@ -240,7 +240,23 @@ def test_set_field_without_cage_adopts_its_cage():
     model.set_field(field)
     assert model.cage == field.cage and not model.field_stale
     assert model.level == 4
-    assert [e.type for e in seen] == ["cage", "field"]
+    # the level followed the field's: the menus hear it (after the field, model whole)
+    assert [e.type for e in seen] == ["cage", "field", "options"]
+    assert seen[-1].changed == {"level"}
+
+
+def test_the_level_and_the_family_emit_options_when_they_change():
+    model = Model(hcvis.Cage(SQUARE), level=4)
+    seen = _recorder(model)
+    model.level = 4  # the same: no news
+    model.family = "harmonic"
+    assert seen == []
+    model.level = 5
+    model.family = "mean-value"
+    assert [(e.type, e.changed) for e in seen] == [("options", {"level"}), ("options", {"family"})]
+    with pytest.raises(hcvis.HcvisInputError):
+        model.level = 99
+    assert len(seen) == 2 and model.level == 5
 
 
 def test_mesh_follows_the_cage_through_the_deformer():

@@ -130,7 +130,7 @@ def test_a_3d_mesh_opened_before_its_cage_is_drawn_and_turns_with_the_left_butto
     assert win.open_mesh(str(path))
     assert isinstance(win.scene.painter, MeshAlone) and win.scene.painter.dim == 3
     # the status bar points to the Cage menu, not to drawing (2D only)
-    assert win.field_label.full_text == "no cage: Cage > Make cage around mesh... makes one"
+    assert win.status.field_label.full_text == "no cage: Cage > Make cage around mesh... makes one"
     win.plotter.render()
     image = win.plotter.screenshot(return_img=True)
     ink = np.abs(image[:, :, :3].astype(int) - 255).sum(axis=2) > 30

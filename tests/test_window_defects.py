@@ -369,7 +369,7 @@ def test_undoing_back_to_the_saved_state_clears_the_star(make_window, qtbot):
     window = make_window(computed=True)
     model = window.model
     model.move_vertex(1, (2.3, -0.2))
-    window._sync_actions()
+    window.refresh()
     assert window.windowTitle().endswith("*")
     _key(qtbot, window, Qt.Key.Key_Z, CTRL)
     assert not model.dirty and not window.windowTitle().endswith("*")
@@ -394,7 +394,7 @@ def test_the_status_does_not_offer_key_5_while_5_is_refused(make_window, qtbot):
         _click(qtbot, window, point)
     assert window.model.field_stale
     assert not window.compute()
-    assert "press 5" not in window.field_label.text()
+    assert "press 5" not in window.status.field_label.text()
 
 
 def test_after_a_family_change_the_status_names_the_family(make_window):
@@ -402,7 +402,7 @@ def test_after_a_family_change_the_status_names_the_family(make_window):
     window.actions_by_name["family_mean-value"].trigger()
     assert window.model.family == "mean-value"
     QtWidgets.QApplication.processEvents()  # the status bar lays itself out
-    assert "mean-value" in window.field_label.text()  # as shown, not cut off
+    assert "mean-value" in window.status.field_label.text()  # as shown, not cut off
 
 
 def test_status_messages_speak_to_users_not_programmers(make_window, qtbot):
@@ -421,7 +421,7 @@ def test_the_two_status_texts_do_not_overlap_in_a_640_px_window(make_window, qtb
     qtbot.wait(50)
     window.show_message("a long message " * 12)
     QtWidgets.QApplication.processEvents()
-    message, field = window.message_label, window.field_label
+    message, field = window.status.message_label, window.status.field_label
     assert message.isVisible() and field.isVisible()
     assert not message.geometry().intersects(field.geometry())
     for label in (message, field):
@@ -484,7 +484,7 @@ def test_binding_the_mesh_runs_in_the_worker_with_progress(make_window, qtbot, m
     window._worker_stage_spy = stages
     with qtbot.waitSignal(window.compute_finished, timeout=60_000) as blocker:
         assert window.compute()
-        window._worker.progressed.connect(lambda fraction, stage: stages.append(stage))
+        window.computation.worker.progressed.connect(lambda fraction, stage: stages.append(stage))
     assert blocker.args == ["ok"]
     assert threads and all(t is not threading.main_thread() for t in threads)
     assert window.model.deformer is not None and window.model.deformer.mesh is window.model.mesh

@@ -1,10 +1,13 @@
 """The window's actions as data: one table makes the menus, the toolbar, the keys and F1.
 
 As napari's ``_app_model/actions``: every command of the window is one :class:`Action`
-(id, title, the window method it calls, its key, where it sits in the menus and the
-toolbar, the view setting it toggles). :class:`hcvis.window.main.MainWindow` builds its
-``QAction`` objects, menus, toolbar and the Help > Keys list from :data:`ACTIONS`
-alone; adding a command is adding a row. Nothing here imports Qt.
+(id, title, the part of the window it acts on and the method it calls there, its key,
+where it sits in the menus and the toolbar, the view setting it toggles, and when it is
+enabled). :class:`hcvis.window.menus.Menus` builds the ``QAction`` objects, menus,
+toolbar and check marks, and :func:`key_help` the Help > Keys list, from :data:`ACTIONS`
+alone; adding a command is adding a row. An action's enablement and check mark are read
+off a :class:`WindowState` (what the model, the tools and the computation are doing),
+made by :func:`window_state`. Nothing here imports Qt.
 
 The keys keep the seed's meaning: 1, 2, 3 the modes (mesh, cage, handles), 4 edges,
 5 compute, 6 the grid nodes by label.
@@ -13,20 +16,29 @@ The keys keep the seed's meaning: 1, 2, 3 the modes (mesh, cage, handles), 4 edg
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from ..field import FAMILIES
 from ..view import UP_AXES
 
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model import Model
+    from ..view import ViewSettings
+
 __all__ = [
     "Action",
     "MenuPlace",
+    "WindowState",
     "ACTIONS",
+    "GROUPS",
+    "TARGETS",
     "MENUS",
     "CMAPS",
     "VIEW_MODES",
     "MESH_COLOURING_CHOICES",
     "MOUSE_HELP",
     "key_help",
+    "window_state",
 ]
 
 #: Colour maps offered in View > Colour map (any matplotlib name works in a scene file).
@@ -57,6 +69,94 @@ class MenuPlace:
     section: int = 0
 
 
+#: The parts of the window an action can act on (:attr:`Action.target`): the main
+#: window (modes, view, edit commands, dialogs), its file commands
+#: (:class:`hcvis.window.files.FileCommands`) and its computation
+#: (:class:`hcvis.window.compute.Computation`).
+TARGETS = ("window", "files", "compute")
+
+#: What each exclusive group's check mark shows: the :class:`WindowState` value that
+#: equals the checked action's last argument (``"view.cmap"`` is ``state.view.cmap``).
+GROUPS = {
+    "mode": "mode",
+    "view_mode": "view.mode",
+    "cmap": "view.cmap",
+    "mesh_colouring": "view.mesh_colouring",
+    "up": "view.up",
+    "family": "family",
+}
+
+
+@dataclass(frozen=True)
+class WindowState:
+    """What the actions' enablement and check marks depend on, at one moment.
+
+    Made by :func:`window_state`; :meth:`hcvis.window.menus.Menus.sync` reads it. The
+    boolean attributes and properties are what :attr:`Action.enabled` may name.
+
+    Attributes
+    ----------
+    dim : int or None
+        The cage's dimension (2 or 3), ``None`` without a cage.
+    has_mesh, can_undo, can_redo, moved, computing, field_current : bool
+        A mesh is open; there is a step to undo, to redo; the cage is moved; a field
+        is being computed; the field is the current cage's.
+    mode : str
+        The interaction mode (one of :data:`hcvis.widgets.MODES`).
+    family : str
+        The coordinate family the next computation uses.
+    view : hcvis.view.ViewSettings
+    """
+
+    dim: int | None
+    has_mesh: bool
+    can_undo: bool
+    can_redo: bool
+    moved: bool
+    computing: bool
+    field_current: bool
+    mode: str
+    family: str
+    view: "ViewSettings"
+
+    @property
+    def has_cage(self) -> bool:
+        return self.dim is not None
+
+    @property
+    def is_2d(self) -> bool:
+        """A 2D cage is open."""
+        return self.dim == 2
+
+    @property
+    def is_3d(self) -> bool:
+        """A 3D cage is open."""
+        return self.dim == 3
+
+    def value(self, path: str) -> Any:
+        """The value at a dotted ``path`` (``"family"``, ``"view.up"``)."""
+        value: Any = self
+        for name in path.split("."):
+            value = getattr(value, name)
+        return value
+
+
+def window_state(model: "Model", *, mode: str, computing: bool) -> WindowState:
+    """The :class:`WindowState` of ``model`` with the tools in ``mode``."""
+    return WindowState(
+        dim=model.dim,
+        has_mesh=model.mesh is not None,
+        can_undo=model.can_undo,
+        can_redo=model.can_redo,
+        moved=model.moved_vertices is not None,
+        computing=computing,
+        field_current=model.field is not None and not model.field_stale,
+        mode=mode,
+        family=model.family,
+        view=model.view,
+    )
+
+
 @dataclass(frozen=True)
 class Action:
     """One command of the window.
@@ -68,10 +168,12 @@ class Action:
     title : str
         Menu text (``&`` marks the mnemonic).
     callback : str or None
-        The :class:`hcvis.window.main.MainWindow` method it calls, with ``args``. A ``toggles``
-        action without a callback calls ``MainWindow.set_view(**{toggles: checked})``;
+        The method of the ``target`` it calls, with ``args``. A ``toggles`` action
+        without a callback calls ``set_view_choice(toggles, checked)`` of its target;
         one with a callback calls it with ``checked``. An action of a ``group`` calls
         it when it becomes checked.
+    target : str
+        The part of the window the callback belongs to: one of :data:`TARGETS`.
     args : tuple
         Positional arguments of the callback.
     shortcut : str or None
@@ -88,14 +190,17 @@ class Action:
     toggles : str or None
         The :class:`hcvis.model.ViewSettings` field whose value the check mark shows.
     group : str or None
-        An exclusive group (one checked at a time): ``"mode"``, ``"cmap"``, ``"view_mode"``,
-        ``"mesh_colouring"``, ``"up"`` or ``"family"``.
+        An exclusive group (one checked at a time), a key of :data:`GROUPS`.
+    enabled : str or None
+        The boolean of :class:`WindowState` that enables it (``"can_undo"``);
+        ``None``: always enabled.
     """
 
     id: str
     title: str
     callback: str | None = None
     args: tuple = ()
+    target: str = "window"
     shortcut: str | None = None
     tip: str | None = None
     help: str | None = None
@@ -103,6 +208,7 @@ class Action:
     toolbar: tuple[int, str] | None = None
     toggles: str | None = None
     group: str | None = None
+    enabled: str | None = None
 
     @property
     def checkable(self) -> bool:
@@ -133,27 +239,33 @@ MENUS: tuple[tuple[str, str, int], ...] = (
 #: Every command of the window, in menu order.
 ACTIONS: tuple[Action, ...] = (
     # -- File
-    Action("open_cage", "Open &cage...", "ask_open_cage", tip="Open a cage file",
+    Action("open_cage", "Open &cage...", "ask_open_cage", target="files", tip="Open a cage file",
            menus=_in("File")),
-    Action("open_mesh", "Open &mesh...", "ask_open_mesh", tip="Open a mesh file",
+    Action("open_mesh", "Open &mesh...", "ask_open_mesh", target="files", tip="Open a mesh file",
            menus=_in("File")),
-    Action("open_scene", "&Open scene...", "ask_open_scene", shortcut="Ctrl+O",
+    Action("open_scene", "&Open scene...", "ask_open_scene", target="files", shortcut="Ctrl+O",
            tip="Open a scene", help="open a scene", menus=_in("File"), toolbar=(0, "Open")),
-    Action("save_scene", "&Save scene", "save_scene", shortcut="Ctrl+S", tip="Save the scene",
-           help="save the scene", menus=_in("File", 1), toolbar=(0, "Save")),
-    Action("save_scene_as", "Save scene &as...", "ask_save_scene_as", shortcut="Ctrl+Shift+S",
-           help="save the scene in a new file", menus=_in("File", 1)),
-    Action("export_field", "Export &field (.vti)...", "ask_export_field", menus=_in("File", 2)),
-    Action("export_mesh", "Export &deformed mesh...", "ask_export_mesh", menus=_in("File", 2)),
-    Action("screenshot", "Save scree&nshot...", "ask_screenshot", menus=_in("File", 2)),
+    Action("save_scene", "&Save scene", "save_scene", target="files", shortcut="Ctrl+S",
+           tip="Save the scene", help="save the scene", menus=_in("File", 1),
+           toolbar=(0, "Save"), enabled="has_cage"),
+    Action("save_scene_as", "Save scene &as...", "ask_save_scene_as", target="files",
+           shortcut="Ctrl+Shift+S", help="save the scene in a new file", menus=_in("File", 1),
+           enabled="has_cage"),
+    Action("export_field", "Export &field (.vti)...", "ask_export_field", target="files",
+           menus=_in("File", 2), enabled="field_current"),
+    Action("export_mesh", "Export &deformed mesh...", "ask_export_mesh", target="files",
+           menus=_in("File", 2), enabled="has_mesh"),
+    Action("screenshot", "Save scree&nshot...", "ask_screenshot", target="files",
+           menus=_in("File", 2)),
     Action("quit", "&Quit", "close", shortcut="Ctrl+Q", help="quit", menus=_in("File", 3)),
     # -- Edit
     Action("undo", "&Undo", "model_undo", shortcut="Ctrl+Z", tip="Undo",
-           help="undo (a whole drag is one step)", menus=_in("Edit"), toolbar=(3, "Undo")),
+           help="undo (a whole drag is one step)", menus=_in("Edit"), toolbar=(3, "Undo"),
+           enabled="can_undo"),
     Action("redo", "&Redo", "model_redo", shortcut="Ctrl+Shift+Z", tip="Redo", help="redo",
-           menus=_in("Edit"), toolbar=(3, "Redo")),
+           menus=_in("Edit"), toolbar=(3, "Redo"), enabled="can_redo"),
     Action("reset_cage", "Reset &cage", "reset_cage", tip="Put every handle back",
-           menus=_in("Edit"), toolbar=(3, "Reset cage")),
+           menus=_in("Edit"), toolbar=(3, "Reset cage"), enabled="moved"),
     Action("remove_last", "Remove last drawn &vertex", "tools_remove_last",
            shortcut="Backspace", help="remove the last vertex drawn", menus=_in("Edit", 1)),
     Action("discard_drawing", "&Discard drawing", "discard_drawing", menus=_in("Edit", 1)),
@@ -203,11 +315,11 @@ ACTIONS: tuple[Action, ...] = (
     Action("isolines", "&Isolines...", "ask_isolines", menus=_in("View")),
     Action("isosurfaces", "Iso&surfaces (3D)...", "ask_isosurfaces",
            tip="Isosurfaces of the selected coordinate instead of the slices",
-           menus=_in("View")),
+           menus=_in("View"), enabled="is_3d"),
     *(
         Action(f"up_{axis}", f"+{axis.upper()} up", "set_view_choice", ("up", axis),
                tip=f"The model's up axis is +{axis.upper()}: look from the front with it up",
-               menus=_in("View/Up axis"), group="up")
+               menus=_in("View/Up axis"), group="up", enabled="is_3d")
         for axis in UP_AXES
     ),
     Action("previous_vertex", "&Previous vertex", "step_vertex", (-1,), shortcut="[",
@@ -217,14 +329,15 @@ ACTIONS: tuple[Action, ...] = (
     Action("reset_view", "&Reset view", "reset_view", shortcut="R", help="reset the view",
            menus=_in("View", 2)),
     # -- Compute
-    Action("compute", "&Compute", "compute", shortcut="5", tip="Compute the field",
+    Action("compute", "&Compute", "start", target="compute", shortcut="5", tip="Compute the field",
            help="compute the coordinates of the current cage", menus=_in("Compute"),
            toolbar=(2, "5 Compute")),
-    Action("cancel", "C&ancel computing", "cancel_compute", shortcut="Esc",
-           tip="Cancel the computation", help="cancel the computation", menus=_in("Compute")),
-    Action("level", "Grid &level...", "ask_level", menus=_in("Compute", 1)),
+    Action("cancel", "C&ancel computing", "cancel", target="compute", shortcut="Esc",
+           tip="Cancel the computation", help="cancel the computation", menus=_in("Compute"),
+           enabled="computing"),
+    Action("level", "Grid &level...", "ask_level", target="compute", menus=_in("Compute", 1)),
     *(
-        Action(f"family_{family}", family, "set_family", (family,),
+        Action(f"family_{family}", family, "set_family", (family,), target="compute",
                menus=_in("Compute/Family"), group="family")
         for family in FAMILIES
     ),

@@ -1,11 +1,12 @@
 """The window's File menu: open, save and export, each with its file dialog and its
 error dialog.
 
-:class:`FileCommands` is a part of :class:`hcvis.window.main.MainWindow` (a mixin): it reads
-files into the window's model and writes the model out. A file that cannot be read or
-written shows a dialog saying why and changes nothing. It uses the window's ``model``,
-``scene_path``, ``tools``, ``show_message``, ``error_dialog``, ``use_cage``,
-``cancel_compute``, ``reset_view``, ``guarded`` and ``_sync_actions``.
+:class:`FileCommands` is a part the main window owns: it reads files into the model and
+writes the model out, and keeps the scene file's path. A file that cannot be read or
+written shows a dialog saying why and changes nothing. It is handed the model, the tools,
+the widget its dialogs belong to (and whose picture a screenshot is), and the window's
+commands it needs (message line, error dialog, taking a new cage, stopping and starting
+the computation, framing the view, following a change).
 """
 
 from __future__ import annotations
@@ -14,10 +15,16 @@ import os
 
 os.environ.setdefault("QT_API", "pyqt6")
 
+from typing import TYPE_CHECKING, Any, Callable  # noqa: E402
+
 from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 
 from ..errors import HcvisInputError  # noqa: E402
 from ..widgets import warnings_to_messages  # noqa: E402
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..model import Model
+    from ..widgets import Tools
 
 __all__ = ["FILE_FILTERS", "FileCommands"]
 
@@ -32,12 +39,63 @@ FILE_FILTERS = {
 
 
 class FileCommands:
-    """File > Open, Save, Export of :class:`hcvis.window.main.MainWindow`; files dropped on it."""
+    """File > Open, Save, Export of the main window; files dropped on it.
+
+    Parameters
+    ----------
+    model : hcvis.model.Model
+    tools : hcvis.widgets.Tools
+    parent : QtWidgets.QWidget, keyword-only
+        The widget the file dialogs belong to, and the one a screenshot shows.
+    say : callable, keyword-only
+        ``say(text)``: one status line.
+    error_dialog : callable, keyword-only
+        ``error_dialog(title, text)``: tell the user what went wrong.
+    use_cage : callable, keyword-only
+        ``use_cage(cage, compute=..., message=...)``: make a cage the rest cage.
+    cancel_compute, compute_soon : callable, keyword-only
+        Stop the running computation (before a scene is opened); compute the current
+        cage's field, now or after the running one (after).
+    reset_view : callable, keyword-only
+        Frame the view (after a scene is opened).
+    changed : callable, keyword-only
+        The window follows a change the model's events do not tell (the scene was
+        saved: the title loses its star) and redraws.
+    scene_path : str, keyword-only, optional
+        The scene file the model came from (Save writes there).
+    """
+
+    def __init__(
+        self,
+        model: "Model",
+        tools: "Tools",
+        *,
+        parent: QtWidgets.QWidget,
+        say: Callable[[str], None],
+        error_dialog: Callable[[str, str], None],
+        use_cage: Callable[..., None],
+        cancel_compute: Callable[[], None],
+        compute_soon: Callable[[], None],
+        reset_view: Callable[[], None],
+        changed: Callable[[], None],
+        scene_path: str | None = None,
+    ) -> None:
+        self.model = model
+        self.tools = tools
+        self.parent = parent
+        self.say = say
+        self.error_dialog = error_dialog
+        self.use_cage = use_cage
+        self.cancel_compute = cancel_compute
+        self.compute_soon = compute_soon
+        self.reset_view = reset_view
+        self.changed = changed
+        self.scene_path = scene_path
 
     def _ask_path(self, title: str, kind: str, *, save: bool = False) -> str | None:
         folder = os.path.dirname(self.scene_path) if self.scene_path else os.getcwd()
         ask = QtWidgets.QFileDialog.getSaveFileName if save else QtWidgets.QFileDialog.getOpenFileName
-        path, _ = ask(self, title, folder, FILE_FILTERS[kind])
+        path, _ = ask(self.parent, title, folder, FILE_FILTERS[kind])
         return path or None
 
     def ask_open_cage(self) -> None:
@@ -74,13 +132,13 @@ class FileCommands:
 
         try:
             mesh = read_mesh(path)
-            self.show_message(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
-            with warnings_to_messages(self.show_message):
+            self.say(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
+            with warnings_to_messages(self.say):
                 self.model.set_mesh(mesh, path=os.path.abspath(path))  # checks that it fits
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot open the mesh", _reason(exc, path))
             return False
-        self._after_edit()
+        self.changed()
         return True
 
     def open_scene(self, path: str, *, compute: bool = True) -> bool:
@@ -96,17 +154,17 @@ class FileCommands:
         self.tools.drawing.discard()
         self.tools.set_mode("handles")
         try:
-            with warnings_to_messages(self.show_message):
+            with warnings_to_messages(self.say):
                 self.model.load_scene_file(scene_file)
         except HcvisInputError as exc:  # a bad view setting: the model is unchanged
             self.error_dialog("Cannot open the scene", _reason(exc, path))
             return False
         self.scene_path = os.path.abspath(path)
         self.reset_view()
-        self.show_message(f"opened scene {os.path.basename(path)}")
-        self._sync_actions()
+        self.say(f"opened scene {os.path.basename(path)}")
+        self.changed()
         if compute:
-            self._compute_soon()
+            self.compute_soon()
         return True
 
     def open_files(self, paths: list[str]) -> bool:
@@ -126,18 +184,8 @@ class FileCommands:
         if len(paths) == 2:
             if not self.open_mesh(paths[1]):
                 return False
-            self._compute_soon()
+            self.compute_soon()
         return True
-
-    def dragEnterEvent(self, event: QtGui.QDragEnterEvent) -> None:  # noqa: N802
-        if event.mimeData().hasUrls():
-            event.acceptProposedAction()
-
-    def dropEvent(self, event: QtGui.QDropEvent) -> None:  # noqa: N802
-        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
-        if paths:
-            event.acceptProposedAction()
-            self.guarded(self.open_files)(paths)
 
     def save_scene(self) -> bool:
         """Save to the current scene file (ask for one the first time)."""
@@ -158,7 +206,7 @@ class FileCommands:
         from ..io import write_scene
 
         if self.model.cage is None:
-            self.show_message("nothing to save: there is no cage")
+            self.say("nothing to save: there is no cage")
             return False
         try:
             write_scene(path, self.model.to_scene_file())
@@ -167,8 +215,8 @@ class FileCommands:
             return False
         self.model.mark_saved()
         self.scene_path = os.path.abspath(path)
-        self.show_message(f"saved {path}")
-        self._sync_actions()
+        self.say(f"saved {path}")
+        self.changed()
         return True
 
     def ask_export_field(self) -> None:
@@ -179,14 +227,14 @@ class FileCommands:
     def export_field(self, path: str) -> bool:
         field = self.model.field
         if field is None or self.model.field_stale:
-            self.show_message("no current field to export: press 5 first")
+            self.say("no current field to export: press 5 first")
             return False
         try:
             field.save(path)
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot export the field", _reason(exc, path))
             return False
-        self.show_message(f"saved the field to {path}")
+        self.say(f"saved the field to {path}")
         return True
 
     def ask_export_mesh(self) -> None:
@@ -198,14 +246,14 @@ class FileCommands:
         from ..io import write_mesh
 
         if self.model.mesh is None:
-            self.show_message("there is no mesh to export")
+            self.say("there is no mesh to export")
             return False
         try:
             write_mesh(self.model.deformed_mesh(), path)
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot export the mesh", _reason(exc, path))
             return False
-        self.show_message(f"saved the deformed mesh to {path}")
+        self.say(f"saved the deformed mesh to {path}")
         return True
 
     def ask_screenshot(self) -> None:
@@ -221,9 +269,9 @@ class FileCommands:
 
     def grab_window(self) -> QtGui.QImage:
         """Render the view and return a picture of the whole window."""
-        self.plotter.render()
+        self.changed()
         QtWidgets.QApplication.processEvents()
-        return self.grab().toImage()
+        return self.parent.grab().toImage()
 
     def save_screenshot(self, path: str) -> None:
         """Save a PNG picture of the whole window (atomically).
@@ -244,7 +292,7 @@ class FileCommands:
             raise OSError(f"{path}: could not encode the picture")
         buffer.close()
         atomic_write_bytes(path, bytes(data))
-        self.show_message(f"saved a screenshot to {path}")
+        self.say(f"saved a screenshot to {path}")
 
 
 def _reason(exc: BaseException, path: str) -> str:

@@ -10,12 +10,15 @@ status bar and the computation can be cancelled.
 Keys, menus and toolbar come from one table, :data:`hcvis.window.actions.ACTIONS` (the seed's
 keys keep their meaning: 1-3 modes, 4 edges, 5 compute, 6 grid nodes; F1 lists them all).
 
-The window's parts live beside it, one idea a file, mixed into :class:`MainWindow`:
-:mod:`hcvis.window.menus` (actions, menus, toolbar, check marks),
-:mod:`hcvis.window.files` (File menu and drops), :mod:`hcvis.window.compute` (Compute
-menu, the worker thread) and :mod:`hcvis.window.status` (the status bar). What stays
-here is the wiring: the plotter, scene and tools, the model's events, the modes, view
-and edit commands, the guard of every slot, closing, and :func:`run`.
+The window's stateful parts are objects it owns, one idea a file, each handed what it
+needs when it is made (napari's composition, not mixins that reach into each other):
+:class:`hcvis.window.status.StatusBar` (the message line, the field summary, progress),
+:class:`hcvis.window.compute.Computation` (worker, thread and their signals; level and
+family), :class:`hcvis.window.files.FileCommands` (File menu and drops) and
+:class:`hcvis.window.menus.Menus` (actions, menus, toolbar, check marks). What stays
+here is the wiring: the plotter, scene and tools, the model's events (the menus, the
+summary and the title follow them: :meth:`MainWindow.refresh`), the modes, view and
+edit commands, the guard of every slot, closing, and :func:`run`.
 
 :func:`run` opens the window (``hcvis``, ``hcvis gui``, ``hcvis demo``).
 """
@@ -34,17 +37,17 @@ from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 from qtpy.QtCore import Signal  # noqa: E402
 
 from ..errors import HcvisInputError  # noqa: E402
-from .comparison import ComparisonWindow  # noqa: E402
-from .worker import ComputeWorker  # noqa: E402
-from .display import display_problem  # noqa: E402
-from ..model import Model  # noqa: E402
+from ..model import EVENTS, Model  # noqa: E402
 from ..view import parse_levels  # noqa: E402
-from .actions import key_help  # noqa: E402
-from .compute import ComputeCommands  # noqa: E402
-from .files import FileCommands  # noqa: E402
-from .menus import MenuBuilder  # noqa: E402
-from .status import StatusBar  # noqa: E402
 from ..widgets import MODES, Tools, block_vtk_keys, plain_message, warnings_to_messages  # noqa: E402
+from .actions import key_help, window_state  # noqa: E402
+from .comparison import ComparisonWindow  # noqa: E402
+from .compute import Computation  # noqa: E402
+from .display import display_problem  # noqa: E402
+from .files import FileCommands  # noqa: E402
+from .menus import Menus  # noqa: E402
+from .status import StatusBar, field_summary  # noqa: E402
+from .worker import ComputeWorker  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -55,7 +58,7 @@ SHORTCUTS = key_help()
 
 
 # -- the window ----------------------------------------------------------------------------
-class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidgets.QMainWindow):
+class MainWindow(QtWidgets.QMainWindow):
     """The hcvis window around one :class:`hcvis.model.Model`.
 
     Parameters
@@ -64,6 +67,17 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         What to show and edit (an empty model when omitted).
     scene_path : str, keyword-only, optional
         The scene file the model came from (File > Save writes there).
+
+    Attributes
+    ----------
+    model, plotter, scene, tools
+        The source of truth, the view, its painter and the interaction tools.
+    status : hcvis.window.status.StatusBar
+    computation : hcvis.window.compute.Computation
+    files : hcvis.window.files.FileCommands
+    menus : hcvis.window.menus.Menus
+    actions_by_name : dict of str to QAction
+        The menus' actions, by row id of :data:`hcvis.window.actions.ACTIONS`.
 
     Signals
     -------
@@ -81,16 +95,14 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         from ..scene import Scene
 
         self.model = model if model is not None else Model()
-        self.scene_path = scene_path
         self.confirm_close = True
         self.last_error: str | None = None
         #: Exceptions that reached a slot and were shown in a dialog (see guarded).
         self.slot_errors: list[BaseException] = []
-        self._thread: QtCore.QThread | None = None
-        self._worker: ComputeWorker | None = None
+        self.comparison_window: ComparisonWindow | None = None
+        self.cage_dialog: Any = None
         self._camera_dim: int | None = None
         self._shut_down = False
-        self._syncing = False
         self._framed_on_show = False
 
         self.setWindowTitle("hcvis")
@@ -102,26 +114,140 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         # window takes drops instead (open_files).
         self.plotter.setAcceptDrops(False)
         self.setAcceptDrops(True)
-        self._swallow_vtk_keys()
-        self._build_status_bar()  # before the tools: they send status messages
+        block_vtk_keys(self.plotter.iren.interactor)  # every key of the window is a Qt action
+        # the parts, each handed what it needs (the status bar first: the tools talk)
+        self.status = StatusBar(self.statusBar(), on_cancel=self.guarded(self.cancel_compute))
         self.scene = Scene(self.plotter, self.model)
-        self.tools = Tools(self.plotter, self.model, on_message=self.show_message)
-        self.tools.handles.on_drag_end = self._sync_actions  # undo is possible now
-
-        self._build_actions()
-        self._build_menus()
-        self._build_toolbar()
-        for name in ("cage", "mesh", "field", "moved", "view"):
+        self.tools = Tools(self.plotter, self.model, on_message=self.status.show_message)
+        self.tools.handles.on_drag_end = self.refresh  # undo is possible now
+        self.computation = Computation(self.model, self.tools, dialog_parent=self,
+                                       say=self.status.show_message, guarded=self.guarded)
+        # the window's own commands are looked up when called (a method replaced later,
+        # as tests do, counts)
+        self.files = FileCommands(
+            self.model, self.tools, parent=self, say=self.status.show_message,
+            error_dialog=lambda title, text: self.error_dialog(title, text),
+            use_cage=lambda cage, **options: self.use_cage(cage, **options),
+            cancel_compute=self.computation.cancel, compute_soon=self.computation.start_soon,
+            reset_view=lambda: self.reset_view(), changed=lambda: self._after_edit(),
+            scene_path=scene_path,
+        )
+        self.menus = Menus(self, {"window": self, "files": self.files, "compute": self.computation},
+                           guarded=self.guarded)
+        self.actions_by_name = self.menus.actions
+        # the wiring: the status bar shows the computation, everything follows the model
+        computation = self.computation
+        computation.started.connect(self.status.start_progress)
+        computation.progressed.connect(self.status.show_progress)
+        computation.cancelling.connect(self.status.show_cancelling)
+        computation.finished.connect(self._on_compute_finished)
+        computation.started.connect(lambda _level: self.refresh())
+        self.status.message_shown.connect(lambda _text: self._show_summary())
+        for name in EVENTS:
             self.model.on(name, self._on_model_event)
         self.reset_view()
-        self._sync_actions()
+        self.refresh()
         self.plotter.setFocus()
 
-    # -- building -------------------------------------------------------------------
-    def _swallow_vtk_keys(self) -> None:
-        """Keep key presses from VTK's and pyvista's own bindings (every key of the
-        window is a Qt action): :func:`hcvis.widgets.block_vtk_keys`."""
-        block_vtk_keys(self.plotter.iren.interactor)
+    # -- following the model and the parts ---------------------------------------------
+    def refresh(self) -> None:
+        """Make the menus' check marks and enabled states, the field summary and the
+        title follow the model, the tools and the computation."""
+        model = self.model
+        self.menus.sync(window_state(model, mode=self.tools.mode,
+                                     computing=self.computation.running))
+        self._show_summary()
+        title = "hcvis"
+        if self.files.scene_path:
+            title += f" - {os.path.basename(self.files.scene_path)}"
+        self.setWindowTitle(title + (" *" if model.dirty else ""))
+
+    def _show_summary(self) -> None:
+        self.status.set_summary(field_summary(
+            self.model, drawing_problem=self.tools.drawing.problem,
+            computing_level=self.computation.level,
+        ))
+
+    def _on_model_event(self, event: Any) -> None:
+        if event.type == "moved" and self.model.dragging:
+            return  # nothing in the menus changes during a drag: updated when it ends
+        if event.type == "cage" and self._camera_dim != self.model.dim:
+            self.reset_view()
+        self.refresh()
+
+    def _on_compute_finished(self, outcome: str) -> None:
+        self.status.end_progress()
+        self.refresh()
+        self.plotter.render()
+        self.compute_finished.emit(outcome)
+
+    # -- the window's commands, for scripts and tests (the parts do the work) -----------
+    @property
+    def scene_path(self) -> str | None:
+        """The scene file File > Save writes to."""
+        return self.files.scene_path
+
+    def show_message(self, text: str) -> None:
+        """Show one line in the status bar (cut with "..." if the window is too narrow)."""
+        self.status.show_message(text)
+
+    def status_message(self) -> str:
+        """The status bar's message, whole (what :meth:`show_message` was given last)."""
+        return self.status.message()
+
+    @property
+    def computing(self) -> bool:
+        return self.computation.running
+
+    def compute(self) -> bool:
+        """Start computing the field (key 5): :meth:`Computation.start`."""
+        return self.computation.start()
+
+    def cancel_compute(self) -> None:
+        self.computation.cancel()
+
+    def wait_for_compute(self, timeout_ms: int = 120_000) -> bool:
+        return self.computation.wait(timeout_ms)
+
+    def set_level(self, level: int) -> None:
+        self.computation.set_level(level)
+
+    def open_cage(self, path: str, *, compute: bool = True) -> bool:
+        return self.files.open_cage(path, compute=compute)
+
+    def open_mesh(self, path: str) -> bool:
+        return self.files.open_mesh(path)
+
+    def open_scene(self, path: str, *, compute: bool = True) -> bool:
+        return self.files.open_scene(path, compute=compute)
+
+    def open_files(self, paths: list[str]) -> bool:
+        return self.files.open_files(paths)
+
+    def save_scene(self) -> bool:
+        return self.files.save_scene()
+
+    def write_scene(self, path: str) -> bool:
+        return self.files.write_scene(path)
+
+    def export_field(self, path: str) -> bool:
+        return self.files.export_field(path)
+
+    def export_deformed_mesh(self, path: str) -> bool:
+        return self.files.export_deformed_mesh(path)
+
+    def save_screenshot(self, path: str) -> None:
+        self.files.save_screenshot(path)
+
+    def dragEnterEvent(self, event: QtGui.QDragEnterEvent) -> None:  # noqa: N802
+        if event.mimeData().hasUrls():
+            event.acceptProposedAction()
+
+    def dropEvent(self, event: QtGui.QDropEvent) -> None:  # noqa: N802
+        paths = [url.toLocalFile() for url in event.mimeData().urls() if url.isLocalFile()]
+        if paths:
+            event.acceptProposedAction()
+            self.guarded(self.files.open_files)(paths)
 
     # -- the one guard of every slot --------------------------------------------------
     def guarded(self, slot: Callable[..., Any]) -> Callable[..., Any]:
@@ -165,27 +291,20 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         except Exception:  # noqa: BLE001 - never throw from the guard itself
             log.exception("could not show the error dialog")
 
-    def _on_model_event(self, event: Any) -> None:
-        if event.type == "moved" and self.model.dragging:
-            return  # nothing in the menus changes during a drag: updated when it ends
-        if event.type == "cage" and self._camera_dim != self.model.dim:
-            self.reset_view()
-        self._sync_actions()
-
     # -- modes and view -------------------------------------------------------------
     def set_mode(self, mode: str) -> None:
         """Switch to one of :data:`hcvis.widgets.MODES` (keys 1, 2, 3)."""
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}")
         self.tools.set_mode(mode)
-        self._sync_actions()
+        self.refresh()
 
     def _set_view(self, **changes: Any) -> None:
         try:
             self.model.set_view(**changes)
         except HcvisInputError as exc:
             self.show_message(str(exc))
-        self._sync_actions()
+        self.refresh()
         self.plotter.render()
 
     def toggle_edges(self, on: bool) -> None:
@@ -245,7 +364,7 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         self._after_edit()
 
     def _after_edit(self) -> None:
-        self._sync_actions()
+        self.refresh()
         self.plotter.render()
 
     # -- view dialogs ---------------------------------------------------------------
@@ -267,7 +386,7 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
             self.error_dialog("Isosurfaces", str(exc))
             return
         self.show_message("slices" if not setting else f"isosurfaces: {text.strip()}")
-        self._sync_actions()
+        self.refresh()
         self.plotter.render()
 
     def ask_isolines(self) -> None:
@@ -293,7 +412,7 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
             self.error_dialog("Cannot compare families",
                               "the side-by-side view draws 2D cages only")
             return None
-        window = getattr(self, "comparison_window", None)
+        window = self.comparison_window
         if window is None or window.closed:
             try:
                 window = ComparisonWindow(model, parent=self)
@@ -330,7 +449,7 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         """Make ``cage`` the rest cage (one undo step), show vertex 0 and compute."""
         if cage is None:
             return
-        self.cancel_compute()
+        self.computation.cancel()
         self.tools.drawing.discard()
         self.tools.set_mode("handles")
         if self.model.cage is not None:
@@ -347,7 +466,7 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
             self.model.end_step()
         self.reset_view()
         if compute:
-            self._compute_soon()
+            self.computation.start_soon()
         self.show_message(
             (message or f"made a cage of {cage.n_vertices} vertices around the mesh") + note
         )
@@ -403,13 +522,9 @@ class MainWindow(MenuBuilder, FileCommands, ComputeCommands, StatusBar, QtWidget
         if self._shut_down:
             return
         self._shut_down = True
-        if self._worker is not None:
-            self._worker.cancel()
-        if self._thread is not None:
-            self._thread.quit()
-            self._thread.wait()
+        self.computation.stop()
         self.model.disconnect(self)
-        window = getattr(self, "comparison_window", None)
+        window = self.comparison_window
         if window is not None and not window.closed:
             window.close()
         self.tools.close()
@@ -499,7 +614,7 @@ def run(
     def finish(outcome: str = "ok") -> None:
         try:
             if outcome != "ok":
-                print(f"hcvis gui: computing failed: {window.last_error or outcome}",
+                print(f"hcvis gui: computing failed: {window.computation.last_error or outcome}",
                       file=sys.stderr)
                 status["code"] = 1
             window.save_screenshot(os.fspath(screenshot))
