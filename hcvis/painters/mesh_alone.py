@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .camera3d import front_view
 from ..errors import HcvisInputError
@@ -101,10 +102,16 @@ class MeshAlone(Painter):
         self._apply_visibility()
 
     # -- camera and looks ---------------------------------------------------------------
-    def reset_camera(self) -> None:
+    def reset_camera(self, *, also: "ArrayLike | None" = None) -> None:
         """3D: from the front with the view's up axis, the mesh filling the frame; 2D:
-        straight down (parallel projection) at the mesh with a small margin."""
+        straight down (parallel projection) at the mesh with a small margin. ``also``
+        ((K, dim) float) is framed too (as :meth:`hcvis.scene.Scene.reset_camera` says)."""
         points = np.asarray(self.datasets["mesh"].points, dtype=np.float64)
+        if also is not None:
+            extra = np.asarray(also, dtype=np.float64).reshape(len(np.asarray(also)), -1)
+            if len(extra):
+                extra = np.c_[extra, np.zeros((len(extra), 3 - extra.shape[1]))][:, :3]
+                points = np.vstack([points.reshape(-1, 3), extra])
         if not len(points):
             return
         if self.dim == 3:
