@@ -15,21 +15,20 @@ the bytes that are really there:
   ``DIMENSIONS`` ...) times its item size must fit in the file (twice that for ASCII,
   a digit and a separator per number).
 
-:func:`read_vtk_file` then reads with VTK's output silenced, and
-:func:`check_cells` checks the connectivity VTK returned (a polyline that names point
-99 of 4) before anything walks it.
+:func:`read_vtk_file` then lets VTK read the file only in a child process with resource
+limits (:mod:`hcvis._files.vtk_child`), since checks of sizes alone did not stop every
+crash (polyhedron cells, XML nested 200,000 deep: issue #24), and :func:`check_cells`
+checks the connectivity handed back (a polyline that names point 99 of 4) before
+anything walks it.
 """
 
 from __future__ import annotations
 
 import base64
-import contextlib
-import logging
 import os
 import re
 import struct
-import warnings
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,7 +38,7 @@ from ..errors import FileFormatError
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-__all__ = ["check_vtk_file", "read_vtk_file", "check_cells", "quiet_vtk", "VTK_XML", "VTK_LEGACY"]
+__all__ = ["check_vtk_file", "read_vtk_file", "check_cells", "VTK_XML", "VTK_LEGACY"]
 
 VTK_XML = {".vtp": "PolyData", ".vtu": "UnstructuredGrid", ".vti": "ImageData"}
 VTK_LEGACY = (".vtk",)
@@ -51,7 +50,13 @@ _TYPES = {
 _MAX_COUNT = 2**40            # no real piece has this many points or cells
 _ZLIB_RATIO = 1032            # deflate cannot expand data more than this
 _TAG = re.compile(rb"<(/?)([A-Za-z]+)([^<>]*?)(/?)>")
-_ATTR = re.compile(rb'([A-Za-z_]+)\s*=\s*"([^"]*)"')
+_ATTR = re.compile(rb"""([A-Za-z_]+)\s*=\s*(?:"([^"]*)"|'([^']*)')""")
+
+
+def _attrs(raw: bytes) -> dict[str, str]:
+    """The attributes of an XML tag, in double or single quotes (both are XML)."""
+    return {k.decode("ascii", "replace"): (dq or sq).decode("ascii", "replace")
+            for k, dq, sq in _ATTR.findall(raw)}
 
 
 def _bad(path: str, why: str) -> FileFormatError:
@@ -77,7 +82,7 @@ def _int_attr(path: str, attrs: dict[str, str], key: str, default: int | None = 
 # ---------------------------------------------------------------------------------------
 # XML
 # ---------------------------------------------------------------------------------------
-def _check_xml(path: str, data: bytes, kind: str) -> None:
+def _check_xml(path: str, data: bytes, kind: str) -> int:
     size = len(data)
     appended_at = data.find(b"<AppendedData")
     head = data if appended_at < 0 else data[:appended_at]
@@ -88,10 +93,7 @@ def _check_xml(path: str, data: bytes, kind: str) -> None:
             raise _bad(path, "AppendedData without its '_' marker")
         appended = data[underscore + 1 :]
         tail = appended.rfind(b"</AppendedData>")
-        appended_encoding = dict(
-            (k.decode(), v.decode("ascii", "replace"))
-            for k, v in _ATTR.findall(data[appended_at : data.find(b">", appended_at)])
-        ).get("encoding", "raw")
+        appended_encoding = _attrs(data[appended_at : data.find(b">", appended_at)]).get("encoding", "raw")
         if tail >= 0:
             appended = appended[:tail]
     root = None
@@ -106,9 +108,9 @@ def _check_xml(path: str, data: bytes, kind: str) -> None:
         closing, name, raw_attrs, selfclose = (g.decode("ascii", "replace") for g in match.groups())
         if name in ("xml",):
             continue
-        attrs = {k.decode("ascii", "replace"): v.decode("ascii", "replace") for k, v in _ATTR.findall(match.group(3))}
+        attrs = _attrs(match.group(3))
         if closing:
-            if name == "DataArray" and pending is not None:
+            if name in ("DataArray", "Array") and pending is not None:
                 _check_inline(path, pending, head[pending[2] : match.start()], compressed, header_bytes)
                 pending = None
             if section and section[-1] == name:
@@ -149,7 +151,19 @@ def _check_xml(path: str, data: bytes, kind: str) -> None:
             dims = [extent[2 * k + 1] - extent[2 * k] + 1 for k in range(3)]
             if np.prod(np.array(dims, dtype=np.float64)) > _MAX_COUNT:
                 raise _bad(path, f"WholeExtent claims {dims[0]} x {dims[1]} x {dims[2]} points")
-        elif name == "DataArray":
+        elif name == "Array" and attrs.get("type") == "String":
+            # strings: at least one byte (the terminating NUL) a value
+            tuples = _int_attr(path, attrs, "NumberOfTuples", 0)
+            values = tuples * _int_attr(path, attrs, "NumberOfComponents", 1)
+            where = section[-1] if section else ""
+            declared = {"PointData": n_points, "CellData": n_cells}.get(where)
+            if declared is not None and tuples not in (0, declared):
+                raise _bad(path, f"string array {quote(attrs.get('Name', ''), limit=40)} claims "
+                                 f"{tuples} values for {declared} {'points' if where == 'PointData' else 'cells'}")
+            if values > size * (_ZLIB_RATIO if compressed else 1):
+                raise _bad(path, f"string array {quote(attrs.get('Name', ''), limit=40)} claims "
+                                 f"{values} values in a {size}-byte file")
+        elif name in ("DataArray", "Array"):
             dtype = attrs.get("type", "")
             if dtype not in _TYPES:
                 raise _bad(path, f"DataArray type {quote(dtype, limit=30)} is not supported")
@@ -176,7 +190,7 @@ def _check_xml(path: str, data: bytes, kind: str) -> None:
             else:
                 raise _bad(path, f"DataArray format {quote(fmt, limit=30)} is unknown")
             if not selfclose:
-                section.append("DataArray")
+                section.append(name)
             continue
         if not selfclose and name != "DataArray":
             section.append(name)
@@ -185,6 +199,7 @@ def _check_xml(path: str, data: bytes, kind: str) -> None:
     limit = size * (_ZLIB_RATIO if compressed else 1) + 1024
     if total_claimed > limit:
         raise _bad(path, f"its header claims {total_claimed} bytes of arrays in a {size}-byte file")
+    return total_claimed
 
 
 VTK_KIND_NAMES = {"PolyData": ".vtp", "UnstructuredGrid": ".vtu", "ImageData": ".vti"}
@@ -373,6 +388,8 @@ def _check_legacy(path: str, data: bytes) -> None:
             if len(numbers) != 1:
                 raise _bad(path, f"{key} needs one count")
             count, width, item = numbers[0], 1, (4 if key == "CELL_TYPES" else 1)
+            if key == "CELL_TYPES" and 0 <= count <= size:
+                _check_legacy_cell_types(path, data, match.end(), count, mode == b"BINARY")
             if key == "POINT_DATA" and n_points is not None and count != n_points:
                 raise _bad(path, f"POINT_DATA {count} differs from POINTS {n_points}")
         else:  # VERTICES LINES POLYGONS TRIANGLE_STRIPS CELLS: n size
@@ -388,11 +405,32 @@ def _check_legacy(path: str, data: bytes) -> None:
             raise _bad(path, f"{key} claims {count} items, more than the file's {size} bytes hold")
 
 
+def _check_legacy_cell_types(path: str, data: bytes, at: int, count: int, binary: bool) -> None:
+    """Refuse cell types VTK's reader cannot be trusted with (a polyhedron, 42, made the
+    legacy reader loop for minutes on a 200-byte file) before it sees them."""
+    from .vtk_child import supported_cell_type
+
+    start = data.find(b"\n", at) + 1
+    if binary:
+        types = np.frombuffer(data, dtype=">i4", count=min(count, (len(data) - start) // 4), offset=start)
+    else:
+        words = data[start : start + 12 * count + 16].split()[:count]
+        try:
+            types = np.array([int(w) for w in words], dtype=np.int64)
+        except ValueError:
+            raise _bad(path, "CELL_TYPES holds something that is not a whole number") from None
+    for t in np.unique(types):
+        why = supported_cell_type(int(t))
+        if why:
+            raise _bad(path, why)
+
+
 # ---------------------------------------------------------------------------------------
 # entry points
 # ---------------------------------------------------------------------------------------
-def check_vtk_file(path: str, ext: str) -> None:
-    """Raise FileFormatError if the header of the VTK file ``path`` does not fit its data."""
+def check_vtk_file(path: str, ext: str) -> int:
+    """Raise FileFormatError if the header of the VTK file ``path`` does not fit its data;
+    the bytes of arrays it claims (checked to fit), else the file's size."""
     check_regular_file(path)
     try:
         with open(path, "rb") as fh:
@@ -402,62 +440,24 @@ def check_vtk_file(path: str, ext: str) -> None:
     if ext in VTK_XML:
         if not data.lstrip()[:1] == b"<":
             raise _bad(path, "not XML")
-        _check_xml(path, data, VTK_XML[ext])
-    elif ext in VTK_LEGACY:
+        return max(len(data), _check_xml(path, data, VTK_XML[ext]))
+    if ext in VTK_LEGACY:
         _check_legacy(path, data)
-
-
-@contextlib.contextmanager
-def quiet_vtk() -> Iterator[None]:
-    """Silence VTK's own output, pyvista's logging and warnings while reading a file.
-
-    Errors are still raised (``pyvista.VTKExecutionError``); the caller turns them into
-    :class:`FileFormatError`.
-    """
-    import pyvista as pv
-
-    previous = logging.root.manager.disable
-    logging.disable(logging.CRITICAL)
-    try:
-        with pv.vtk_verbosity("off"), warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            with pv.VtkErrorCatcher(raise_errors=True, send_to_logging=False):
-                yield
-    finally:
-        logging.disable(previous)
-
-
-def first_line(text: str, limit: int = 160) -> str:
-    """A one-line summary of a (possibly multi-line) VTK error message."""
-    lines = [ln.strip() for ln in str(text).splitlines() if ln.strip()]
-    lines = [ln for ln in lines if not ln.startswith("ERROR: In ")] or lines or [""]
-    line = re.sub(r"\s*\(0x[0-9a-f]+\)", "", lines[0])
-    return quote(line, limit=limit)[1:-1]
+    return len(data)
 
 
 def read_vtk_file(path: str, ext: str) -> "pv.DataSet":
-    """Check ``path`` (:func:`check_vtk_file`), then read it with VTK, quietly.
+    """Check ``path`` (:func:`check_vtk_file`), then read it with VTK in a child process
+    with resource limits (:mod:`hcvis._files.vtk_child`): a crash of VTK's reader, a
+    limit or a hang becomes an error, and VTK in this process sees only the arrays the
+    child hands back.
 
     Raises FileFormatError (one line) for anything VTK cannot read.
     """
-    import pyvista as pv
+    from .vtk_child import read_in_child
 
-    check_vtk_file(path, ext)
-    try:
-        with quiet_vtk():
-            data = pv.read(path)
-    except Exception as exc:  # VTK and pyvista raise many kinds of errors on garbage
-        raise FileFormatError(
-            f"{shown_path(path)}: not a readable {ext} file "
-            f"({first_line(str(exc)) or type(exc).__name__})"
-        ) from None
-    if isinstance(data, pv.MultiBlock):
-        blocks = [b for b in data if b is not None and b.n_points]
-        if len(blocks) != 1:
-            raise FileFormatError(f"{shown_path(path)}: holds {len(blocks)} data sets; expected one")
-        data = blocks[0]
-    if data is None:
-        raise FileFormatError(f"{shown_path(path)}: holds no data")
+    claimed = check_vtk_file(path, ext)
+    data = read_in_child(path, ext, claimed)
     check_cells(path, data)
     return data
 
