@@ -621,19 +621,10 @@ class HarmonicField(CoordinateField):
             cage = Cage(vertices, faces)
         except HcvisInputError as exc:
             raise FileFormatError(f"{path}: the stored cage is invalid: {exc}") from None
-        try:
-            expected = make_grid(cage, level)
-        except HcvisInputError as exc:
-            raise FileFormatError(f"{path}: {exc}") from None
+        # read_field checked the grid against the cage and level (check_grid: #24, it
+        # said "(69, 66, 1) ... expected (69, 66, 1)" for a moved origin)
         dims3 = tuple(int(d) for d in store.dims) + (1,) * (3 - store.dim)
-        if (tuple(expected.dimensions) != dims3
-                or not np.allclose(np.asarray(expected.origin)[: store.dim], store.origin,
-                                   rtol=0, atol=1e-9 * store.spacing * 2**level)
-                or not np.isclose(expected.spacing[0], store.spacing, rtol=1e-9)):
-            raise FileFormatError(
-                f"{path}: the grid {dims3} does not match its cage at level {level} "
-                f"(expected {tuple(expected.dimensions)})"
-            )
+        expected = make_grid(cage, level)
         grid = pv.ImageData(dimensions=dims3, origin=expected.origin, spacing=expected.spacing)
         grid.point_data["label"] = label
         lattice = Lattice.from_store(cage, store)

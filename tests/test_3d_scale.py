@@ -400,7 +400,7 @@ def test_hostile_vtkhdf_files_are_refused(tmp_path, dented_fields):
     other.write_bytes(raw)
     with h5py.File(other, "r+") as fh:
         fh["hcvis"].attrs["level"] = 6
-    with pytest.raises(hcvis.FileFormatError, match="does not match its cage at level 6"):
+    with pytest.raises(hcvis.FileFormatError, match="but a level-6 field of its cage has"):
         hcvis.HarmonicField.load(other)
     # an extent that claims far more nodes than the arrays hold
     huge = tmp_path / "extent.vtkhdf"

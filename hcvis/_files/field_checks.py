@@ -28,7 +28,8 @@ from ..errors import FileFormatError, HcvisInputError
 if TYPE_CHECKING:  # pragma: no cover
     from ..cage import Cage
 
-__all__ = ["check_loaded_field", "GRID_TOLERANCE", "VALUE_TOLERANCE"]
+__all__ = ["check_loaded_field", "check_grid", "check_rows", "GRID_TOLERANCE", "VALUE_TOLERANCE",
+           "STORED_TOLERANCE"]
 
 #: Origin and spacing may differ from the expected grid by this much (relative to the
 #: cage's size): what a round trip through the file's ASCII/binary floats can change.
@@ -36,6 +37,10 @@ GRID_TOLERANCE = 1e-9
 #: Partition of unity, range and linear reproduction (relative to the cage's size)
 #: must hold to this at every inside node.
 VALUE_TOLERANCE = 1e-6
+#: The same for the raw rows a ``.vtkhdf`` stores (float32, before the reader's row
+#: correction): what hcvis writes holds them to about 2e-7 (a level-4 character cage,
+#: direct solve); edited values (noise, 1e300) are off by far more.
+STORED_TOLERANCE = 1e-3
 
 
 def check_loaded_field(
@@ -77,31 +82,11 @@ def check_loaded_field(
         The rest cage's outward unit face normals, with ``face_coordinates``.
     """
     from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
-    from ..grid import make_grid
 
-    try:
-        expected = make_grid(cage, level)
-    except HcvisInputError as exc:
-        raise FileFormatError(f"{path}: {exc}") from None
-    dim = cage.dim
-    lower, upper = cage.bounds
-    size = float(np.max(upper - lower))
+    check_grid(path, cage=cage, level=level, origin=origin, spacing=spacing, dimensions=dimensions)
     dims = np.asarray(dimensions, dtype=np.int64).reshape(-1)
-    if tuple(dims) != tuple(expected.dimensions):
-        raise FileFormatError(
-            f"{path}: the grid has {_dims(dims)} nodes, but a level-{level} field of its "
-            f"cage has {_dims(expected.dimensions)}: the file was changed"
-        )
     origin_got = np.asarray(origin, dtype=np.float64).reshape(-1)
     spacing_got = np.asarray(spacing, dtype=np.float64).reshape(-1)
-    for name, got, expected_value in (("origin", origin_got, expected.origin),
-                                      ("spacing", spacing_got, expected.spacing)):
-        want = np.asarray(expected_value, dtype=np.float64)
-        if not (np.all(np.isfinite(got)) and np.all(np.abs(got - want)[:dim] <= GRID_TOLERANCE * size)):
-            raise FileFormatError(
-                f"{path}: the grid's {name} is {_vec(got[:dim])}, but a level-{level} "
-                f"field of its cage has {_vec(want[:dim])}: the file was changed"
-            )
 
     labels = np.asarray(labels).reshape(-1)
     values = np.asarray(coordinates)
@@ -139,36 +124,110 @@ def check_loaded_field(
     if not inside.any():
         return
     index = np.flatnonzero(inside)
+    check_rows(path, values, index, cage_vertices=cage.vertices, family=family, dims=dims,
+               origin=origin_got[: cage.dim], spacing=spacing_got[: cage.dim],
+               tolerance=VALUE_TOLERANCE, face_coordinates=face_coordinates, face_vectors=face_vectors)
+
+
+def check_grid(path: str, *, cage: "Cage", level: int, origin: ArrayLike, spacing: ArrayLike,
+               dimensions: ArrayLike) -> None:
+    """Raise :class:`hcvis.FileFormatError` unless the stored grid (``dimensions``,
+    ``origin``, ``spacing``: (3,) each) is the one ``cage`` and ``level`` imply, naming
+    what differs (the dimensions, the origin or the spacing)."""
+    from ..grid import make_grid
+
+    try:
+        expected = make_grid(cage, level)
+    except HcvisInputError as exc:
+        raise FileFormatError(f"{path}: {exc}") from None
+    dim = cage.dim
+    lower, upper = cage.bounds
+    size = float(np.max(upper - lower))
+    dims = np.asarray(dimensions, dtype=np.int64).reshape(-1)
+    if tuple(dims) != tuple(expected.dimensions):
+        raise FileFormatError(
+            f"{path}: the grid has {_dims(dims)} nodes, but a level-{level} field of its "
+            f"cage has {_dims(expected.dimensions)}: the file was changed"
+        )
+    origin_got = np.asarray(origin, dtype=np.float64).reshape(-1)
+    spacing_got = np.asarray(spacing, dtype=np.float64).reshape(-1)
+    for name, got, expected_value in (("origin", origin_got, expected.origin),
+                                      ("spacing", spacing_got, expected.spacing)):
+        want = np.asarray(expected_value, dtype=np.float64)
+        if not (np.all(np.isfinite(got)) and np.all(np.abs(got - want)[:dim] <= GRID_TOLERANCE * size)):
+            raise FileFormatError(
+                f"{path}: the grid's {name} is {_vec(got[:dim])}, but a level-{level} "
+                f"field of its cage has {_vec(want[:dim])}: the file was changed"
+            )
+
+
+def check_rows(path: str, values: Any, index: Any, *, cage_vertices: ArrayLike, family: str,
+               dims: Any, origin: ArrayLike, spacing: ArrayLike, tolerance: float,
+               face_coordinates: Any = None, face_vectors: ArrayLike | None = None) -> None:
+    """Raise :class:`hcvis.FileFormatError` unless the coordinate rows of the grid nodes
+    ``index`` are finite and hold partition of unity, linear reproduction and (harmonic
+    coordinates) the range [0, 1] to ``tolerance`` (relative to the cage's size).
+
+    Parameters
+    ----------
+    values : (n_points, N) or (len(index), N) float array-like
+        ``values[index[k]]`` is node ``index[k]``'s row; with ``len(index)`` rows (a
+        store's), ``values[k]`` is.
+    index : (M,) int
+        Node ids, x-fastest in a grid of ``dims`` nodes.
+    cage_vertices : (N, dim) float
+    origin, spacing : (dim,) float
+    face_coordinates : like ``values`` (F columns), optional
+        Green coordinates' face coordinates, with ``face_vectors`` (F, dim): linear
+        reproduction is then ``values @ C + face_coordinates @ face_vectors = p``.
+    """
+    vertices = np.asarray(cage_vertices, dtype=np.float64)
+    with np.errstate(all="ignore"):  # edited values (1e300) overflow: refused, not warned about
+        _check_row_blocks(path, values, np.asarray(index), vertices, family, dims,
+                          np.asarray(origin, dtype=np.float64), np.asarray(spacing, dtype=np.float64),
+                          tolerance, face_coordinates, face_vectors)
+
+
+def _check_row_blocks(path: str, values: Any, index: Any, vertices: Any, family: str, dims: Any,
+                      origin: Any, spacing: Any, tolerance: float, face_coordinates: Any,
+                      face_vectors: Any) -> None:
+    dim = vertices.shape[1]
+    size = float(np.max(vertices.max(axis=0) - vertices.min(axis=0)))
+    compact = len(values) == len(index)
     for start in range(0, index.size, 1 << 16):  # blocks: no (n_inside, N) temporaries
         block = index[start : start + (1 << 16)]
-        rows = np.asarray(values[block], dtype=np.float64)
+        where = slice(start, start + len(block)) if compact else block
+        rows = np.asarray(values[where], dtype=np.float64)
+        finite = np.isfinite(rows).all(axis=1)
+        if not finite.all():
+            raise FileFormatError(f"{path}: node {int(block[int(np.argmin(finite))])} has NaN or "
+                                  "infinite coordinates: the values were changed")
         pou = np.abs(rows.sum(axis=1) - 1.0)
-        if pou.max() > VALUE_TOLERANCE:
+        if pou.max() > tolerance:
             node = int(block[int(np.argmax(pou))])
             raise FileFormatError(
                 f"{path}: the coordinates of node {node} sum to "
                 f"{rows.sum(axis=1)[int(np.argmax(pou))]:.6g}, not 1 (partition of unity): "
                 "the values were changed"
             )
-        if family == "harmonic" and (rows.min() < -VALUE_TOLERANCE
-                                     or rows.max() > 1 + VALUE_TOLERANCE):
+        if family == "harmonic" and (rows.min() < -tolerance or rows.max() > 1 + tolerance):
             raise FileFormatError(
                 f"{path}: harmonic coordinates lie in [0, 1], but the file holds values "
                 f"from {rows.min():.6g} to {rows.max():.6g}: the values were changed"
             )
         nodes = np.stack(np.unravel_index(block, tuple(int(d) for d in dims), order="F"),
                          axis=1)[:, :dim]
-        points = origin_got[:dim] + nodes * spacing_got[:dim]
-        reproduced = rows @ np.asarray(cage.vertices, dtype=np.float64)
+        points = origin[:dim] + nodes * spacing[:dim]
+        reproduced = rows @ vertices
         if face_coordinates is not None:
-            face_rows = np.asarray(face_coordinates[block], dtype=np.float64)
+            face_rows = np.asarray(face_coordinates[where], dtype=np.float64)
             if not np.isfinite(face_rows).all():
                 raise FileFormatError(
                     f"{path}: inside grid nodes have NaN or infinite face coordinates"
                 )
             reproduced += face_rows @ np.asarray(face_vectors, dtype=np.float64)
         error = np.abs(reproduced - points).max(axis=1)
-        if error.max() > VALUE_TOLERANCE * size:
+        if error.max() > tolerance * size:
             node = int(block[int(np.argmax(error))])
             raise FileFormatError(
                 f"{path}: the coordinates of node {node} do not reproduce its position "

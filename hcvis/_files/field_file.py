@@ -20,7 +20,11 @@ Layout (VTKHDF 2.x ImageData, https://docs.vtk.org VTKHDF specification)::
                              /VTKHDF are outside VTK's specification and ignored by it)
 
 Every file read is untrusted: the sizes are checked against the extent, the cage, the
-file's size and the memory available before anything is allocated.
+file's size and the memory available before anything is allocated; a file that points
+outside itself (external storage, external links, virtual datasets) or holds soft links
+(a loop of them hung h5py) is refused before anything is read; the grid is checked
+against its cage and level, and the stored rows as a ``.vti``'s are
+(:mod:`hcvis._files.field_checks`).
 """
 
 from __future__ import annotations
@@ -132,6 +136,44 @@ def write_field(path: str, store: "NodeStore", label: np.ndarray, *, family: str
             raise OSError(f"{path}: writing the field produced an empty file")
 
 
+#: A field file has a dozen objects; walking a crafted one stops here.
+_MAX_LINKS = 1000
+
+
+def _check_self_contained(h5py: Any, fh: Any, path: str) -> None:
+    """Refuse an HDF5 file that reads data from elsewhere: external storage (a dataset
+    whose bytes are, say, /etc/passwd), external links, virtual datasets, or soft links
+    (loops of them). Every object is reached by hard links only."""
+    seen = 0
+    stack = [("", fh)]
+    while stack:
+        prefix, group = stack.pop()
+        for name in group:
+            seen += 1
+            if seen > _MAX_LINKS:
+                raise FileFormatError(f"{path}: more than {_MAX_LINKS} objects: not an hcvis field")
+            where = f"{prefix}/{name}"
+            link = group.get(name, getlink=True)
+            if isinstance(link, h5py.ExternalLink):
+                raise FileFormatError(f"{path}: {where} is an external link (to another file); "
+                                      "a field file holds its own data")
+            if isinstance(link, h5py.SoftLink):
+                raise FileFormatError(f"{path}: {where} is a soft link; a field file holds "
+                                      "its data under hard links only")
+            item = group[name]
+            if isinstance(item, h5py.Group):
+                if prefix.count("/") >= 8:
+                    raise FileFormatError(f"{path}: groups nested too deeply: not an hcvis field")
+                stack.append((where, item))
+            elif isinstance(item, h5py.Dataset):
+                if item.is_virtual:
+                    raise FileFormatError(f"{path}: {where} is a virtual dataset (data in other "
+                                          "files); a field file holds its own data")
+                if item.id.get_create_plist().get_external_count():
+                    raise FileFormatError(f"{path}: {where} keeps its data in an external file; "
+                                          "a field file holds its own data")
+
+
 def read_field(
     path: str, *, dtype: "np.dtype[Any] | type | None" = None
 ) -> "tuple[str, int, NDArray[np.float64], NDArray[np.int64] | None, NodeStore, NDArray[np.uint8]]":
@@ -144,7 +186,10 @@ def read_field(
         allocating for it).
     """
     from .._engine.store import NodeStore
-    from .._typing import LABEL_OUTSIDE
+    from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
+    from ..cage import Cage
+    from ..errors import HcvisInputError
+    from .field_checks import STORED_TOLERANCE, check_grid, check_rows
 
     h5py = _h5py()
     try:
@@ -152,6 +197,7 @@ def read_field(
     except Exception as exc:  # h5py raises OSError and others on garbage
         raise FileFormatError(f"{path}: not a readable HDF5 file ({exc})") from None
     with fh:
+        _check_self_contained(h5py, fh, path)
         try:
             root = fh["VTKHDF"]
             meta = fh["hcvis"]
@@ -184,12 +230,29 @@ def read_field(
             )
         if coords.dtype not in (np.float32, np.float64) or label_ds.dtype != np.uint8:
             raise FileFormatError(f"{path}: coordinates are {coords.dtype}, label {label_ds.dtype}")
-        dim = 2 if nz == 1 and faces is None else 3
+        if nz == 1 and faces is not None:
+            raise FileFormatError(f"{path}: a one-plane (2D) grid with cage_faces (a 3D cage)")
+        if nz > 1 and faces is None:
+            raise FileFormatError(f"{path}: a {nx} x {ny} x {nz} (3D) grid without cage_faces")
+        dim = 2 if nz == 1 else 3
+        if dim == 2 and np.any(vertices3[:, 2] != 0):
+            raise FileFormatError(f"{path}: a 2D field's cage_vertices have z other than 0")
+        # the grid its cage and level imply, before the values are looked at
+        try:
+            cage = Cage(vertices3[:, :dim], faces)
+        except (HcvisInputError, ValueError, TypeError) as exc:
+            raise FileFormatError(f"{path}: the stored cage is invalid: {exc}") from None
+        check_grid(path, cage=cage, level=level, origin=origin, spacing=spacing, dimensions=(nx, ny, nz))
         # sizes: the label first (small), then the stored rows
         have = available_bytes()
         if have is not None and 6 * n_points > USABLE_FRACTION * have:
             raise FileFormatError(f"{path}: a {nx} x {ny} x {nz} grid does not fit in memory")
         label = np.asarray(label_ds).reshape(-1)
+        strange = ~np.isin(label, (LABEL_OUTSIDE, LABEL_BOUNDARY, LABEL_INSIDE))
+        if strange.any():
+            node = int(np.flatnonzero(strange)[0])
+            raise FileFormatError(f"{path}: node {node} has label {int(label[node])}: labels are "
+                                  "0 (outside), 1 (boundary) or 2 (inside)")
         known = np.flatnonzero(label != LABEL_OUTSIDE)
         itemsize = np.dtype(dtype or coords.dtype).itemsize
         need = NodeStore.bytes_for(n_points, known.size, n, dim, itemsize)
@@ -211,6 +274,10 @@ def read_field(
             del slab
         if np.isnan(values[:, 0]).any():
             raise FileFormatError(f"{path}: a node labelled inside has no coordinates (NaN)")
+        # the raw rows, checked as a .vti's are (junk, inf and 1e300 passed before #24)
+        check_rows(path, values, known, cage_vertices=vertices3[:, :dim], family=family,
+                   dims=(nx, ny, nz), origin=origin[:dim], spacing=spacing[:dim],
+                   tolerance=STORED_TOLERANCE)
     store = NodeStore((nx, ny, nz)[:dim], origin[:dim], float(spacing[0]),
                       vertices3[:, :dim], known, values)
     store.finish()
