@@ -29,6 +29,7 @@ from ..animation import INTERPOLATIONS, PoseSequence
 from ..errors import HcvisInputError
 from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
 from ._common import add_common_options, check_output, parse_size, progress_printer, say
+from ..movie import ANIMATION_EXTENSIONS, write_animation
 from .deform_cmd import add_field_options, bind_mesh, field_for
 from .render_cmd import (
     add_picture_options,
@@ -40,7 +41,7 @@ from .render_cmd import (
 _MOVIES = (".gif", ".mp4")
 _FRAME_FORMATS = VTK_EXTENSIONS + TEXT_EXTENSIONS + JSON_EXTENSIONS
 #: Every extension OUT may have.
-OUTPUTS = _MOVIES + (".pvd", ".glb", ".npz") + _FRAME_FORMATS
+OUTPUTS = ANIMATION_EXTENSIONS + _FRAME_FORMATS
 #: More frames than this is surely a mistake (a --fps of 24000).
 MAX_FRAMES = 100_000
 
@@ -157,54 +158,23 @@ def run(args: argparse.Namespace) -> int:
                                  interpolation=args.interpolation)
     frames, fps = frame_count(args, sequence.duration)
     at = sequence.frame_times(frames)
-    model = None
-    if ext in _MOVIES:  # every view setting checked before the field is computed
-        from ..model import Model
+    from ..model import Model
 
-        model = Model(cage, mesh)
+    model = Model(cage, mesh)
+    if ext in _MOVIES:  # every view setting checked before the field is computed
         model.set_view(**picture_view(args, model, args.cage, isolines=isolines,
                                       isosurfaces=isosurfaces))
     field = field_for(args, cage)
-    deformer = bind_mesh(args, field, mesh)
-    progress = progress_printer(args)
-    sparse = None
-    if args.weights is not None or ext == ".npz":
-        sparse = export.sparse_weights(deformer, args.weights or 4)
-        errors = [sparse.error(deformer, pose) for pose in sequence.poses]
-        lower, upper = cage.bounds
-        size_of_cage = float(np.linalg.norm(np.asarray(upper) - np.asarray(lower)))
-        worst = int(np.argmax(errors))
-        say(args, f"sparse weights, {sparse.k} a point: largest error {errors[worst]:.3g} "
-                  f"({100 * errors[worst] / size_of_cage:.2g}% of the cage's diagonal) at "
-                  f"pose {worst + 1}; dropped weight up to {sparse.dropped.max(initial=0):.3g}")
+    model.set_field(field, deformer=bind_mesh(args, field, mesh))
     if ext in _MOVIES:
-        from ..movie import render_movie
-
-        assert model is not None
-        model.set_field(field, deformer=deformer)
         use_offscreen_rendering_without_display()
-        written = render_movie(model, sequence.cages_at(at), output, fps=fps, size=size,
-                               progress=progress)
-        what = f"{written} frames, {fps:g} frames a second"
-    elif ext == ".pvd":
-        written = export.write_pvd(output, deformer, sequence, at, sparse=sparse, progress=progress)
-        what = (f"{written} frames in {export.frames_folder_name(output)}/ with the distortion "
-                "arrays" + (f" and {sparse.k} weights a point" if sparse is not None else ""))
-    elif ext == ".glb":
-        info = export.write_glb(output, deformer, sequence, frame_times=at,
-                                per_frame=args.morph_targets == "frames", sparse=sparse,
-                                name=os.path.splitext(os.path.basename(args.mesh))[0],
-                                progress=progress)
-        what = (f"{info['targets']} morph targets ({args.morph_targets}), "
-                f"{info['vertices']} vertices, {info['triangles']} triangles, an animation "
-                f"of {info['times']} keys over {sequence.duration:g} s")
-    elif ext == ".npz":
-        assert sparse is not None
-        export.write_weights_npz(output, sparse, outside=deformer.outside, errors=errors)
-        what = f"{sparse.k} weights for each of {deformer.n_points} points"
-    else:
-        paths = export.write_frame_sequence(output, deformer, sequence, at, progress=progress)
-        what = f"{len(paths)} frames, {os.path.basename(paths[0])} to {os.path.basename(paths[-1])}"
+    *notes, what = write_animation(
+        output, model, sequence, at, fps=fps, size=size,
+        per_frame=args.morph_targets == "frames", weights=args.weights,
+        name=os.path.splitext(os.path.basename(args.mesh))[0], progress=progress_printer(args),
+    ).split("\n")
+    for note in notes:
+        say(args, note)
     say(args, f"wrote {output}: {what}; {len(poses)} poses, {args.interpolation}, "
               f"{field.family} level {field.level}")
     return 0
