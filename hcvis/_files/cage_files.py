@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .atomic import atomic_write_text, atomic_write_vtk
 from .mesh_files import fan_triangles, polygon_cells
-from .mesh_io import VTK_EXTENSIONS, as_polydata, polygon_mesh, read_dataset, split_cells, write_mesh
+from .mesh_io import MESH_EXTENSIONS, as_polydata, polygon_mesh, read_dataset, split_cells, write_mesh
 from .point_files import (
     JSON_EXTENSIONS, TEXT_EXTENSIONS, check_extension, is_planar, parse_json_vertices,
     parse_text_points, points_json, points_text,
@@ -121,7 +121,7 @@ def _read_vertices(
     path: str | os.PathLike[str], *, what: str
 ) -> tuple[NDArray[np.float64], NDArray[np.int64] | None]:
     path = os.fspath(path)
-    ext = check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS, what)
+    ext = check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS, what)
     check_regular_file(path)
     if ext in TEXT_EXTENSIONS:
         return parse_text_points(path, columns=(2,) if what == "a cage" else (2, 3)), None
@@ -296,7 +296,7 @@ def write_cage(cage: Cage, path: str | os.PathLike[str]) -> None:
     if cage.dim == 2:
         write_points(cage.vertices, path)
         return
-    ext = check_extension(path, JSON_EXTENSIONS + VTK_EXTENSIONS, "a 3D cage")
+    ext = check_extension(path, JSON_EXTENSIONS + MESH_EXTENSIONS, "a 3D cage")
     if ext in JSON_EXTENSIONS:
         atomic_write_text(path, points_json(cage.vertices, cage.faces))
         return

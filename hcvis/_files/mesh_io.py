@@ -32,10 +32,12 @@ from ..errors import FileFormatError, HcvisInputError
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-#: Mesh formats: VTK's own (read by VTK after their headers are checked against the
-#: file, :mod:`hcvis._files.vtkguard`) and the surface formats read without VTK
-#: (:mod:`hcvis._files.mesh_files`).
-VTK_EXTENSIONS = (".vtp", ".vtk", ".vtu", ".obj", ".ply", ".stl", ".off")
+#: VTK's own mesh formats: read by VTK after their headers are checked against the file
+#: (:mod:`hcvis._files.vtkguard`), written by VTK's writers.
+VTK_EXTENSIONS = (".vtp", ".vtk", ".vtu")
+#: Every mesh format: VTK's own and the surface formats read without VTK
+#: (:data:`hcvis._files.mesh_files.SURFACE_EXTENSIONS`: .obj .ply .stl .off).
+MESH_EXTENSIONS = VTK_EXTENSIONS + SURFACE_EXTENSIONS
 
 
 def read_dataset(path: str) -> "pv.DataSet":
@@ -75,9 +77,11 @@ def read_mesh(path: str | os.PathLike[str]) -> "pv.DataSet":
     ----------
     path : str or path-like
         2D: ``.csv``/``.txt``/``.json`` point lists become a closed polygon
-        (:class:`pyvista.PolyData` with one closed polyline, ``z = 0``). Anything
-        :func:`pyvista.read` reads among ``.vtp .vtk .vtu .obj .ply .stl`` comes back as
-        read (a 2D mesh is one with all ``z = 0``).
+        (:class:`pyvista.PolyData` with one closed polyline, ``z = 0``). VTK's own
+        formats (``.vtp .vtk .vtu``) are read by VTK once their headers were checked
+        against the file; ``.obj .ply .stl .off`` without VTK, every vertex record kept in
+        file order (STL's facet corners merged by position, :func:`read_note`). A 2D
+        mesh is one with all ``z = 0``.
 
     Returns
     -------
@@ -85,9 +89,9 @@ def read_mesh(path: str | os.PathLike[str]) -> "pv.DataSet":
         Points ``(M, 3)`` float.
     """
     path = os.fspath(path)
-    ext = check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS, "a mesh")
+    ext = check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS, "a mesh")
     check_regular_file(path)
-    if ext in VTK_EXTENSIONS:
+    if ext in MESH_EXTENSIONS:
         return read_dataset(path)
     if ext in TEXT_EXTENSIONS:
         points = parse_text_points(path, columns=(2, 3))
@@ -245,7 +249,7 @@ def write_mesh(mesh: "pv.DataSet", path: str | os.PathLike[str]) -> None:
     import pyvista as pv
 
     path = os.fspath(path)
-    ext = check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS, "a mesh")
+    ext = check_extension(path, TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS, "a mesh")
     if ext == ".obj":
         text = _faithful_obj(mesh)
         if text is not None:
@@ -265,7 +269,7 @@ def write_mesh(mesh: "pv.DataSet", path: str | os.PathLike[str]) -> None:
         else:
             atomic_write_bytes(path, ply_bytes(surface))
         return
-    if ext in VTK_EXTENSIONS:
+    if ext in VTK_EXTENSIONS or ext == ".stl":  # (STL through VTK's writer)
         atomic_write_vtk(mesh, path)
         return
     points = np.asarray(mesh.points, dtype=np.float64)

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..animation import INTERPOLATIONS, PoseSequence
 from ..errors import HcvisInputError
-from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
+from ..io import JSON_EXTENSIONS, MESH_EXTENSIONS, TEXT_EXTENSIONS
 from ._common import add_common_options, check_output, parse_size, progress_printer, say
 from ..movie import ANIMATION_EXTENSIONS, write_animation
 from .deform_cmd import add_field_options, bind_mesh, field_for
@@ -39,7 +39,7 @@ from .render_cmd import (
 )
 
 _MOVIES = (".gif", ".mp4")
-_FRAME_FORMATS = VTK_EXTENSIONS + TEXT_EXTENSIONS + JSON_EXTENSIONS
+_FRAME_FORMATS = MESH_EXTENSIONS + TEXT_EXTENSIONS + JSON_EXTENSIONS
 #: Every extension OUT may have.
 OUTPUTS = ANIMATION_EXTENSIONS + _FRAME_FORMATS
 #: More frames than this is surely a mistake (a --fps of 24000).

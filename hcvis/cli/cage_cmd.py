@@ -7,11 +7,11 @@ import math
 import time
 
 from ..errors import HcvisInputError
-from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
+from ..io import JSON_EXTENSIONS, MESH_EXTENSIONS, TEXT_EXTENSIONS
 from ._common import add_common_options, progress_printer, say
 from .compute_cmd import check_output
 
-_SURFACE_EXTENSIONS = tuple(e for e in VTK_EXTENSIONS if e in (".obj", ".ply", ".stl", ".vtp", ".vtk"))
+_SURFACE_EXTENSIONS = tuple(e for e in MESH_EXTENSIONS if e in (".obj", ".ply", ".stl", ".vtp", ".vtk"))
 
 
 def _positive_float(text: str) -> float:
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     from ..autocage import cage_quality, make_cage, mesh_points
     from ..io import read_mesh, write_cage
 
-    check_output(args.output, TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS, "a cage")
+    check_output(args.output, TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS, "a cage")
     if args.vertices is not None and args.vertices < 3:
         raise HcvisInputError(f"--vertices must be at least 3, got {args.vertices}")
     mesh = read_mesh(args.mesh)

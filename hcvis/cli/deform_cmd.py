@@ -12,10 +12,10 @@ import numpy as np
 from ..errors import CageError, HcvisInputError
 from ..field import FAMILIES
 from ..grid import DEFAULT_LEVEL
-from ..io import JSON_EXTENSIONS, TEXT_EXTENSIONS, VTK_EXTENSIONS
+from ..io import JSON_EXTENSIONS, MESH_EXTENSIONS, TEXT_EXTENSIONS
 from ._common import add_common_options, check_output, progress_printer, say
 
-_MESH_OUTPUTS = TEXT_EXTENSIONS + JSON_EXTENSIONS + VTK_EXTENSIONS
+_MESH_OUTPUTS = TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
