@@ -155,3 +155,30 @@ def test_demo_animate_writes_a_gif_of_the_figure_moving(run_cli, tmp_path):
     frames = imageio.imread(tmp_path / "hcvis-demo.gif", index=None)
     assert frames.shape[1:3] == (120, 160) and frames.shape[0] >= 30
     assert np.abs(frames[0].astype(int) - frames[12].astype(int)).max() > 50
+
+
+def test_a_scene_file_brings_its_mesh_poses_and_times(run_cli, inputs, tmp_path):
+    from hcvis.model import Model
+
+    mesh = hcvis.io.read_mesh(MESH)
+    model = Model(inputs["cage"], mesh, level=4)
+    model.mesh_path = MESH
+    model.keep_pose("rest", time=0.0)
+    model.set_moved(hcvis.io.read_moved_cage(RAISED, inputs["cage"]))
+    model.keep_pose("raised", time=1.5)
+    scene = tmp_path / "walk.json"
+    hcvis.io.write_scene(scene, model.to_scene_file())
+    status, out, err = run_cli("animate", scene, "--field", inputs["field"], "--frames", "4",
+                               "-o", tmp_path / "walk.pvd")
+    assert status == 0, err
+    assert "2 poses" in out
+    import xml.etree.ElementTree as ET
+
+    times = [float(e.get("timestep")) for e in ET.parse(tmp_path / "walk.pvd").getroot().iter("DataSet")]
+    assert times == pytest.approx([0.0, 0.5, 1.0, 1.5])
+    bare = tmp_path / "bare.json"
+    model.delete_pose(1)
+    model.delete_pose(0)
+    hcvis.io.write_scene(bare, model.to_scene_file())
+    status, out, err = run_cli("animate", bare, "--field", inputs["field"], "-o", tmp_path / "x.glb")
+    assert status == 2 and "no poses" in err

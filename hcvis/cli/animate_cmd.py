@@ -60,11 +60,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "data/3d/character_posed_cage.obj --seconds 2 -o walk.glb"
         ),
     )
-    parser.add_argument("cage", metavar="CAGE", help="the rest cage (formats as for compute)")
-    parser.add_argument("mesh", metavar="MESH",
+    parser.add_argument("cage", metavar="CAGE_OR_SCENE",
+                        help="the rest cage (formats as for compute), or a scene file saved by "
+                        "the window: its mesh, poses, times and view settings are used unless "
+                        "MESH, --poses, --times/--seconds or an option say otherwise")
+    parser.add_argument("mesh", metavar="MESH", nargs="?",
                         help="the mesh: .vtp .vtk .vtu .obj .ply .stl .off, or a polygon")
-    parser.add_argument("--poses", nargs="+", required=True, metavar="POSE",
-                        help="the keyframes: moved cages, same vertices in the same order")
+    parser.add_argument("--poses", nargs="+", metavar="POSE",
+                        help="the keyframes: moved cages, same vertices in the same order "
+                        "(needed unless CAGE_OR_SCENE is a scene file with poses)")
     parser.add_argument("--times", nargs="+", type=float, metavar="T",
                         help="each pose's time in seconds, increasing (default: evenly)")
     parser.add_argument("--seconds", type=float, metavar="S",
@@ -131,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
     output = args.output
     ext = os.path.splitext(output)[1].lower()
     inputs = {"CAGE": args.cage, "MESH": args.mesh, "--field": args.field}
-    inputs.update({f"--poses {i + 1}": p for i, p in enumerate(args.poses)})
+    inputs.update({f"--poses {i + 1}": p for i, p in enumerate(args.poses or ())})
     check_output(output, OUTPUTS, "an animation", inputs=inputs)
     if ext == ".pvd":
         export.check_frames_folder(output)
@@ -145,22 +149,39 @@ def run(args: argparse.Namespace) -> int:
         require_pygltflib()
     size = parse_size(args.size)
     isolines, isosurfaces = parse_picture_levels(args)
-    cage = io.read_cage(args.cage)
+    from ..model import Model
+    from .render_cmd import scene_model
+
+    if io.is_scene_file(args.cage):
+        model = scene_model(args.cage)
+        if args.level is None and args.field is None:
+            args.level = model.level  # the scene's own level
+    else:
+        model = Model(io.read_cage(args.cage))
+    cage = model.cage
     if args.weights is not None and not 1 <= args.weights <= cage.n_vertices:
         raise HcvisInputError(
             f"--weights must be 1 to {cage.n_vertices} (the cage's vertices), got {args.weights}"
         )
-    mesh = io.read_mesh(args.mesh)
+    if args.mesh is not None:
+        model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
+    mesh, mesh_name = model.mesh, args.mesh or model.mesh_path or "hcvis"
+    if mesh is None:
+        raise HcvisInputError(f"{args.cage}: no mesh to animate: give MESH")
     if ext == ".glb" and (getattr(mesh, "GetNumberOfPolys", lambda: 0)() == 0):
-        raise HcvisInputError(f"{args.mesh}: a .glb holds a surface, and this mesh has no faces")
-    poses = [io.read_moved_cage(p, cage) for p in args.poses]
-    sequence = PoseSequence.make(cage, poses, times=keyframe_times(args, len(poses)),
-                                 interpolation=args.interpolation)
+        raise HcvisInputError(f"{mesh_name}: a .glb holds a surface, and this mesh has no faces")
+    if args.poses is not None:
+        poses = [io.read_moved_cage(p, cage) for p in args.poses]
+        times = keyframe_times(args, len(poses))
+    elif model.poses:
+        poses = [pose.vertices for pose in model.poses]
+        times = (keyframe_times(args, len(poses)) if args.times or args.seconds
+                 else np.array([pose.time for pose in model.poses]))
+    else:
+        raise HcvisInputError(f"{args.cage}: no poses: give --poses (or a scene file with poses)")
+    sequence = PoseSequence.make(cage, poses, times=times, interpolation=args.interpolation)
     frames, fps = frame_count(args, sequence.duration)
     at = sequence.frame_times(frames)
-    from ..model import Model
-
-    model = Model(cage, mesh)
     if ext in _MOVIES:  # every view setting checked before the field is computed
         model.set_view(**picture_view(args, model, args.cage, isolines=isolines,
                                       isosurfaces=isosurfaces))
@@ -171,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     *notes, what = write_animation(
         output, model, sequence, at, fps=fps, size=size,
         per_frame=args.morph_targets == "frames", weights=args.weights,
-        name=os.path.splitext(os.path.basename(args.mesh))[0], progress=progress_printer(args),
+        name=os.path.splitext(os.path.basename(mesh_name))[0], progress=progress_printer(args),
     ).split("\n")
     for note in notes:
         say(args, note)
