@@ -127,10 +127,21 @@ def test_the_page_shows_the_field_and_a_handle_dragged_in_chromium_moves_the_mes
 
 
 @needs_browser
-def test_without_the_token_the_page_gets_no_frame(tmp_path):
-    with serve(os.path.join(DATA, "simple.json")) as served, chromium() as page:
-        without = served.url.split("?")[0]
-        page.goto(without)
+def test_another_address_is_asked_for_and_without_the_token_the_page_gets_no_frame(tmp_path):
+    """A cage and a mesh, served on every interface (--host 0.0.0.0, asked for): the
+    address printed carries the token; the page connects only with it (the test connects
+    through 127.0.0.1)."""
+    import re
+    import socket
+
+    cage, mesh = os.path.join(DATA, "simple_cage.csv"), os.path.join(DATA, "simple_mesh.vtp")
+    with serve(cage, mesh, "--host", "0.0.0.0") as served, chromium() as page:
+        assert served.url.startswith(f"http://{socket.gethostname()}:")
+        assert any("any machine that reaches 0.0.0.0" in line for line in served.lines)
+        token = re.search(r"\?secret=(\S+)", served.url).group(1)
+        assert len(token) >= 32
+        local = f"http://127.0.0.1:{served.port}/"
+        page.goto(local)
         time.sleep(8)
         has_frame = page.evaluate(
             "() => { const img = document.querySelector('img');"
@@ -138,8 +149,26 @@ def test_without_the_token_the_page_gets_no_frame(tmp_path):
         )
         page.screenshot(path=str(tmp_path / "no-token.png"))
         assert not has_frame
-        # with it, the same server serves the scene
-        open_page(page, served.url)
+        page.goto(f"{local}?secret=wrong-{token}")
+        time.sleep(5)
+        assert not page.evaluate("() => !!document.querySelector('img')")
+        # with it, the same server serves the cage and the mesh
+        open_page(page, f"{local}?secret={token}")
+        assert "5 vertices" in page.locator("#field-summary").inner_text()
+
+
+def test_a_port_in_use_is_one_line_and_exit_2():
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        result = hcvis_serve(os.path.join(DATA, "simple.json"), "--no-compute", "--port", str(port),
+                             timeout=120)
+    assert result.returncode == 2, result
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "address already in use" in lines[0], result.stderr
 
 
 def test_a_bad_scene_file_is_one_line_and_exit_2(tmp_path):

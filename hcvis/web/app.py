@@ -26,6 +26,7 @@ import asyncio
 import os
 import tempfile
 import threading
+import time
 import warnings
 from typing import TYPE_CHECKING, Any, Callable
 
@@ -153,7 +154,6 @@ class WebApp:
         model.on("view", self._on_model_view)
         model.on("field", self._on_model_field)
         model.on("cage", self._on_model_field)
-        model.on("moved", self._on_model_moved)
         self.tools.handles.on_drag_end = self._on_drag_end
         self._build_ui()
 
@@ -251,9 +251,6 @@ class WebApp:
         self._sync(field_summary=self._field_summary(), vertex_items=list(range(n_vertices)),
                    level=int(self.model.level))
 
-    def _on_model_moved(self, event: Any) -> None:
-        pass
-
     def _on_drag_end(self) -> None:
         self._sync(drags=int(self.state.drags or 0) + 1)
 
@@ -326,6 +323,7 @@ class WebApp:
 
         self._sync(computing=True, progress=0.0, progress_stage="starting",
                    message=f"computing level {level}")
+        started = time.perf_counter()
         try:
             field, deformer = await loop.run_in_executor(
                 None, lambda: compute_and_bind(cage, family=family, level=level, mesh=mesh,
@@ -344,7 +342,7 @@ class WebApp:
         if model.cage is cage:
             model.set_field(field, deformer=deformer)
         self._sync(computing=False, progress=100.0, progress_stage="done",
-                   message=self._field_summary())
+                   message=f"computed in {time.perf_counter() - started:.1f} s")
         self._update_view()
 
     def _show_progress(self, fraction: float, stage: str) -> None:
