@@ -21,6 +21,9 @@ def test_docstring_examples_run(module):
 
 
 def test_the_readmes_layout_names_every_module_and_package():
+    """The Layout section is a map of the packages: it names every module at hcvis/'s top
+    (``name.py``), every package (``name/``) and every module inside a package (by its
+    name; the command line's by the NAME_cmd.py pattern)."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
@@ -28,8 +31,13 @@ def test_the_readmes_layout_names_every_module_and_package():
     layout = readme.split("## Layout", 1)[1].split("```")[1]
     named = set(re.findall(r"(_?\w+)\.py", layout)) | set(re.findall(r"(_?\w+)/", layout))
     top = [p.stem for p in sorted((root / "hcvis").glob("*.py")) if p.name != "__init__.py"]
-    packages = [p.parent.name for p in sorted((root / "hcvis").glob("*/__init__.py"))]
-    missing = [name for name in top + packages if name not in named]
+    packages = [p.parent for p in sorted((root / "hcvis").glob("*/__init__.py"))]
+    missing = [name for name in top + [p.name for p in packages] if name not in named]
+    assert not missing, f"README's Layout section does not name {missing}"
+    words = set(re.findall(r"\w+", layout))
+    inner = [f"{package.name}/{p.stem}" for package in packages for p in sorted(package.glob("*.py"))
+             if p.name != "__init__.py" and not (package.name == "cli" and p.stem.endswith("_cmd"))]
+    missing = [name for name in inner if name.split("/")[1] not in words]
     assert not missing, f"README's Layout section does not name {missing}"
 
 
