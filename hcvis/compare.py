@@ -1,16 +1,23 @@
-"""Side by side: harmonic coordinates (left) and mean value coordinates (right).
+"""Coordinate families side by side: two or three of harmonic, mean value and Green.
 
-Same cage, same vertex, same moved cage and mesh, two coordinate families. The right
-side outlines where the mean value coordinate is *negative* (a point there moves
-against the handle): the region is filled in :data:`NEGATIVE_COLOR` and bounded by the
-zero isoline in :data:`ZERO_LINE_COLOR`. Harmonic coordinates are never negative, so
-the left side never shows either colour.
+Same cage, same vertex, same moved cage and mesh, one renderer per family (left to
+right in the order given; by default harmonic beside mean value). In 2D the sides of
+families that can go negative (mean value, Green) outline where the shown coordinate is
+*negative* (a point there moves against the handle): the region is filled in
+:data:`NEGATIVE_COLOR` and bounded by the zero isoline in :data:`ZERO_LINE_COLOR`.
+Harmonic coordinates are never negative, so their side never shows either colour. In 3D
+each side draws its family's slices or isosurfaces through the same vertex and the same
+posed mesh, and the renderers share one camera.
+
+Under each side a line sums the family up: the smallest and largest coordinate over the
+grid, the share of negative weights (node-vertex pairs below zero), and with a mesh and
+a moved cage the largest angle distortion of the posed mesh (:mod:`hcvis.distortion`).
 
 Each side is an ordinary :class:`hcvis.scene.Scene` of its own :class:`hcvis.model.Model`
-(one per family) drawn in one of the two renderers of a ``pv.Plotter(shape=(1, 2))``
-(or a window's ``QtInteractor(shape=(1, 2))``). The two side models follow a *source*
-model (the window's): its cage, mesh, moved cage and view settings are copied to both
-sides as they change, so dragging a handle in the source moves both pictures.
+(one per family) drawn in one of the renderers of a ``pv.Plotter(shape=(1, k))`` (or a
+window's ``QtInteractor(shape=(1, k))``). The side models follow a *source* model (the
+window's): its cage, mesh, moved cage and view settings are copied to every side as
+they change, so dragging a handle in the source moves every picture.
 
 >>> import pyvista as pv, hcvis
 >>> from hcvis.model import Model
@@ -28,7 +35,7 @@ True
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,22 +53,30 @@ if TYPE_CHECKING:  # pragma: no cover
     from .field import CoordinateField
 
 __all__ = [
+    "DEFAULT_FAMILIES",
     "FAMILY_TITLES",
+    "check_families",
     "NEGATIVE_COLOR",
     "ZERO_LINE_COLOR",
     "Comparison",
     "render_comparison_png",
 ]
 
-#: Fill colour of the region where the mean value coordinate is negative.
+#: Fill colour of the region where a (mean value or Green) coordinate is negative.
 NEGATIVE_COLOR = "#ff5cd6"
-#: Colour of the zero isoline of the mean value coordinate (drawn from half a cell
-#: inside the cage: on the cage itself the coordinate is zero along most edges).
+#: Colour of the zero isoline of that coordinate (drawn from half a cell inside the
+#: cage: on the cage itself the coordinate is zero along most edges).
 ZERO_LINE_COLOR = "#ff9900"
 #: Titles drawn above each side.
-FAMILY_TITLES = {"harmonic": "harmonic coordinates", "mean-value": "mean value coordinates"}
-#: The two families, left to right.
-SIDES = ("harmonic", "mean-value")
+FAMILY_TITLES = {
+    "harmonic": "harmonic coordinates",
+    "mean-value": "mean value coordinates",
+    "green": "Green coordinates",
+}
+#: The families shown when none are named, left to right.
+DEFAULT_FAMILIES = ("harmonic", "mean-value")
+#: Families whose 2D side outlines its negative region (harmonic ones never go negative).
+_OUTLINED = ("mean-value", "green")
 
 # Heights of the overlays, in units of 1e-3 times the cage's size (the scene's layers
 # are field 0, mesh 1, isolines 2, labels 3, cage 4-7): the negative region lies on
@@ -69,6 +84,9 @@ SIDES = ("harmonic", "mean-value")
 _NEGATIVE_Z = 0.5
 _ZERO_LINE_Z = 2.5
 _NEGATIVE_THRESHOLD = -1e-12
+#: A weight counts as negative in the line under a side below this: far below what
+#: changes a picture, far above the float32 rounding of a stored 3D harmonic field.
+NEGATIVE_WEIGHT = -1e-6
 _LOWER_EDGE = 4  # vtkCornerAnnotation's index of the "lower_edge" position
 _VIEW_FIELDS = (
     "selected_vertex", "cmap", "isolines", "show_edges", "show_labels", "show_mesh",
@@ -76,62 +94,106 @@ _VIEW_FIELDS = (
 )
 
 
+def check_families(families: "Sequence[str] | str | None") -> tuple[str, ...]:
+    """Two or three distinct coordinate families, as a tuple (left to right).
+
+    ``families`` may be a sequence or a comma-separated string (``"harmonic,green"``);
+    ``None`` gives :data:`DEFAULT_FAMILIES`. HcvisInputError names what is wrong.
+    """
+    from .field import FAMILIES
+
+    if families is None:
+        return DEFAULT_FAMILIES
+    if isinstance(families, str):
+        families = [name.strip() for name in families.split(",") if name.strip()]
+    chosen = tuple(str(name) for name in families)
+    unknown = [name for name in chosen if name not in FAMILIES]
+    if unknown:
+        raise HcvisInputError(
+            f"unknown coordinate family {unknown[0]!r}: choose two or three of "
+            f"{', '.join(FAMILIES)}"
+        )
+    if len(set(chosen)) != len(chosen):
+        raise HcvisInputError(f"families {', '.join(chosen)}: each family once")
+    if not 2 <= len(chosen) <= 3:
+        raise HcvisInputError(
+            f"compare shows two or three families side by side, got {len(chosen)}"
+        )
+    return chosen
+
+
 class Comparison:
-    """Harmonic and mean value coordinates of ``model``'s cage, side by side.
+    """Two or three coordinate families of ``model``'s cage, side by side.
 
     Parameters
     ----------
     plotter : pyvista.BasePlotter
-        With (at least) two renderers side by side, e.g. ``pv.Plotter(shape=(1, 2))``;
-        renderer 0 shows harmonic coordinates, renderer 1 mean value coordinates.
+        With (at least) one renderer per family side by side, e.g.
+        ``pv.Plotter(shape=(1, 3))``; renderer k shows ``families[k]``.
     model : hcvis.model.Model
-        The source: its 2D cage, mesh, moved cage and view settings are shown and
-        followed. Its field is reused for the side of its family when current.
+        The source: its cage (2D or 3D), mesh, moved cage and view settings are shown
+        and followed. Its field is reused for the side of its family when current.
+    families : sequence of str, keyword-only
+        Two or three of ``"harmonic"``, ``"mean-value"``, ``"green"`` (default
+        :data:`DEFAULT_FAMILIES`).
 
     Attributes
     ----------
+    families : tuple of str
     models : dict[str, Model]
-        The side models, by family (``"harmonic"``, ``"mean-value"``).
+        The side models, by family.
     scenes : dict[str, hcvis.scene.Scene]
     actors : dict[str, Any]
-        The comparison's own actors: ``"negative"`` (filled region), ``"zero_line"``
-        the two ``"title-<family>"`` texts and the two ``"stats-<family>"`` lines under
-        the pictures (smallest value of the coordinate, negative share).
+        The comparison's own actors: in 2D ``"negative-<family>"`` (filled region) and
+        ``"zero_line-<family>"`` for each side that can go negative, and for every side
+        ``"title-<family>"`` and ``"stats-<family>"`` (the line under the picture).
+    datasets : dict[str, Any]
+        The overlays' datasets, by the same names.
 
     Call :meth:`compute` (or :meth:`set_field` with fields computed elsewhere) to give
     the sides their fields; after the source's cage changes they are stale until then.
     """
 
-    def __init__(self, plotter: "pv.BasePlotter", model: Model) -> None:
+    def __init__(
+        self,
+        plotter: "pv.BasePlotter",
+        model: Model,
+        *,
+        families: "Sequence[str] | str | None" = None,
+    ) -> None:
         import pyvista as pv
         from pyvista.plotting.mapper import DataSetMapper
 
         from .scene import Scene
 
+        self.families = check_families(families)
         renderers = getattr(plotter, "renderers", None)
-        if renderers is None or len(renderers) < 2:
+        if renderers is None or len(renderers) < len(self.families):
+            k = len(self.families)
             raise HcvisInputError(
-                "the side-by-side view needs a plotter with two renderers: "
-                "pv.Plotter(shape=(1, 2))"
+                f"the side-by-side view of {k} families needs a plotter with "
+                f"{('two', 'three')[k - 2]} renderers: pv.Plotter(shape=(1, {k}))"
             )
         if model.cage is None:
             raise HcvisInputError("the side-by-side view needs a model with a cage")
-        if model.cage.dim != 2:
-            raise HcvisInputError("the side-by-side view draws 2D cages only")
         self.plotter = plotter
         self.source = model
         self.models: dict[str, Model] = {}
         self.scenes: dict[str, Any] = {}
         self.actors: dict[str, Any] = {}
         self.datasets: dict[str, Any] = {}
-        # (field, coordinates at every node (closed form outside too), overlay grid)
-        self._outside_cache: tuple[Any, NDArray[np.float64], Any] | None = None
-        # overlay points at rest, their mean value coordinates (lazily), warped or not
+        # per outlined family: (field, coordinates at every node, overlay grid)
+        self._outside_cache: dict[str, tuple[Any, NDArray[np.float64], Any]] = {}
+        # overlay points at rest and how to carry them with a moved cage, by overlay name
         self._overlay_rest: dict[str, NDArray[np.float64]] = {}
-        self._overlay_carried: dict[str, CarriedPoints] = {}
-        self._overlay_warped = False
+        self._overlay_carry: dict[str, Callable[[NDArray[np.float64]], NDArray[np.float64]]] = {}
+        self._overlay_warped: dict[str, bool] = {}
+        # per field: (min, max, negative share) over the inside nodes
+        self._field_stats: dict[str, tuple[Any, tuple[float, float, float]]] = {}
+        self._faces: tuple[Any, list[NDArray[np.int64]]] | None = None  # (mesh, face groups)
+        self._titles_stale = False
         previous = _active_index(plotter)
-        for column, family in enumerate(SIDES):
+        for column, family in enumerate(self.families):
             side = Model(model.cage, level=model.level, family=family)
             self.models[family] = side
             plotter.subplot(0, column)
@@ -142,24 +204,25 @@ class Comparison:
             )
             self.actors[f"title-{family}"] = title
             stats = plotter.add_text(
-                "", position="lower_edge", font_size=9, color="#1a1a1a",
+                "", position="lower_edge", font_size=8, color="#1a1a1a",
                 name=f"hcvis-stats-{family}",
             )
             self.actors[f"stats-{family}"] = stats
-        # the mean value side's overlays
-        plotter.subplot(0, 1)
-        for name, colour in (("negative", NEGATIVE_COLOR), ("zero_line", ZERO_LINE_COLOR)):
-            dataset = pv.UnstructuredGrid() if name == "negative" else pv.PolyData()
-            mapper = DataSetMapper(dataset)
-            mapper.scalar_visibility = False
-            actor = pv.Actor(mapper=mapper)
-            actor.pickable = False
-            actor.prop.color = colour
-            actor.prop.lighting = False
-            actor.prop.line_width = 3.0
-            plotter.add_actor(actor, name=f"hcvis-{name}", reset_camera=False)
-            self.actors[name] = actor
-            self.datasets[name] = dataset
+            if family in _OUTLINED:
+                for name, colour in (("negative", NEGATIVE_COLOR), ("zero_line", ZERO_LINE_COLOR)):
+                    dataset = pv.UnstructuredGrid() if name == "negative" else pv.PolyData()
+                    mapper = DataSetMapper(dataset)
+                    mapper.scalar_visibility = False
+                    actor = pv.Actor(mapper=mapper)
+                    actor.pickable = False
+                    actor.visibility = False
+                    actor.prop.color = colour
+                    actor.prop.lighting = False
+                    actor.prop.line_width = 3.0
+                    key = f"{name}-{family}"
+                    plotter.add_actor(actor, name=f"hcvis-{key}", reset_camera=False)
+                    self.actors[key] = actor
+                    self.datasets[key] = dataset
         _set_active_index(plotter, previous)
         self._copy_from_source(everything=True)
         self._handlers: dict[str, Callable[[ModelEvent], Any]] = {
@@ -171,21 +234,23 @@ class Comparison:
         }
         for event, handler in self._handlers.items():
             model.on(event, handler)
-        mean_value = self.models["mean-value"]
-        mean_value.on("field", self._on_overlay_change)
-        mean_value.on("view", self._on_overlay_change)
-        mean_value.on("moved", self._on_overlay_moved)
+        for family in self.families:
+            side = self.models[family]
+            side.on("field", lambda event, family=family: self._on_side_change(family, event))
+            side.on("view", lambda event, family=family: self._on_side_change(family, event))
+            side.on("moved", lambda event, family=family: self._on_side_moved(family, event))
         self.fit_cameras()
-        self._update_overlays()
+        for family in self.families:
+            self._update_overlays(family)
 
     # -- fields -----------------------------------------------------------------------
     def compute(self, progress: ProgressCallback | None = None) -> None:
         """Compute every side's field that is missing or stale, at the source's level.
 
-        ``progress(fraction, stage)`` covers both computations; it may raise
+        ``progress(fraction, stage)`` covers all computations; it may raise
         :class:`hcvis.Cancelled` (a side computed before that keeps its field).
         """
-        todo = [f for f in SIDES if self.models[f].field_stale or
+        todo = [f for f in self.families if self.models[f].field_stale or
                 self.models[f].field is None or self.models[f].field.level != self.source.level]
         for k, family in enumerate(todo):
             side = self.models[family]
@@ -215,47 +280,125 @@ class Comparison:
             for family, side in self.models.items()
         }
 
-    def negative_fraction(self) -> float:
-        """Fraction of the inside grid nodes where the shown mean value coordinate < 0."""
-        field = self.fields["mean-value"]
+    def negative_fraction(self, family: str | None = None) -> float:
+        """Fraction of the inside grid nodes where the shown coordinate of ``family``
+        (default: the first side that can go negative) is below zero."""
+        if family is None:
+            family = next((f for f in self.families if f in _OUTLINED), self.families[0])
+        field = self.fields.get(family)
         if field is None:
             return 0.0
-        values = field.coordinate(self.models["mean-value"].view.selected_vertex)
+        values = field.coordinate(self.models[family].view.selected_vertex)
         values = values[~np.isnan(values)]
         return float(np.mean(values < _NEGATIVE_THRESHOLD)) if values.size else 0.0
 
+    def summary(self, family: str) -> dict[str, float]:
+        """What the line under ``family``'s side says, as numbers.
+
+        Returns
+        -------
+        dict
+            ``min`` and ``max`` (over every coordinate at every inside node),
+            ``negative_share`` (fraction of those weights below :data:`NEGATIVE_WEIGHT`) and
+            ``max_angle_distortion`` (degrees, of the posed mesh's faces; NaN without
+            a mesh with faces, 0 for the rest cage). NaN values while the field is
+            missing.
+        """
+        nan = float("nan")
+        field = self.fields.get(family)
+        low = high = share = nan
+        if field is not None:
+            low, high, share = self._stats_of(family, field)
+        return {"min": low, "max": high, "negative_share": share,
+                "max_angle_distortion": self._angle_distortion(family)}
+
+    def _stats_of(self, family: str, field: "CoordinateField") -> tuple[float, float, float]:
+        cached = self._field_stats.get(family)
+        if cached is not None and cached[0] is field:
+            return cached[1]
+        low, high, negative, count = np.inf, -np.inf, 0, 0
+        for _, values in field._node_blocks():
+            if len(values) == 0:
+                continue
+            low, high = min(low, float(values.min())), max(high, float(values.max()))
+            negative += int(np.count_nonzero(values < NEGATIVE_WEIGHT))
+            count += values.size
+        stats = (low, high, negative / count) if count else (float("nan"),) * 3
+        self._field_stats[family] = (field, stats)
+        return stats
+
+    def _angle_distortion(self, family: str) -> float:
+        """Largest change of a corner angle of the posed mesh's faces, degrees."""
+        from .distortion import angle_distortion, face_groups
+
+        side = self.models[family]
+        mesh = side.mesh
+        if mesh is None:
+            return float("nan")
+        if self._faces is None or self._faces[0] is not mesh:
+            self._faces = (mesh, face_groups(mesh)[1])
+        groups = self._faces[1]
+        if not groups:
+            return float("nan")
+        if side.moved_vertices is None or side.deformer is None:
+            return 0.0
+        rest = np.asarray(mesh.points, dtype=np.float64)
+        posed = np.asarray(side.deformed_points(), dtype=np.float64)
+        if posed.shape[1] == 2:
+            posed = np.column_stack([posed, rest[:, 2]])
+        values = angle_distortion(rest, posed, groups)
+        values = values[np.isfinite(values)]
+        return float(values.max()) if values.size else 0.0
+
     # -- drawing ----------------------------------------------------------------------
     def render(self) -> None:
-        """Redraw the plotter now."""
+        """Redraw the plotter now (and the lines under the sides, after a drag)."""
+        if self._titles_stale and not self.source.dragging:
+            self._titles_stale = False
+            self._update_titles()
         self.plotter.render()
 
     def screenshot(self, path: str | os.PathLike[str]) -> None:
-        """Render and save a PNG of both sides at ``path`` (atomically)."""
+        """Render and save a PNG of every side at ``path`` (atomically)."""
         from .scene import save_png
 
+        self._update_titles()
         self.render()
         save_png(self.plotter, path)
 
     def detach(self) -> None:
         """Stop following the source model and remove the comparison's actors."""
         self.source.disconnect(self)
-        self.models["mean-value"].disconnect(self)
         previous = _active_index(self.plotter)
-        for column, family in enumerate(SIDES):
+        for column, family in enumerate(self.families):
+            self.models[family].disconnect(self)
             self.plotter.subplot(0, column)
             self.scenes[family].detach()
-            for name in ("title", "stats"):
-                self.plotter.remove_actor(f"hcvis-{name}-{family}", reset_camera=False,
-                                          render=False)
-        self.plotter.subplot(0, 1)
-        for name in ("negative", "zero_line"):
-            self.plotter.remove_actor(f"hcvis-{name}", reset_camera=False, render=False)
+            for name in ("title", "stats", "negative", "zero_line"):
+                key = f"{name}-{family}"
+                if key in self.actors:
+                    self.plotter.remove_actor(f"hcvis-{key}", reset_camera=False, render=False)
         _set_active_index(self.plotter, previous)
         self.actors.clear()
 
     def fit_cameras(self) -> None:
-        """Both renderers: straight down on the cage, filling each half, views linked."""
+        """Every renderer: the same view of the cage, views linked (one camera).
+
+        2D: straight down on the cage, filling each side. 3D: the scene's own camera
+        of the first side (its up axis and front), shared by the others.
+        """
         cage = self.source.cage
+        previous = _active_index(self.plotter)
+        if cage.dim == 3:
+            self.plotter.subplot(0, 0)
+            self.scenes[self.families[0]].reset_camera()
+            first = self.plotter.renderers[0].camera
+            for column in range(1, len(self.families)):
+                self.plotter.subplot(0, column)
+                self.plotter.renderer.camera = first
+            _set_active_index(self.plotter, previous)
+            self.plotter.link_views()
+            return
         lower, upper = cage.bounds
         if self.source.moved_vertices is not None:  # keep the moved cage in view too
             lower = np.minimum(lower, self.source.moved_vertices.min(axis=0))
@@ -263,14 +406,14 @@ class Comparison:
         size = float((upper - lower).max())
         margin = 0.06 * size
         width, height = self.plotter.window_size
-        aspect = 0.86 * (width / 2) / max(height, 1)  # the scalar bar takes the right edge
+        sides = len(self.families)
+        aspect = 0.86 * (width / sides) / max(height, 1)  # the scalar bar takes the right edge
         half_height = 0.5 * max(
             (upper[1] - lower[1]) + 2 * margin,
             ((upper[0] - lower[0]) + 2 * margin) / max(aspect, 1e-6),
         ) * 1.15  # room for the title and the line under the picture
         centre = 0.5 * (lower + upper)
-        previous = _active_index(self.plotter)
-        for column in range(2):
+        for column in range(sides):
             self.plotter.subplot(0, column)
             camera = self.plotter.camera
             camera.parallel_projection = True
@@ -282,22 +425,27 @@ class Comparison:
         _set_active_index(self.plotter, previous)
         self.plotter.link_views()
 
-    def _update_overlays(self) -> None:
-        """Fill the negative region of the selected mean value coordinate; its zero line."""
+    def _update_overlays(self, family: str) -> None:
+        """Fill the negative region of ``family``'s selected coordinate; its zero line."""
         import pyvista as pv
 
-        self._update_titles()
-        field = self.fields["mean-value"]
-        side = self.models["mean-value"]
-        visible = field is not None and side.view.show_field and side.view.mode == "coordinate"
+        self._update_titles(family)
+        if family not in _OUTLINED or f"negative-{family}" not in self.datasets:
+            return
+        names = (f"negative-{family}", f"zero_line-{family}")
+        field = self.fields[family]
+        side = self.models[family]
+        visible = (field is not None and field.dim == 2 and side.view.show_field
+                   and side.view.mode == "coordinate")
         if not visible:
-            self.datasets["negative"].copy_from(pv.UnstructuredGrid(), deep=False)
-            self.datasets["zero_line"].copy_from(pv.PolyData(), deep=False)
-            for name in ("negative", "zero_line"):
+            self.datasets[names[0]].copy_from(pv.UnstructuredGrid(), deep=False)
+            self.datasets[names[1]].copy_from(pv.PolyData(), deep=False)
+            for name in names:
                 self.actors[name].visibility = False
+                self._overlay_rest.pop(name, None)
             return
         index = side.view.selected_vertex
-        grid = self._overlay_grid(field, index)
+        grid = self._overlay_grid(family, field, index)
         size = float(np.ptp(field.cage.vertices, axis=0).max())
         # clip_scalar keeps values below `value` with invert=True, above it otherwise
         negative = grid.clip_scalar(scalars="value", value=0.0, invert=True)
@@ -318,85 +466,79 @@ class Comparison:
         else:
             zero = pv.PolyData()
         zero.clear_data()
-        self.datasets["negative"].copy_from(negative, deep=True)
-        self.datasets["zero_line"].copy_from(zero, deep=True)
-        self.actors["negative"].visibility = negative.n_points > 0
-        self.actors["zero_line"].visibility = zero.n_points > 0
-        self._overlay_rest = {
-            name: np.array(self.datasets[name].points[:, :2])
-            for name in ("negative", "zero_line") if self.datasets[name].n_points
-        }
-        self._overlay_carried = {}
-        self._overlay_warped = False
-        self._warp_overlays()
+        for name, shape in zip(names, (negative, zero)):
+            self.datasets[name].copy_from(shape, deep=True)
+            self.actors[name].visibility = shape.n_points > 0
+            if self.datasets[name].n_points:
+                self._overlay_rest[name] = np.array(self.datasets[name].points[:, :2])
+            else:
+                self._overlay_rest.pop(name, None)
+            self._overlay_carry.pop(name, None)
+            self._overlay_warped[name] = False
+        self._warp_overlays(family)
 
-    def _warp_overlays(self) -> None:
-        """Carry the overlays along with a moved cage when the scene's field follows it.
+    def _warp_overlays(self, family: str) -> None:
+        """Carry ``family``'s overlays along with a moved cage when its field follows it.
 
-        The overlays are drawn where the mean value side's scene draws the field: at
-        rest, or (view setting ``deform_field``) mapped by the mean value coordinates
-        of the rest positions onto the moved cage, like the field and its isolines.
+        The overlays are drawn where the side's scene draws the field: at rest, or
+        (view setting ``deform_field``) deformed by the side's own family from the rest
+        positions onto the moved cage (Green coordinates with their face terms).
         """
-        side = self.models["mean-value"]
+        side = self.models[family]
         follows = bool(getattr(side.view, "deform_field", False)
                        and side.moved_vertices is not None)
-        if not follows and not self._overlay_warped:
-            return
-        from .mean_value import mean_value_coordinates
-
-        for name, rest in self._overlay_rest.items():
+        for name in (f"negative-{family}", f"zero_line-{family}"):
+            rest = self._overlay_rest.get(name)
+            if rest is None or (not follows and not self._overlay_warped.get(name)):
+                continue
             dataset = self.datasets[name]
             if dataset.n_points != len(rest):
                 continue
             if follows:
-                if name not in self._overlay_carried:
-                    self._overlay_carried[name] = CarriedPoints.dense(
-                        mean_value_coordinates(side.cage, rest))
-                xy = self._overlay_carried[name].place(np.asarray(side.current_vertices))
+                if name not in self._overlay_carry:
+                    self._overlay_carry[name] = _carrier(family, side.cage, rest)
+                xy = self._overlay_carry[name](side.current_vertices)
             else:
                 xy = rest
             dataset.points[:, :2] = xy
             dataset.GetPoints().Modified()
-        self._overlay_warped = follows
+            self._overlay_warped[name] = follows
 
-    def _update_titles(self) -> None:
-        """Under each side: the smallest value of the shown coordinate (and, for mean
-        value coordinates, how much of the cage is negative)."""
-        for family in SIDES:
-            field = self.fields[family]
-            view = self.models[family].view
+    def _update_titles(self, family: str | None = None) -> None:
+        """Under each side (or ``family``'s): min and max coordinate, the share of
+        negative weights, the posed mesh's largest angle distortion."""
+        for name in self.families if family is None else (family,):
+            numbers = self.summary(name)
             text = ""
-            if field is not None and view.mode == "coordinate":
-                values = field.coordinate(view.selected_vertex)
-                values = values[~np.isnan(values)]
-                if values.size:
-                    low = float(values.min())
-                    text = f"vertex {view.selected_vertex}: min {low:.3f}"
-                    if low < _NEGATIVE_THRESHOLD:
-                        share = 100.0 * float(np.mean(values < _NEGATIVE_THRESHOLD))
-                        text += f", < 0 on {share:.0f}% (pink)"
-            self.actors[f"stats-{family}"].SetText(_LOWER_EDGE, text)
+            if np.isfinite(numbers["min"]):
+                low, high = (round(numbers[k], 3) + 0.0 for k in ("min", "max"))  # no "-0.000"
+                text = (f"min {low:.3f}, max {high:.3f}, "
+                        f"{100.0 * numbers['negative_share']:.1f}% of weights < 0")
+                moved = self.models[name].moved_vertices is not None
+                if moved and np.isfinite(numbers["max_angle_distortion"]):
+                    text += (f"\nposed mesh: angles change by up to "
+                             f"{numbers['max_angle_distortion']:.1f} deg")
+            self.actors[f"stats-{name}"].SetText(_LOWER_EDGE, text)
 
-    def _overlay_grid(self, field: "CoordinateField", index: int) -> "pv.ImageData":
-        """The field's grid with the coordinate ``"value"`` (the exact closed form
-        outside the cage too, so contours reach the cage) and ``"depth"``, the signed
-        distance to the cage (positive inside) that clips the overlays to it."""
+    def _overlay_grid(self, family: str, field: "CoordinateField", index: int) -> "pv.ImageData":
+        """The field's grid with the coordinate ``"value"`` (continued outside the cage,
+        so contours reach the cage) and ``"depth"``, the signed distance to the cage
+        (positive inside) that clips the overlays to it."""
         import pyvista as pv
 
-        from .mean_value import mean_value_coordinates
-
-        if self._outside_cache is None or self._outside_cache[0] is not field:
+        cached = self._outside_cache.get(family)
+        if cached is None or cached[0] is not field:
             grid = field.grid
             points = np.asarray(grid.points)[:, :2]
             values = np.array(grid.point_data["coordinates"])
             outside = np.isnan(values[:, 0])
             if outside.any():
-                values[outside] = mean_value_coordinates(field.cage, points[outside])
+                values[outside] = _continued_outside(family, field.cage, points[outside])
             image = pv.ImageData(dimensions=grid.dimensions, origin=grid.origin,
                                  spacing=grid.spacing)
             image.point_data["depth"] = _signed_distance(points, field.cage)
-            self._outside_cache = (field, values, image)
-        _, values, image = self._outside_cache
+            self._outside_cache[family] = cached = (field, values, image)
+        _, values, image = cached
         image.point_data["value"] = values[:, index]
         return image
 
@@ -415,16 +557,17 @@ class Comparison:
 
     def _on_source_cage(self, event: ModelEvent) -> None:
         cage = self.source.cage
-        if cage is None or cage.dim != 2:
+        if cage is None:
             return
         previous = _active_index(self.plotter)
-        for column, family in enumerate(SIDES):
+        for column, family in enumerate(self.families):
             self.plotter.subplot(0, column)  # the scene fits its camera to the new cage
             self.models[family].set_cage(cage)
         _set_active_index(self.plotter, previous)
-        self._outside_cache = None
+        self._outside_cache.clear()
         self.fit_cameras()
-        self._update_overlays()
+        for family in self.families:
+            self._update_overlays(family)
 
     def _on_source_mesh(self, event: ModelEvent) -> None:
         for side in self.models.values():
@@ -448,17 +591,78 @@ class Comparison:
             for side in self.models.values():
                 side.set_view(**changes)
 
-    def _on_overlay_change(self, event: ModelEvent) -> None:
+    def _on_side_change(self, family: str, event: ModelEvent) -> None:
         if event.type == "view":
             if {"selected_vertex", "mode", "show_field"} & event.changed:
-                self._update_overlays()
+                self._update_overlays(family)
             elif "deform_field" in event.changed:
-                self._warp_overlays()
+                self._warp_overlays(family)
             return
-        self._update_overlays()
+        self._update_overlays(family)
 
-    def _on_overlay_moved(self, event: ModelEvent) -> None:
-        self._warp_overlays()
+    def _on_side_moved(self, family: str, event: ModelEvent) -> None:
+        self._warp_overlays(family)
+        if self.source.dragging:  # the distortion line: when the drag ends (render())
+            self._titles_stale = True
+        else:
+            self._update_titles(family)
+
+
+def _carrier(
+    family: str, cage: Cage, rest: NDArray[np.float64]
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """moved (N, 2) -> (P, 2): where ``family`` takes the overlay points ``rest``."""
+    if family == "green":
+        from .green import GreenBinding, green_coordinates
+
+        vertex, face = green_coordinates(cage, rest)
+        binding = GreenBinding(cage, rest, vertex, face)
+        out = np.empty_like(rest)
+        return lambda moved: binding.deform(np.asarray(moved, dtype=np.float64), out)
+    from .mean_value import mean_value_coordinates
+
+    carried = CarriedPoints.dense(mean_value_coordinates(cage, rest))
+    return lambda moved: carried.place(np.asarray(moved, dtype=np.float64))
+
+
+def _continued_outside(family: str, cage: Cage, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(P, N): ``family``'s coordinates continued just outside a 2D cage.
+
+    Mean value coordinates: the closed form, which is continuous across the cage.
+    Green coordinates: the closed form outside jumps by the hat functions across the
+    cage (a double layer), so the hat values at the nearest point of the cage are added
+    back: the inside values' continuation, to first order in the distance.
+    """
+    if family == "green":
+        from .green import green_coordinates
+
+        vertex, _ = green_coordinates(cage, points)
+        return vertex + _hat_values_at_nearest(cage, points)
+    from .mean_value import mean_value_coordinates
+
+    return mean_value_coordinates(cage, points)
+
+
+def _hat_values_at_nearest(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(P, N): the cage's piecewise linear hat functions at the point of the polygon
+    nearest to each of (P, 2) ``points``."""
+    a = cage.vertices
+    n = len(a)
+    edge = np.roll(a, -1, axis=0) - a
+    edge_sq = np.einsum("ij,ij->i", edge, edge)
+    out = np.zeros((len(points), n))
+    step = max(1, (1 << 20) // n)
+    for lo in range(0, len(points), step):
+        p = points[lo : lo + step, None, :] - a[None]  # (P, E, 2)
+        t = np.clip(np.einsum("pej,ej->pe", p, edge) / edge_sq, 0.0, 1.0)
+        gap = p - t[..., None] * edge[None]
+        nearest = np.argmin(np.einsum("pej,pej->pe", gap, gap), axis=1)
+        rows = np.arange(len(nearest))
+        fraction = t[rows, nearest]
+        block = out[lo : lo + step]
+        block[rows, nearest] = 1.0 - fraction
+        block[rows, (nearest + 1) % n] += fraction
+    return out
 
 
 def render_comparison_png(
@@ -472,12 +676,14 @@ def render_comparison_png(
     size: tuple[int, int] = (1600, 800),
     progress: ProgressCallback | None = None,
     fields: "dict[str, CoordinateField] | None" = None,
+    families: "Sequence[str] | str | None" = None,
 ) -> Comparison:
     """Draw the side-by-side view off-screen and save it as a PNG.
 
     Parameters
     ----------
     cage : Cage or (N, 2) float
+        2D or 3D.
     path : str or path-like
         The ``.png`` to write (atomically).
     vertex : int, keyword-only
@@ -485,7 +691,7 @@ def render_comparison_png(
     level : int, keyword-only
         Grid level of both fields.
     mesh : pyvista.DataSet, keyword-only, optional
-        A 2D mesh (z = 0) drawn on both sides, deformed by each family.
+        A mesh (z = 0 for a 2D cage) drawn on every side, deformed by each family.
     moved_vertices : (N, 2) float, keyword-only, optional
         The moved cage both meshes follow.
     size : (width, height) int, keyword-only
@@ -494,6 +700,8 @@ def render_comparison_png(
         ``progress(fraction, stage)`` while the fields are computed.
     fields : dict, keyword-only, optional
         Fields already computed, by family (computed here when missing).
+    families : sequence of str, keyword-only, optional
+        Two or three families, left to right (default :data:`DEFAULT_FAMILIES`).
 
     Returns
     -------
@@ -516,9 +724,11 @@ def render_comparison_png(
     if moved_vertices is not None:
         model.set_moved(cage.moved(moved_vertices))
     model.select_vertex(vertex)
-    pl = pv.Plotter(shape=(1, 2), off_screen=True, window_size=(width, height), border=False)
+    families = check_families(families)
+    pl = pv.Plotter(shape=(1, len(families)), off_screen=True, window_size=(width, height),
+                    border=False)
     try:
-        comparison = Comparison(pl, model)
+        comparison = Comparison(pl, model, families=families)
         for field in (fields or {}).values():
             comparison.set_field(field)
         comparison.compute(progress=progress)

@@ -94,14 +94,14 @@ def test_a_convex_cage_shows_no_negative_region(plotter):
 
 def test_overlays_follow_the_selected_vertex(plotter):
     model, comparison = make_comparison(plotter, HORSESHOE, vertex=3)
-    before = comparison.datasets["negative"].n_cells
+    before = comparison.datasets["negative-mean-value"].n_cells
     share_before = comparison.negative_fraction()
     assert before > 0 and share_before > 0.3
     model.select_vertex(0)  # the outer corner: negative only in a small part, if at all
     assert comparison.models["mean-value"].view.selected_vertex == 0
     assert comparison.models["harmonic"].view.selected_vertex == 0
     assert comparison.negative_fraction() < share_before
-    assert comparison.datasets["negative"].n_cells != before
+    assert comparison.datasets["negative-mean-value"].n_cells != before
 
 
 def test_both_sides_deform_the_mesh_for_the_same_moved_cage(plotter):
@@ -213,7 +213,7 @@ def test_overlays_follow_the_moved_cage_with_the_field(plotter):
     from hcvis.mean_value import mean_value_coordinates
 
     model, comparison = make_comparison(plotter, HORSESHOE, vertex=3)
-    negative = comparison.datasets["negative"]
+    negative = comparison.datasets["negative-mean-value"]
     rest = np.array(negative.points[:, :2])
     moved = HORSESHOE.copy()
     moved[[2, 3], 0] += 1.0
@@ -246,5 +246,5 @@ def test_the_view_works_in_a_qt_interactor(qtbot):
     pink_left, pink_right = halves(colour_pixels(image, NEGATIVE_COLOR))
     assert pink_left == 0 and pink_right > 0
     comparison.detach()
-    assert "hcvis-negative" not in widget.renderers[1].actors
+    assert "hcvis-negative-mean-value" not in widget.renderers[1].actors
     widget.close()

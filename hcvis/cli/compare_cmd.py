@@ -1,11 +1,15 @@
-"""``hcvis compare CAGE [--mesh M] [--moved MOVED] [--vertex K] [--level S] -o OUT.png``.
+"""``hcvis compare CAGE [--families F1,F2[,F3]] [--mesh M] [--moved MOVED] [--vertex K]
+[--level S] -o OUT.png``.
 
-Draws harmonic coordinates (left) beside mean value coordinates (right) of the same
-cage vertex, off screen, with the region where the mean value coordinate is negative
-filled in pink and its zero line in orange; with ``--mesh`` and ``--moved`` both sides
-show the mesh deformed by their family. CAGE is a cage file, a scene file written by
-the window (its cage, mesh, moved cage and vertex are used unless given here), or the
-name of a built-in example (``hcvis.examples.names()``).
+Draws two or three coordinate families (default harmonic beside mean value) of the same
+cage vertex side by side, off screen. In 2D the region where a mean value or Green
+coordinate is negative is filled in pink and bounded by its zero line in orange; in 3D
+each side shows its slices or isosurfaces and the renderers share one camera. With
+``--mesh`` and ``--moved`` every side shows the mesh deformed by its family. CAGE is a
+cage file (2D or 3D), a scene file written by the window (its cage, mesh, moved cage and
+vertex are used unless given here), or the name of a built-in example
+(``hcvis.examples.names()``). One line per family is printed: smallest and largest
+coordinate, share of negative weights, largest angle distortion of the posed mesh.
 """
 
 from __future__ import annotations
@@ -21,21 +25,27 @@ from ._common import add_common_options, check_output, parse_size, progress_prin
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "compare",
-        help="picture: harmonic beside mean value coordinates (negative region outlined)",
+        help="picture: coordinate families side by side (negative regions outlined)",
         description=(
-            "Draw harmonic coordinates (left) and mean value coordinates (right) of one "
-            "cage vertex side by side and save the picture. Where the mean value "
-            "coordinate is negative (in concave cages) it is filled pink, bounded by its "
-            "zero line in orange; harmonic coordinates are never negative. With --mesh "
-            "(and --moved) each side shows the mesh deformed by its family."
+            "Draw two or three coordinate families (--families; default harmonic and "
+            "mean value) of one cage vertex side by side and save the picture. In 2D, "
+            "where a mean value or Green coordinate is negative (in concave cages) it is "
+            "filled pink, bounded by its zero line in orange; harmonic coordinates are "
+            "never negative. 3D cages are drawn with one camera for every side. With "
+            "--mesh (and --moved) each side shows the mesh deformed by its family."
         ),
     )
     parser.add_argument(
-        "cage", metavar="CAGE",
-        help="a 2D cage file (.csv .txt .json .vtp .vtk), a scene file (.json) or a "
-        "built-in example name (figure, horseshoe, simple)",
+        "--families", default=None, metavar="F1,F2[,F3]",
+        help="two or three of harmonic, mean-value, green, left to right "
+        "(default harmonic,mean-value)",
     )
-    parser.add_argument("--mesh", default=None, metavar="MESH", help="a 2D mesh to deform")
+    parser.add_argument(
+        "cage", metavar="CAGE",
+        help="a cage file (2D: .csv .txt .json .vtp .vtk; 3D: .obj .ply .stl .off and "
+        "VTK), a scene file (.json) or a built-in example name",
+    )
+    parser.add_argument("--mesh", default=None, metavar="MESH", help="a mesh to deform")
     parser.add_argument(
         "--moved", default=None, metavar="MOVED",
         help="the moved cage: same vertices in the same order (any cage format)",
@@ -103,9 +113,10 @@ def run(args: argparse.Namespace) -> int:
     check_output(output, (".png",), "the picture",
                  inputs={"CAGE": args.cage, "--mesh": args.mesh, "--moved": args.moved})
     size = parse_size(args.size, smallest=(64, 32))
+    from ..compare import FAMILY_TITLES, check_families
+
+    families = check_families(args.families)
     cage, mesh, moved, vertex, level = _load(args)
-    if cage.dim != 2:
-        raise HcvisInputError(f"{args.cage}: compare draws 2D cages only (this one is 3D)")
     from ..grid import check_level
 
     level = check_level(level, cage.dim)
@@ -115,15 +126,30 @@ def run(args: argparse.Namespace) -> int:
 
     comparison = render_comparison_png(
         cage, output, vertex=vertex, level=level, mesh=mesh, moved_vertices=moved,
-        size=size, progress=progress_printer(args),
+        size=size, progress=progress_printer(args), families=families,
     )
     fields = comparison.fields
     # rounded as printed, and + 0.0 so that a rounding-level -5e-18 is not "-0.0000"
-    harmonic_min = round(float(_nanmin(fields["harmonic"].coordinate(vertex))), 4) + 0.0
-    mean_value_min = round(float(_nanmin(fields["mean-value"].coordinate(vertex))), 4) + 0.0
+    smallest = ", ".join(
+        f"{FAMILY_TITLES[family].replace(' coordinates', '')} "
+        f"{round(float(_nanmin(fields[family].coordinate(vertex))), 4) + 0.0:.4f}"
+        for family in families
+    )
+    outlined = next((f for f in families if f != "harmonic"), None)
+    negative = ""
+    if outlined is not None:
+        negative = (f" (negative on {100 * comparison.negative_fraction(outlined):.1f}% of "
+                    f"the inside nodes for {FAMILY_TITLES[outlined].replace(' coordinates', '')})")
     say(args, f"wrote {output}: vertex {vertex}, level {level}; smallest coordinate "
-              f"harmonic {harmonic_min:.4f}, mean value {mean_value_min:.4f} "
-              f"(negative on {100 * comparison.negative_fraction():.1f}% of the inside nodes)")
+              f"{smallest}{negative}")
+    for family in families:
+        numbers = comparison.summary(family)
+        low, high = (round(numbers[k], 4) + 0.0 for k in ("min", "max"))  # no "-0.0000"
+        line = (f"  {FAMILY_TITLES[family]}: min {low:.4f}, max {high:.4f}, "
+                f"{100 * numbers['negative_share']:.1f}% of weights < 0")
+        if numbers["max_angle_distortion"] == numbers["max_angle_distortion"]:  # not NaN
+            line += f", largest angle distortion {numbers['max_angle_distortion']:.2f} deg"
+        say(args, line)
     return 0
 
 

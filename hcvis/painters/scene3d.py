@@ -389,7 +389,8 @@ class Scene3D(Painter):
             self._slice_cutter = None
             for name in ("slices", "isolines", "isosurface", "labels"):
                 self.datasets[name].copy_from(_empty())
-        self._apply_visibility()
+        # a field that arrives after the cage was moved binds the mesh: pose it now
+        self._on_moved(None)
 
     def _on_moved(self, event: "ModelEvent | None") -> None:
         model = self.model
