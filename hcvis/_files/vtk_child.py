@@ -27,6 +27,10 @@ import signal
 import subprocess
 import sys
 import tempfile
+from typing import TYPE_CHECKING, Any, Callable
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pyvista as pv
 
 #: points per cell of the fixed-size VTK cell types; None: a list of any length >= the
 #: value in VARIABLE_CELLS. Types not here (polyhedron 42, Lagrange/Bezier cells ...) are
@@ -90,14 +94,15 @@ def _child_main(argv: list[str]) -> int:
         print(re.sub(r"\s*\(0x[0-9a-fA-F]+\)", "", why), flush=True)
         return _EXIT_REFUSED
 
-    reader = (vtkDataSetReader() if ext == ".vtk" else {
-        ".vtp": vtkXMLPolyDataReader, ".vtu": vtkXMLUnstructuredGridReader, ".vti": vtkXMLImageDataReader,
-    }[ext]())
-    reader.SetFileName(path)
+    reader: Any
     if ext == ".vtk":
-        reader.ReadAllScalarsOn(); reader.ReadAllVectorsOn(); reader.ReadAllNormalsOn()
-        reader.ReadAllTCoordsOn(); reader.ReadAllTensorsOn(); reader.ReadAllFieldsOn()
-        reader.ReadAllColorScalarsOn()
+        reader = vtkDataSetReader()
+        for every in ("Scalars", "Vectors", "Normals", "TCoords", "Tensors", "Fields", "ColorScalars"):
+            getattr(reader, f"ReadAll{every}On")()
+    else:
+        reader = {".vtp": vtkXMLPolyDataReader, ".vtu": vtkXMLUnstructuredGridReader,
+                  ".vti": vtkXMLImageDataReader}[ext]()
+    reader.SetFileName(path)
     reader.Update()
     errors = [ln.strip() for ln in log.GetOutput().splitlines() if ln.strip()]
     errors = [ln for ln in errors if not ln.startswith(("ERROR: In ", "Warning: In "))] or errors
@@ -108,10 +113,10 @@ def _child_main(argv: list[str]) -> int:
     if kind is None:
         return refuse(f"it holds a {data.GetClassName()}; hcvis reads PolyData, "
                       "UnstructuredGrid and ImageData")
-    manifest: dict = {"kind": kind, "arrays": {}, "strings": {}}
+    manifest: dict[str, Any] = {"kind": kind, "arrays": {}, "strings": {}}
     count = [0]
 
-    def save(values) -> str:
+    def save(values: Any) -> str:
         name = f"a{count[0]}.npy"
         count[0] += 1
         np.save(os.path.join(outdir, name), np.ascontiguousarray(values), allow_pickle=False)
@@ -129,7 +134,7 @@ def _child_main(argv: list[str]) -> int:
     else:
         manifest["points"] = save(np.zeros((0, 3)))
 
-    def cell_arrays(cells) -> list[str]:
+    def cell_arrays(cells: Any) -> list[str]:
         offsets = vtk_to_numpy(cells.GetOffsetsArray()).astype(np.int64)
         conn = vtk_to_numpy(cells.GetConnectivityArray()).astype(np.int64)
         if offsets.size == 0 or offsets[0] != 0 or np.any(np.diff(offsets) < 0) or offsets[-1] != conn.size:
@@ -206,13 +211,10 @@ def child_limits(file_bytes: int, claimed_bytes: int, available: int | None) -> 
     return address_space, 10 + data // (20 << 20)
 
 
-def read_in_child(path: str, ext: str, claimed_bytes: int = 0):
+def read_in_child(path: str, ext: str, claimed_bytes: int = 0) -> "pv.DataSet":
     """Read the VTK file ``path`` (``.vtp .vtu .vti .vtk``) in a child process; the data
     set built from what it hands back. FileFormatError (one line) if the child refuses
     the file, crashes, runs out of its limits or time."""
-    import numpy as np
-    import pyvista as pv
-
     from .._engine.limits import available_bytes
     from ..errors import FileFormatError
     from .text import shown_path
@@ -247,11 +249,13 @@ def read_in_child(path: str, ext: str, claimed_bytes: int = 0):
             if any("MemoryError" in ln or "bad_alloc" in ln for ln in last):
                 raise bad(f"VTK's reader needed more than {address_space >> 20} MB")
             raise bad(f"VTK's reader failed (exit status {done.returncode})")
-        return _build(path, outdir, bad, np, pv)
+        return _build(path, outdir, bad)
 
 
-def _build(path, outdir, bad, np, pv):
+def _build(path: str, outdir: str, bad: Callable[[str], Exception]) -> "pv.DataSet":
     """The data set described by the child's manifest and arrays in ``outdir``."""
+    import numpy as np
+    import pyvista as pv
     from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
     from vtkmodules.vtkCommonCore import vtkStringArray
     from vtkmodules.vtkCommonDataModel import vtkCellArray
@@ -259,12 +263,12 @@ def _build(path, outdir, bad, np, pv):
     with open(os.path.join(outdir, "manifest.json"), encoding="utf-8") as fh:
         manifest = json.load(fh)
 
-    def load(name: str):
+    def load(name: str) -> Any:
         if not isinstance(name, str) or os.sep in name or not name.endswith(".npy"):
             raise bad("the reader handed back a bad array name")
         return np.load(os.path.join(outdir, name), allow_pickle=False)
 
-    def cell_array(files) -> vtkCellArray:
+    def cell_array(files: list[str]) -> vtkCellArray:
         offsets, conn = (np.ascontiguousarray(load(f), dtype=np.int64) for f in files)
         cells = vtkCellArray()
         cells.SetData(numpy_to_vtkIdTypeArray(offsets, deep=True), numpy_to_vtkIdTypeArray(conn, deep=True))
@@ -292,25 +296,22 @@ def _build(path, outdir, bad, np, pv):
             types = numpy_to_vtk(np.ascontiguousarray(load(cells["types"]), dtype=np.uint8), deep=True,
                                  array_type=vtkUnsignedCharArray().GetDataType())
             data.SetCells(types, cell_array(cells["cells"]))
-    for where in ("point_data", "cell_data", "field_data"):
+    for where, vtk_attributes in (("point_data", data.GetPointData()), ("cell_data", data.GetCellData()),
+                                  ("field_data", data.GetFieldData())):
         attributes = getattr(data, where)
         for name, stored in manifest["arrays"].get(where, []):
             if isinstance(stored, dict):
                 strings = vtkStringArray()
                 strings.SetName(name)
-                for s in stored["strings"]:
-                    strings.InsertNextValue(s)
-                data.GetFieldData().AddArray(strings) if where == "field_data" else \
-                    (data.GetPointData() if where == "point_data" else data.GetCellData()).AddArray(strings)
+                for value in stored["strings"]:
+                    strings.InsertNextValue(value)
+                vtk_attributes.AddArray(strings)
+            elif where == "field_data":
+                attributes[name] = load(stored)
             else:
-                values = load(stored)
-                if where == "field_data":
-                    attributes[name] = values
-                else:
-                    attributes.set_array(values, name)
-        vtk_attributes = {"point_data": data.GetPointData, "cell_data": data.GetCellData}.get(where)
+                attributes.set_array(load(stored), name)
         for attribute, name in manifest.get(where + "_active", {}).items():
-            getattr(vtk_attributes(), f"SetActive{attribute}")(name)
+            getattr(vtk_attributes, f"SetActive{attribute}")(name)
     return data
 
 

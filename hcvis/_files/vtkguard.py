@@ -153,13 +153,13 @@ def _check_xml(path: str, data: bytes, kind: str) -> int:
                 raise _bad(path, f"WholeExtent claims {dims[0]} x {dims[1]} x {dims[2]} points")
         elif name == "Array" and attrs.get("type") == "String":
             # strings: at least one byte (the terminating NUL) a value
-            tuples = _int_attr(path, attrs, "NumberOfTuples", 0)
-            values = tuples * _int_attr(path, attrs, "NumberOfComponents", 1)
+            strings = _int_attr(path, attrs, "NumberOfTuples", 0)
+            values = strings * _int_attr(path, attrs, "NumberOfComponents", 1)
             where = section[-1] if section else ""
             declared = {"PointData": n_points, "CellData": n_cells}.get(where)
-            if declared is not None and tuples not in (0, declared):
+            if declared is not None and strings not in (0, declared):
                 raise _bad(path, f"string array {quote(attrs.get('Name', ''), limit=40)} claims "
-                                 f"{tuples} values for {declared} {'points' if where == 'PointData' else 'cells'}")
+                                 f"{strings} values for {declared} {'points' if where == 'PointData' else 'cells'}")
             if values > size * (_ZLIB_RATIO if compressed else 1):
                 raise _bad(path, f"string array {quote(attrs.get('Name', ''), limit=40)} claims "
                                  f"{values} values in a {size}-byte file")
