@@ -130,9 +130,11 @@ def test_every_action_row_names_a_target_that_has_its_callback_and_a_real_enable
     from hcvis.window.compute import Computation
     from hcvis.window.files import FileCommands
     from hcvis.window.main import MainWindow
+    from hcvis.window.poses import PosePanel
     from hcvis.view import ViewSettings
 
-    kinds = {"window": MainWindow, "files": FileCommands, "compute": Computation}
+    kinds = {"window": MainWindow, "files": FileCommands, "compute": Computation,
+             "poses": PosePanel}
     assert set(kinds) == set(TARGETS)
     state = WindowState(dim=3, has_mesh=True, can_undo=True, can_redo=False, moved=False,
                         computing=False, field_current=True, mode="handles",

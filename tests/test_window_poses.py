@@ -128,3 +128,20 @@ def test_export_animation_writes_what_hcvis_animate_writes(qtbot, panel, tmp_pat
     model.reset_moved()
     with pytest.raises(hcvis.HcvisInputError, match="surface"):
         panel.export_animation(str(tmp_path / "walk.glb"))
+
+
+def test_the_main_window_docks_the_panel_and_its_menu_rows_follow_the_poses(qtbot):
+    from hcvis.window.main import MainWindow
+
+    model = Model(hcvis.Cage(SQUARE), level=4)
+    window = MainWindow(model)
+    qtbot.addWidget(window, before_close_func=lambda w: setattr(w, "confirm_close", False))
+    window.show()
+    export = window.actions_by_name["export_animation"]
+    keep = window.actions_by_name["keep_pose"]
+    assert window.poses.isVisible() and keep.isEnabled() and not export.isEnabled()
+    keep.trigger()
+    assert [p.name for p in model.poses] == ["pose 1"] and window.poses.list.count() == 1
+    assert export.isEnabled()
+    window.actions_by_name["undo"].trigger()
+    assert model.poses == () and not export.isEnabled()

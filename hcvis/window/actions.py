@@ -71,9 +71,10 @@ class MenuPlace:
 
 #: The parts of the window an action can act on (:attr:`Action.target`): the main
 #: window (modes, view, edit commands, dialogs), its file commands
-#: (:class:`hcvis.window.files.FileCommands`) and its computation
-#: (:class:`hcvis.window.compute.Computation`).
-TARGETS = ("window", "files", "compute")
+#: (:class:`hcvis.window.files.FileCommands`), its computation
+#: (:class:`hcvis.window.compute.Computation`) and its pose list
+#: (:class:`hcvis.window.poses.PosePanel`).
+TARGETS = ("window", "files", "compute", "poses")
 
 #: What each exclusive group's check mark shows: the :class:`WindowState` value that
 #: equals the checked action's last argument (``"view.cmap"`` is ``state.view.cmap``).
@@ -98,9 +99,9 @@ class WindowState:
     ----------
     dim : int or None
         The cage's dimension (2 or 3), ``None`` without a cage.
-    has_mesh, can_undo, can_redo, moved, computing, field_current : bool
+    has_mesh, can_undo, can_redo, moved, computing, field_current, has_poses : bool
         A mesh is open; there is a step to undo, to redo; the cage is moved; a field
-        is being computed; the field is the current cage's.
+        is being computed; the field is the current cage's; a pose is kept.
     mode : str
         The interaction mode (one of :data:`hcvis.widgets.MODES`).
     family : str
@@ -118,6 +119,7 @@ class WindowState:
     mode: str
     family: str
     view: "ViewSettings"
+    has_poses: bool = False
 
     @property
     def has_cage(self) -> bool:
@@ -154,6 +156,7 @@ def window_state(model: "Model", *, mode: str, computing: bool) -> WindowState:
         mode=mode,
         family=model.family,
         view=model.view,
+        has_poses=bool(getattr(model, "poses", ())),
     )
 
 
@@ -255,6 +258,9 @@ ACTIONS: tuple[Action, ...] = (
            menus=_in("File", 2), enabled="field_current"),
     Action("export_mesh", "Export &deformed mesh...", "ask_export_mesh", target="files",
            menus=_in("File", 2), enabled="has_mesh"),
+    Action("export_animation", "Export &animation...", "ask_export_animation", target="poses",
+           help="the kept poses as a .glb, movie, .pvd or frames (as hcvis animate)",
+           menus=_in("File", 2), enabled="has_poses"),
     Action("screenshot", "Save scree&nshot...", "ask_screenshot", target="files",
            menus=_in("File", 2)),
     Action("quit", "&Quit", "close", shortcut="Ctrl+Q", help="quit", menus=_in("File", 3)),
@@ -266,6 +272,10 @@ ACTIONS: tuple[Action, ...] = (
            menus=_in("Edit"), toolbar=(3, "Redo"), enabled="can_redo"),
     Action("reset_cage", "Reset &cage", "reset_cage", tip="Put every handle back",
            menus=_in("Edit"), toolbar=(3, "Reset cage"), enabled="moved"),
+    Action("keep_pose", "&Keep pose", "keep_pose", target="poses", shortcut="Ctrl+K",
+           tip="Keep the cage as a named pose (the Poses panel)",
+           help="keep the cage as a pose (Poses panel: go back, rename, timeline, play)",
+           menus=_in("Edit"), enabled="has_cage"),
     Action("remove_last", "Remove last drawn &vertex", "tools_remove_last",
            shortcut="Backspace", help="remove the last vertex drawn", menus=_in("Edit", 1)),
     Action("discard_drawing", "&Discard drawing", "discard_drawing", menus=_in("Edit", 1)),

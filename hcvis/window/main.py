@@ -44,6 +44,7 @@ from .actions import key_help, window_state  # noqa: E402
 from .comparison import ComparisonWindow  # noqa: E402
 from .compute import Computation  # noqa: E402
 from .display import display_problem  # noqa: E402
+from .poses import PosePanel  # noqa: E402
 from .files import FileCommands  # noqa: E402
 from .menus import Menus  # noqa: E402
 from .status import StatusBar, field_summary  # noqa: E402
@@ -132,8 +133,11 @@ class MainWindow(QtWidgets.QMainWindow):
             reset_view=lambda: self.reset_view(), changed=lambda: self._after_edit(),
             scene_path=scene_path,
         )
-        self.menus = Menus(self, {"window": self, "files": self.files, "compute": self.computation},
-                           guarded=self.guarded)
+        self.poses = PosePanel(self.model, guarded=self.guarded, parent=self,
+                               error_dialog=lambda title, text: self.error_dialog(title, text))
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.RightDockWidgetArea, self.poses)
+        self.menus = Menus(self, {"window": self, "files": self.files, "compute": self.computation,
+                                  "poses": self.poses}, guarded=self.guarded)
         self.actions_by_name = self.menus.actions
         # the wiring: the status bar shows the computation, everything follows the model
         computation = self.computation
@@ -523,6 +527,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return
         self._shut_down = True
         self.computation.stop()
+        self.poses.close_panel()
         self.model.disconnect(self)
         window = self.comparison_window
         if window is not None and not window.closed:
