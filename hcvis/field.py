@@ -51,6 +51,7 @@ __all__ = [
     "CoordinateField",
     "HarmonicField",
     "Diagnostics",
+    "CORRECTION_BOUNDS",
     "harmonic_field",
     "coordinate_field",
     "make_grid",
@@ -70,9 +71,23 @@ def check_family(family: str) -> str:
         )
     return family
 
+#: Largest correction (:attr:`Diagnostics.correction`) a sound solve leaves, by the
+#: store's precision: above it :meth:`Diagnostics.warning` says so. Measured (docs/3d.md,
+#: "Diagnostics"): float64 direct solves correct by at most 2e-14 on the test cages
+#: (bound 1e-9), float32 stores (3D default, direct or multigrid) by at most 1.2e-6
+#: (bound 1e-4).
+CORRECTION_BOUNDS = {"float64": 1e-9, "float32": 1e-4}
+
+
 @dataclass(frozen=True)
 class Diagnostics:
     """How well a field satisfies the properties coordinates must have.
+
+    The first five figures are of the coordinates as read (for a harmonic field: after
+    the store's row correction, which makes partition of unity and linear reproduction
+    hold to rounding whatever the solve wrote). The ``raw_`` figures, ``correction`` and
+    ``residual`` are of the solve that made the field, before that correction: they
+    show a bad solve. NaN where they do not apply (a mean-value field, in closed form).
 
     Attributes
     ----------
@@ -84,6 +99,14 @@ class Diagnostics:
         Smallest and largest coordinate seen (harmonic: within [0, 1]).
     n_points : int
         How many inside points were checked.
+    raw_partition_of_unity_error, raw_linear_reproduction_error : float
+        The same two errors of the stored grid rows as the solve wrote them.
+    correction : float
+        The largest change the clip at 0 and the row correction made to any weight.
+    residual : float
+        The solve's largest relative residual ||A x - b|| / ||b|| over the columns.
+    correction_bound : float
+        :data:`CORRECTION_BOUNDS` for the field's storage precision (NaN: none).
     """
 
     partition_of_unity_error: float
@@ -91,6 +114,30 @@ class Diagnostics:
     min_coordinate: float
     max_coordinate: float
     n_points: int
+    raw_partition_of_unity_error: float = float("nan")
+    raw_linear_reproduction_error: float = float("nan")
+    correction: float = float("nan")
+    residual: float = float("nan")
+    correction_bound: float = float("nan")
+
+    @property
+    def warning(self) -> str | None:
+        """One line when the correction exceeds its bound (the solve was not sound), else None."""
+        if self.correction > self.correction_bound:  # False for NaN
+            return (f"warning: the row correction changed weights by up to "
+                    f"{self.correction:.1e}, above the bound {self.correction_bound:.0e} "
+                    f"for this precision: the solve is not to be trusted (relative "
+                    f"residual {self.residual:.1e})")
+        return None
+
+    def solve_text(self) -> str:
+        """The solve's figures on one line (empty when there are none)."""
+        if np.isnan(self.correction):
+            return ""
+        return (f"before correction: partition of unity error "
+                f"{self.raw_partition_of_unity_error:.1e}, linear reproduction error "
+                f"{self.raw_linear_reproduction_error:.1e}; correction {self.correction:.1e}; "
+                f"residual {self.residual:.1e}")
 
 
 class CoordinateField:
@@ -243,18 +290,30 @@ class CoordinateField:
                 low, high = min(low, float(values.min())), max(high, float(values.max()))
                 count += len(values)
             if count == 0:
-                return Diagnostics(0.0, 0.0, float("nan"), float("nan"), 0)
-            return Diagnostics(pou, lin, low, high, count)
+                return Diagnostics(0.0, 0.0, float("nan"), float("nan"), 0, **self._solve_figures())
+            return Diagnostics(pou, lin, low, high, count, **self._solve_figures())
         else:
             pts = self._points(points)
             values = self.weights(pts)
             keep = ~np.isnan(values[:, 0])
             values, pts = values[keep], pts[keep]
         if len(values) == 0:
-            return Diagnostics(0.0, 0.0, float("nan"), float("nan"), 0)
+            return Diagnostics(0.0, 0.0, float("nan"), float("nan"), 0, **self._solve_figures())
         pou = float(np.abs(values.sum(axis=1) - 1.0).max())
         lin = float(np.abs(values @ self.cage.vertices - pts).max())
-        return Diagnostics(pou, lin, float(values.min()), float(values.max()), len(values))
+        return Diagnostics(pou, lin, float(values.min()), float(values.max()), len(values),
+                           **self._solve_figures())
+
+    def solve_diagnostics(self) -> Diagnostics:
+        """The solve's figures alone, cheap (nothing is read off the grid): the
+        ``raw_`` errors, ``correction``, ``residual`` and ``correction_bound`` of
+        :meth:`diagnostics`; the figures of the points are NaN, ``n_points`` 0."""
+        nan = float("nan")
+        return Diagnostics(nan, nan, nan, nan, 0, **self._solve_figures())
+
+    def _solve_figures(self) -> dict[str, float]:
+        """The :class:`Diagnostics` figures of the solve that made the field (none here)."""
+        return {}
 
     # -- files ----------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str], *, progress: ProgressCallback | None = None) -> None:
@@ -561,6 +620,17 @@ class HarmonicField(CoordinateField):
             _lattice = Lattice.from_grid(cage, grid)
         self._lattice = _lattice
         self._dense_done = "coordinates" in grid.point_data
+        from ._engine.store import FIGURES_KEY, SolveFigures
+
+        store = _lattice.store
+        # a loaded field keeps its solve's figures (the loader recomputes the others
+        # from the stored rows, which were clipped already); a new one saves them
+        kept = (SolveFigures.from_array(grid.field_data[FIGURES_KEY])
+                if FIGURES_KEY in grid.field_data else None)
+        if kept is not None:
+            store.figures = kept
+        elif store.figures is not None:
+            grid.field_data[FIGURES_KEY] = store.figures.as_array()
 
     @property
     def store(self) -> "NodeStore":
@@ -598,6 +668,20 @@ class HarmonicField(CoordinateField):
 
     def coordinate(self, index: int) -> NDArray[np.float64]:
         return self.store.column(self._check_vertex_index(index))
+
+    def _solve_figures(self) -> dict[str, float]:
+        store = self.store
+        figures = store.figures
+        if figures is None:
+            return {}
+        return {
+            "raw_partition_of_unity_error": figures.raw_partition_of_unity_error,
+            "raw_linear_reproduction_error": figures.raw_linear_reproduction_error,
+            "correction": figures.correction,
+            "residual": figures.residual,
+            "correction_bound": CORRECTION_BOUNDS[
+                "float32" if store.dtype == np.float32 else "float64"],
+        }
 
     def _save_vtkhdf(self, path: str, progress: ProgressCallback | None) -> None:
         from ._files.field_file import write_field

@@ -45,7 +45,7 @@ from .geometry import backend
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-__all__ = ["Lattice", "solve_harmonic", "assemble", "rasterize_cage"]
+__all__ = ["Lattice", "solve_harmonic", "assemble", "rasterize_cage", "largest_relative_residual"]
 
 #: Cells whose corners are looked at together when cut cells and cell kinds are made
 #: (bounds those temporaries to a few tens of MB at any level).
@@ -234,6 +234,7 @@ def solve_harmonic(
     if column_solver is not None:
         column_solver(A, B, out=store.values, out_rows=rows_unknown, block=block,
                       progress=progress)
+        residual = largest_relative_residual(A, B, store.values, rows_unknown)
         del A
     elif cage.dim == 3 and solver == "auto":
         from .solvers3d import BlockSolver, solve_spd_3d
@@ -241,13 +242,27 @@ def solve_harmonic(
         system = BlockSolver(A, keep_float64=np.dtype(dtype) != np.float32,
                              progress=None if progress is None
                              else (lambda stage: progress(0.15, stage)))
-        del A  # the solver keeps what it needs: the assembled matrix goes (level 8: 0.7 GB)
+        if system.vcycle is not None:
+            # the multigrid keeps its (reordered) fine matrix: the assembled one goes
+            # (level 8: 0.7 GB), and the residual is taken with the kept one
+            del A
+            A, order = system.vcycle.fine_matrix32, system.vcycle.perm
+        else:
+            order = None  # a direct factor: the matrix is small next to it
         solve_spd_3d(system, B, progress=progress, out=store.values, out_rows=rows_unknown,
                      block=block)
+        del system
+        if progress is not None:
+            progress(0.97, "measuring the residual")
+        residual = largest_relative_residual(
+            A, B, store.values, rows_unknown if order is None else rows_unknown[order],
+            order=order)
+        del A
     else:
         X = solve_spd(A, B.toarray(), method=solver, progress=progress,
                       progress_range=(0.15, 1.0))
         store.values[rows_unknown] = X
+        residual = largest_relative_residual(A, B, X, np.arange(len(X)))
         del X, A
     del B
     n_points = int(np.prod(dims))
@@ -263,6 +278,7 @@ def solve_harmonic(
     if progress is not None:
         progress(0.99, "correcting rows (partition of unity, linear reproduction)")
     store.finish()
+    store.figures = store.figures.with_residual(residual)
     label = np.full(n_points, LABEL_OUTSIDE, dtype=np.uint8)
     label[unknown] = np.where(near, LABEL_BOUNDARY, LABEL_INSIDE)
     label[on] = LABEL_BOUNDARY
@@ -271,6 +287,38 @@ def solve_harmonic(
     if progress is not None:
         progress(1.0, "done")
     return lattice
+
+
+def largest_relative_residual(A, B, values, rows, *, order=None, block: int = 16) -> float:
+    """max over the columns of ||A x - b|| / ||b||, x = ``values[rows]`` as written.
+
+    Parameters
+    ----------
+    A : (n, n) sparse
+        The matrix (any precision; a float32 one gives the float32 product).
+    B : (n, N) sparse or dense
+        The right-hand sides, in the unknowns' order (``B[order]`` is used when ``order``
+        (n,) int reorders them like ``A``'s rows).
+    values : (K, N) array
+        Where the solution was written; ``rows`` (n,) int are the rows of the unknowns
+        in ``A``'s order.
+
+    Columns with ``b = 0`` count their ||A x|| instead. ``block`` columns at a time.
+    """
+    worst = 0.0
+    n_columns = B.shape[1]
+    for start in range(0, n_columns, block):
+        cols = slice(start, min(n_columns, start + block))
+        b = B[:, cols]
+        b = np.asarray(b.toarray() if sp.issparse(b) else b, dtype=np.float64)
+        if order is not None:
+            b = b[order]
+        x = np.asarray(values[rows, cols])
+        r = np.asarray(A @ x, dtype=np.float64) - b
+        norm_b = np.linalg.norm(b, axis=0)
+        ratio = np.linalg.norm(r, axis=0) / np.where(norm_b > 0, norm_b, 1.0)
+        worst = max(worst, float(ratio.max(initial=0.0)))
+    return worst
 
 
 class Lattice:

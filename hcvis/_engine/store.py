@@ -26,6 +26,13 @@ Stored values are clipped at 0 when written (harmonic coordinates are non-negati
 iterative solve can undershoot by its tolerance), so corrected coordinates are >= 0 in
 every weighted row and above -1e-7 in the others.
 
+What the correction hid is measured as it is made (:attr:`NodeStore.figures`, a
+:class:`SolveFigures`): the largest partition-of-unity and linear-reproduction errors of
+the rows as the solve wrote them (before the clip and the correction), and the largest
+change the clip and the correction together made to any weight; the solver adds its
+largest relative residual. ``field.diagnostics()`` reports them, and saved fields keep
+them (field data ``"solve_figures"``).
+
 Optionally (:meth:`NodeStore.sparsified`) weights below a threshold are dropped and each
 node's remaining weights are corrected the same way, restricted to the kept entries
 (so the row stays sparse): a CSR store.
@@ -33,13 +40,58 @@ node's remaining weights are corrected the same way, restricted to the kept entr
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, replace
 from typing import Any, Iterator
 
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["NodeStore", "project_rows"]
+__all__ = ["NodeStore", "SolveFigures", "project_rows", "FIGURES_KEY"]
+
+#: The field-data array (4,) float64 a saved field keeps its :class:`SolveFigures` in.
+FIGURES_KEY = "solve_figures"
+
+
+@dataclass(frozen=True)
+class SolveFigures:
+    """What a field's solve left before the store's row correction made it exact.
+
+    Attributes
+    ----------
+    raw_partition_of_unity_error : float
+        max |sum_i w_i - 1| over the stored rows as the solve wrote them.
+    raw_linear_reproduction_error : float
+        max |sum_i w_i C_i - x| over the same rows (cage units).
+    correction : float
+        The largest change the clip at 0 and the row correction made to any weight.
+    residual : float
+        The largest relative residual ||A x - b|| / ||b|| over the columns of the solve
+        (of the values as stored); NaN where it is not known (a field loaded from a
+        file written before these figures were kept).
+    """
+
+    raw_partition_of_unity_error: float
+    raw_linear_reproduction_error: float
+    correction: float
+    residual: float = math.nan
+
+    def as_array(self) -> NDArray[np.float64]:
+        """(4,) float64, the order of the attributes (what a saved field keeps)."""
+        return np.array([self.raw_partition_of_unity_error, self.raw_linear_reproduction_error,
+                         self.correction, self.residual], dtype=np.float64)
+
+    @classmethod
+    def from_array(cls, values) -> "SolveFigures | None":
+        """From :meth:`as_array`'s (4,) values; None unless they are 4 numbers >= 0 or NaN."""
+        a = np.asarray(values, dtype=np.float64).ravel() if np.size(values) == 4 else None
+        if a is None or np.any(a < 0) or np.any(np.isinf(a)):
+            return None
+        return cls(*(float(v) for v in a))
+
+    def with_residual(self, residual: float) -> "SolveFigures":
+        return replace(self, residual=float(residual))
 
 #: Rows corrected per block (bounds the float64 temporaries to BLOCK x N).
 _ROW_BLOCK = 1 << 16
@@ -140,6 +192,8 @@ class NodeStore:
         self._row_of: NDArray[np.int32] | None = None
         self.multipliers: NDArray[np.float64] | None = None
         self.weighted: NDArray[np.bool_] | None = None
+        #: What the solve left before the correction (set by :meth:`finish`).
+        self.figures: SolveFigures | None = None
         self._centre = self.cage_vertices.mean(axis=0)
         self._a = _affine_matrix(self.cage_vertices - self._centre)
 
@@ -240,17 +294,24 @@ class NodeStore:
         # rows gives both A w and the rows' weighted (dim + 1)^2 systems A W A^T
         both = np.hstack([self._a.T, _outer_products(self._a)])
         dense = not sp.issparse(self.values)
+        raw_pou = raw_lin = largest_change = 0.0
         for start in range(0, self.n_stored, _ROW_BLOCK):
             stop = min(self.n_stored, start + _ROW_BLOCK)
             if dense:
                 block = self.values[start:stop]
+                written = block.astype(np.float64)  # as the solve wrote it
                 np.maximum(block, 0, out=block)
-                rows = block.astype(np.float64)
+                rows = np.maximum(written, 0.0)
             else:
-                rows = np.asarray(self.values[start:stop].toarray(), dtype=np.float64)
+                rows = written = np.asarray(self.values[start:stop].toarray(), dtype=np.float64)
             target = np.empty((stop - start, k))
             target[:, 0] = 1.0
             target[:, 1:] = self.positions(self.node_ids[start:stop]) - self._centre
+            # the written rows' errors (w @ C - x = centred error + centre * (sum w - 1))
+            sums = written.sum(axis=1)
+            raw_pou = max(raw_pou, float(np.abs(sums - 1.0).max(initial=0.0)))
+            lin = written @ self._a[1:].T - target[:, 1:] + np.outer(sums - 1.0, self._centre)
+            raw_lin = max(raw_lin, float(np.abs(lin).max(initial=0.0)))
             product = rows @ both
             resid = target - product[:, :k]
             systems = product[:, k:].reshape(-1, k, k)
@@ -260,8 +321,12 @@ class NodeStore:
             if (~ok).any():
                 mult[start:stop][~ok] = np.linalg.solve(gram, resid[~ok].T).T
             weighted[start:stop] = ok
+            change = mult[start:stop] @ self._a
+            change = np.where(ok[:, None], rows * change, change) + (rows - written)
+            largest_change = max(largest_change, float(np.abs(change).max(initial=0.0)))
         self.multipliers = mult
         self.weighted = weighted
+        self.figures = SolveFigures(raw_pou, raw_lin, largest_change)
 
     def _change(
         self, rows: NDArray[np.int64] | slice, raw: NDArray[np.float64],
@@ -352,7 +417,9 @@ class NodeStore:
         store = NodeStore(self.dims, self.origin, self.spacing, self.cage_vertices,
                           self.node_ids, values)
         store._row_of = self._row_of
+        figures = self.figures
         # finish() corrects each kept weight in proportion to itself: dropped entries
         # stay zero, small ones stay non-negative
         store.finish()
+        store.figures = figures  # the solve's, not the sparsification's
         return store

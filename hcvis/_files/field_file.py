@@ -74,6 +74,8 @@ def write_field(path: str, store: "NodeStore", label: np.ndarray, *, family: str
     """
     from .atomic import atomic_path
 
+    from .._engine.store import FIGURES_KEY
+
     h5py = _h5py()
     dims3 = tuple(int(d) for d in store.dims) + (1,) * (3 - store.dim)
     nx, ny, nz = dims3
@@ -106,6 +108,8 @@ def write_field(path: str, store: "NodeStore", label: np.ndarray, *, family: str
             if cage_faces is not None:
                 fields.create_dataset("cage_faces", data=np.asarray(cage_faces, np.int64))
             fields.create_dataset("level", data=np.array([level], np.int64))
+            if store.figures is not None:  # the solve's figures before the correction
+                fields.create_dataset(FIGURES_KEY, data=store.figures.as_array())
             meta = fh.create_group("hcvis")
             meta.attrs["family"] = family
             meta.attrs["level"] = int(level)
@@ -185,7 +189,7 @@ def read_field(
         For anything that is not a field written by :func:`write_field` (checked before
         allocating for it).
     """
-    from .._engine.store import NodeStore
+    from .._engine.store import FIGURES_KEY, NodeStore, SolveFigures
     from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
     from ..cage import Cage
     from ..errors import HcvisInputError
@@ -211,6 +215,8 @@ def read_field(
             vertices3 = np.asarray(root["FieldData/cage_vertices"], dtype=np.float64)
             faces = (np.asarray(root["FieldData/cage_faces"], dtype=np.int64)
                      if "cage_faces" in root["FieldData"] else None)
+            kept = (np.asarray(root["FieldData"][FIGURES_KEY], dtype=np.float64)
+                    if FIGURES_KEY in root["FieldData"] else None)
         except (KeyError, ValueError, TypeError, OSError) as exc:
             raise FileFormatError(f"{path}: not an hcvis field ({exc})") from None
         if extent.shape != (6,) or np.any(extent[0::2] != 0) or np.any(extent[1::2] < 0):
@@ -281,4 +287,6 @@ def read_field(
     store = NodeStore((nx, ny, nz)[:dim], origin[:dim], float(spacing[0]),
                       vertices3[:, :dim], known, values)
     store.finish()
+    if kept is not None and SolveFigures.from_array(kept) is not None:
+        store.figures = SolveFigures.from_array(kept)
     return family, level, vertices3[:, :dim], faces, store, label

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import sys
 import time
 
 from ..errors import HcvisInputError
@@ -123,4 +124,8 @@ def run(args: argparse.Namespace) -> int:
         f"{diag.partition_of_unity_error:.1e}, linear reproduction error "
         f"{diag.linear_reproduction_error:.1e}",
     )
+    if diag.solve_text():
+        say(args, f"  {diag.solve_text()}")
+    if diag.warning is not None:
+        print(f"hcvis compute: {diag.warning}", file=sys.stderr)
     return 0

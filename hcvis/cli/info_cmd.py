@@ -62,7 +62,7 @@ def describe(path: str) -> list[tuple[str, str]]:
             ("partition of unity error", f"{diag.partition_of_unity_error:.3e}"),
             ("linear reproduction error", f"{diag.linear_reproduction_error:.3e}"),
             ("coordinate range", f"{diag.min_coordinate:.6g} to {diag.max_coordinate:.6g}"),
-        ]
+        ] + _solve_lines(diag)
     if is_scene_file(path):
         from .render_cmd import scene_model
 
@@ -116,6 +116,22 @@ def describe(path: str) -> list[tuple[str, str]]:
             orientation = ", counter-clockwise" if cage.signed_area > 0 else ", clockwise"
         lines.append(("valid cage", f"yes ({cage.dim}D, {cage.n_vertices} vertices{extra}{orientation})"))
     lines.append(("bounding box", _bounds(points)))
+    return lines
+
+
+def _solve_lines(diag) -> list[tuple[str, str]]:
+    """The solve's figures before the row correction (harmonic fields), and a warning."""
+    if np.isnan(diag.correction):
+        return []
+    residual = "not kept in this file" if np.isnan(diag.residual) else f"{diag.residual:.3e}"
+    lines = [
+        ("raw partition of unity error", f"{diag.raw_partition_of_unity_error:.3e}"),
+        ("raw linear reproduction error", f"{diag.raw_linear_reproduction_error:.3e}"),
+        ("correction", f"{diag.correction:.3e} (bound {diag.correction_bound:.0e})"),
+        ("solve residual", residual),
+    ]
+    if diag.warning is not None:
+        lines.append(("warning", diag.warning.removeprefix("warning: ")))
     return lines
 
 

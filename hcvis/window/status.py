@@ -129,10 +129,17 @@ def field_summary(
     if (model.family, model.level) != (field.family, field.level):
         return (f"showing {field.family} level {field.level}; "
                 f"5 computes {model.family} level {model.level}")
-    return (
+    text = (
         f"{field.family}, level {field.level}, "
         f"{model.cage.n_vertices} vertices, showing vertex {model.view.selected_vertex}"
     )
+    solve = field.solve_diagnostics()
+    if solve.warning is not None:
+        return (f"{text}; correction {solve.correction:.0e} above its bound "
+                f"{solve.correction_bound:.0e}: the solve is not to be trusted")
+    if solve.correction == solve.correction:  # not NaN: a solved field
+        text += f", correction {solve.correction:.0e}, residual {solve.residual:.0e}"
+    return text
 
 
 class ElidedLabel(QtWidgets.QLabel):
