@@ -83,7 +83,7 @@ class SolveFigures:
                          self.correction, self.residual], dtype=np.float64)
 
     @classmethod
-    def from_array(cls, values) -> "SolveFigures | None":
+    def from_array(cls, values: ArrayLike) -> "SolveFigures | None":
         """From :meth:`as_array`'s (4,) values; None unless they are 4 numbers >= 0 or NaN."""
         a = np.asarray(values, dtype=np.float64).ravel() if np.size(values) == 4 else None
         if a is None or np.any(a < 0) or np.any(np.isinf(a)):
