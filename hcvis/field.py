@@ -72,11 +72,13 @@ def check_family(family: str) -> str:
     return family
 
 #: Largest correction (:attr:`Diagnostics.correction`) a sound solve leaves, by the
-#: store's precision: above it :meth:`Diagnostics.warning` says so. Measured (docs/3d.md,
-#: "Diagnostics"): float64 direct solves correct by at most 2e-14 on the test cages
-#: (bound 1e-9), float32 stores (3D default, direct or multigrid) by at most 1.2e-6
-#: (bound 1e-4).
-CORRECTION_BOUNDS = {"float64": 1e-9, "float32": 1e-4}
+#: store's precision: above it :attr:`Diagnostics.warning` says so. Measured (docs/3d.md,
+#: "What the correction hides"): float64 direct solves correct by at most 1.2e-14 on the
+#: test cages (bound 1e-9, five orders above); float32 stores by 3e-8 with the direct
+#: solve (level 6 and below) and by 2.4e-5 to 6.0e-5 with the float32 multigrid at level 7
+#: (relative residual 8e-7: its error grows with the matrix's condition, about 4x a
+#: level, so about 2.4e-4 is expected at level 8), bound 1e-3.
+CORRECTION_BOUNDS = {"float64": 1e-9, "float32": 1e-3}
 
 
 @dataclass(frozen=True)

@@ -149,3 +149,20 @@ def test_info_of_a_sound_field_has_no_warning(run_cli, tmp_path):
     status, out, err = run_cli("info", path)
     assert status == 0, err
     assert "raw partition of unity error" in out and "warning" not in out
+
+
+def test_the_window_summary_shows_the_correction_and_the_warning(monkeypatch):
+    from types import SimpleNamespace
+
+    from hcvis.window.status import field_summary
+
+    cage = rectangle()
+    sound = hcvis.harmonic_field(cage, level=5)
+    model = SimpleNamespace(cage=cage, mesh_dim=2, field=sound, field_stale=False,
+                            family="harmonic", level=5, view=SimpleNamespace(selected_vertex=0))
+    text = field_summary(model, drawing_problem=None, computing_level=None)
+    assert "correction" in text and "residual" in text and "not to be trusted" not in text
+    plant_noise(monkeypatch, NOISE)
+    model.field = hcvis.harmonic_field(cage, level=5)
+    text = field_summary(model, drawing_problem=None, computing_level=None)
+    assert "above its bound 1e-09: the solve is not to be trusted" in text
