@@ -64,7 +64,10 @@ def run(args: argparse.Namespace) -> int:
     from ..autocage import cage_quality, make_cage, mesh_points
     from ..io import read_mesh, write_cage
 
-    check_output(args.output, TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS, "a cage")
+    # never over the mesh (#24: `hcvis cage MESH -o MESH` replaced it and exited 0, also
+    # through a symbolic or hard link)
+    check_output(args.output, TEXT_EXTENSIONS + JSON_EXTENSIONS + MESH_EXTENSIONS, "a cage",
+                 inputs={"MESH": args.mesh})
     if args.vertices is not None and args.vertices < 3:
         raise HcvisInputError(f"--vertices must be at least 3, got {args.vertices}")
     mesh = read_mesh(args.mesh)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import sys
 import time
@@ -81,8 +82,10 @@ def _dask_client(args: argparse.Namespace, cage):
     else:
         try:
             client = distributed.Client(args.scheduler, timeout=10)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise HcvisInputError(f"--scheduler {args.scheduler}: cannot connect ({exc})") from None
+        except Exception as exc:  # noqa: BLE001 - OSError, TimeoutError, ValueError; an
+            # ImportError for ucx://, TypeError and others for tls:// without certificates (#24)
+            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise HcvisInputError(f"--scheduler {args.scheduler}: cannot connect ({reason})") from None
     try:
         yield client
     finally:
@@ -97,8 +100,8 @@ def run(args: argparse.Namespace) -> int:
     from ..io import read_cage
 
     check_output(args.output, (".vti", ".vtkhdf"), "a field", inputs={"CAGE": args.cage})
-    if args.memory is not None and not args.memory > 0:
-        raise HcvisInputError(f"--memory must be a positive number of GB, got {args.memory}")
+    if args.memory is not None and not (math.isfinite(args.memory) and args.memory > 0):
+        raise HcvisInputError(f"--memory must be a positive, finite number of GB, got {args.memory}")
     cage = read_cage(args.cage)
     start = time.perf_counter()
     progress = progress_printer(args)

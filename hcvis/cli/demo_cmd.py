@@ -147,7 +147,17 @@ def run(args: argparse.Namespace) -> int:
         return _run_off_screen(args, size, folder)
 
 
+class _FieldNotWritten(Exception):
+    """The field's OSError, carried past the picture's temporary file unchanged (which
+    would otherwise report it under the picture's name)."""
+
+    def __init__(self, error: OSError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
 def _run_off_screen(args: argparse.Namespace, size, folder: str) -> int:
+    from .._files.atomic import atomic_path
     from ..grid import check_level
     from ..scene import render_png
 
@@ -157,8 +167,18 @@ def _run_off_screen(args: argparse.Namespace, size, folder: str) -> int:
     picture = os.path.join(folder, PICTURE_NAME)
     field_path = os.path.join(folder, FIELD_NAME)
     use_offscreen_rendering_without_display()
-    model.field.save(field_path)
-    render_png(model, picture, size=size)
+    # Both files or neither (#24: on a nearly full disk the field replaced the old one,
+    # then the picture failed): the picture goes to a temporary file beside it, the field
+    # is written (atomically), and only then is the picture renamed into place.
+    try:
+        with atomic_path(picture) as picture_tmp:
+            render_png(model, picture_tmp, size=size)
+            try:
+                model.field.save(field_path)
+            except OSError as exc:
+                raise _FieldNotWritten(exc) from None
+    except _FieldNotWritten as failed:
+        raise failed.error from None
     diagnostics = model.field.diagnostics()
     made = "made by hcvis cage" if args.auto_cage else "drawn by hand"
     say(args, f"wrote {os.path.abspath(picture)}: the figure example ({model.cage.n_vertices}-vertex cage, "
