@@ -12,8 +12,9 @@ model's ``"poses"``, ``"cage"`` and ``"moved"`` events; it edits no other part's
   cage there; F2 / a double-click on the name edits it (Rename);
 * the time box sets the selected pose's time (seconds);
 * the timeline's slider spans the first to the last pose's time: dragging it shows the
-  interpolated cage (one undo step per drag), Play runs through the poses at 25 frames a
-  second and stops at the end (one undo step per play);
+  interpolated cage (one undo step per drag), Play runs through the poses in real time
+  (up to 25 frames a second, fewer when a frame takes longer to draw) and stops at the
+  end (one undo step per play);
 * Linear / Catmull-Rom chooses the interpolation used by the timeline and by
   :meth:`export_animation` (File > Export animation...).
 """
@@ -99,6 +100,7 @@ class PosePanel(QtWidgets.QDockWidget):
         self.timer = QtCore.QTimer(self)
         self.timer.setInterval(int(1000 / _PLAY_FPS))
         self._play_time = 0.0
+        self._clock = QtCore.QElapsedTimer()  # play in real time, however slow a frame
 
         self.list.itemDoubleClicked.connect(guarded(lambda _item: self.go_to_selected()))
         self.list.itemChanged.connect(guarded(self._item_renamed))
@@ -222,11 +224,12 @@ class PosePanel(QtWidgets.QDockWidget):
         self._play_time = start
         self.model.begin_step()  # one undo step for the whole play
         self.play_button.setText("Pause")
+        self._clock.start()
         self.timer.start()
 
     def _tick(self) -> None:
         start, stop = self.span()
-        self._play_time = min(self._play_time + 1.0 / _PLAY_FPS, stop)
+        self._play_time = min(start + self._clock.elapsed() / 1000.0, stop)
         self._set_slider(int(round(_STEPS * (self._play_time - start) / max(stop - start, 1e-12))))
         self.show_time(self._play_time)
         if self._play_time >= stop:
