@@ -246,3 +246,16 @@ def test_compute_at_another_level_and_colour_the_mesh_from_the_page(tmp_path):
         changed = np.abs(coloured[y0:y0 + height, x0:x0 + width].astype(int)
                          - plain[y0:y0 + height, x0:x0 + width]).max(axis=2) > 40
         assert changed.mean() > 0.005
+
+
+def test_a_token_that_begins_with_a_dash_reaches_trame_whole():
+    """secrets.token_urlsafe begins with '-' one start in 64: trame's argparse read
+    ``--authKey -abc`` as a missing value and printed its usage (seen in a benchmark run)."""
+    pytest.importorskip("trame")
+    from trame.app import get_server
+
+    from hcvis.web.app import trame_arguments
+
+    server = get_server("hcvis-token-test", client_type="vue3")
+    options, _ = server.cli.parse_known_args(trame_arguments("-Xy_9-token"))
+    assert options.authKey == "-Xy_9-token"

@@ -38,7 +38,7 @@ from ..widgets import Tools, block_vtk_keys
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-__all__ = ["WebApp", "compute_and_bind", "export_name"]
+__all__ = ["WebApp", "compute_and_bind", "export_name", "trame_arguments"]
 
 #: The share of the progress bar that computing the field takes (binding the rest).
 FIELD_SHARE = 0.9
@@ -97,6 +97,16 @@ def compute_and_bind(
             )
     report(1.0, "done")
     return field, deformer
+
+
+def trame_arguments(token: str) -> list[str]:
+    """trame's command-line options for a server whose WebSocket secret is ``token``.
+
+    ``--authKey=TOKEN`` in one piece: a token may begin with ``-`` (one start in 64 of
+    ``secrets.token_urlsafe``), which argparse would read as an option after a separate
+    ``--authKey``.
+    """
+    return [f"--authKey={token}", "--hide-secret", "--server"]
 
 
 def export_name(mesh_path: str | None) -> str:
@@ -442,9 +452,8 @@ class WebApp:
         # trame reads its options from sys.argv (the hcvis command line) unless it is
         # given a list: give it ours, so that neither the token nor hcvis's own options
         # go through the process's arguments
-        trame_args = ["--authKey", token, "--hide-secret", "--server"]
         self.server.cli.parse_known_args = functools.partial(
-            type(self.server.cli).parse_known_args, self.server.cli, trame_args
+            type(self.server.cli).parse_known_args, self.server.cli, trame_arguments(token)
         )
         self.server.start(
             port=port, host=host, open_browser=False, show_connection_info=False,
