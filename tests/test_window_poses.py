@@ -145,3 +145,29 @@ def test_the_main_window_docks_the_panel_and_its_menu_rows_follow_the_poses(qtbo
     assert export.isEnabled()
     window.actions_by_name["undo"].trigger()
     assert model.poses == () and not export.isEnabled()
+
+
+def test_3d_poses_in_the_main_window_scrub_the_cage(qtbot):
+    from character import character_cage, raised_arm
+
+    from hcvis.window.main import MainWindow
+
+    cage = character_cage()
+    model = Model(cage, level=4)
+    window = MainWindow(model)
+    qtbot.addWidget(window, before_close_func=lambda w: setattr(w, "confirm_close", False))
+    window.show()
+    window.actions_by_name["keep_pose"].trigger()
+    model.set_moved(raised_arm(cage, 40.0))
+    window.actions_by_name["keep_pose"].trigger()
+    panel = window.poses
+    panel.slider.sliderPressed.emit()
+    panel.slider.setValue(250)
+    panel.slider.sliderReleased.emit()
+    expected = 0.75 * np.asarray(cage.vertices) + 0.25 * raised_arm(cage, 40.0)
+    np.testing.assert_allclose(model.moved_vertices, expected, atol=1e-12)
+    panel.interpolation.setCurrentIndex(1)  # Catmull-Rom: with two poses the same motion
+    panel.slider.setValue(500)
+    np.testing.assert_allclose(model.moved_vertices,
+                               0.5 * (np.asarray(cage.vertices) + raised_arm(cage, 40.0)),
+                               atol=1e-12)
