@@ -44,6 +44,7 @@ family, view settings except the selected vertex) with the state of the last
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -83,7 +84,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .animation import PoseSequence
     from .io import SceneFile
 
-__all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSettings"]
+__all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSettings",
+           "compute_and_bind"]
 
 #: Names of the events a :class:`Model` emits.
 EVENTS = ("cage", "mesh", "field", "moved", "view", "poses", "options")
@@ -766,6 +768,59 @@ class Model(EventSource):
 
 
 # -- helpers ----------------------------------------------------------------------------
+#: The share of a compute's progress bar that the field takes (binding the mesh the rest).
+FIELD_SHARE = 0.9
+
+
+def compute_and_bind(
+    cage: Cage,
+    *,
+    family: str,
+    level: int,
+    mesh: "pv.DataSet | None" = None,
+    progress: ProgressCallback | None = None,
+) -> "tuple[CoordinateField, Deformer | None]":
+    """Compute ``cage``'s field and bind ``mesh`` to it, reporting one progress bar.
+
+    What the window's compute worker and ``hcvis serve`` run off the interface thread;
+    hand the result to :meth:`Model.set_field` (``deformer=``) on the interface thread.
+    The field takes the first :data:`FIELD_SHARE` of the bar, the binding the rest; the
+    outside-points warning is left to the caller (``deformer.outside``).
+
+    Parameters
+    ----------
+    cage : hcvis.Cage
+    family : str, keyword-only
+    level : int, keyword-only
+    mesh : pyvista.DataSet, keyword-only, optional
+    progress : callable, keyword-only, optional
+        ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`.
+
+    Returns
+    -------
+    (field, deformer) : (hcvis.CoordinateField, hcvis.Deformer or None)
+    """
+    from .field import coordinate_field
+
+    report = progress or (lambda fraction, stage: None)
+    share = FIELD_SHARE if mesh is not None else 1.0
+    field = coordinate_field(
+        cage, family=family, level=level,
+        progress=lambda fraction, stage: report(share * fraction, stage),
+    )
+    deformer = None
+    if mesh is not None:
+        report(share, "binding the mesh")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # the caller says how many are outside
+            deformer = Deformer(
+                field, mesh,
+                progress=lambda fraction, stage: report(share + (1 - share) * fraction, stage),
+            )
+    report(1.0, "done")
+    return field, deformer
+
+
 def _check_fits(dim: int, mesh: Any) -> None:
     """Raise HcvisInputError when ``mesh`` cannot be deformed by a ``dim``-D cage."""
     if dim != 2 or mesh is None or not getattr(mesh, "n_points", 0):

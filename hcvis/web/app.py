@@ -16,7 +16,7 @@ browser test measures (``tests/test_web.py``).
 Threads
 -------
 The model is changed on the server's event loop only. A compute runs the field and the
-binding in a worker thread (:func:`compute_and_bind`), reports progress through the
+binding in a worker thread (:func:`hcvis.model.compute_and_bind`), reports progress through the
 loop, and hands the result to :meth:`hcvis.model.Model.set_field` on the loop.
 """
 
@@ -27,21 +27,17 @@ import os
 import tempfile
 import threading
 import time
-import warnings
 from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import Cancelled, HcvisInputError
-from ..model import MESH_COLOURINGS, Model
+from ..model import MESH_COLOURINGS, Model, compute_and_bind
 from ..scene import Scene
 from ..widgets import Tools, block_vtk_keys
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
-__all__ = ["WebApp", "compute_and_bind", "export_name", "trame_arguments"]
-
-#: The share of the progress bar that computing the field takes (binding the rest).
-FIELD_SHARE = 0.9
+__all__ = ["WebApp", "export_name", "trame_arguments"]
 
 #: Mesh colourings as the page lists them.
 COLOURING_TITLES = {
@@ -50,53 +46,6 @@ COLOURING_TITLES = {
     "area_ratio": "area ratio",
     "angle_distortion": "angle distortion",
 }
-
-
-def compute_and_bind(
-    cage: Any,
-    *,
-    family: str,
-    level: int,
-    mesh: "pv.DataSet | None" = None,
-    progress: Callable[[float, str], None] | None = None,
-) -> tuple[Any, Any]:
-    """Compute ``cage``'s field and bind ``mesh`` to it, reporting one progress bar.
-
-    The field takes the first :data:`FIELD_SHARE` of the bar, the binding the rest.
-
-    Parameters
-    ----------
-    cage : hcvis.Cage
-    family : str, keyword-only
-    level : int, keyword-only
-    mesh : pyvista.DataSet, keyword-only, optional
-    progress : callable, keyword-only, optional
-        ``progress(fraction, stage)``; may raise :class:`hcvis.Cancelled`.
-
-    Returns
-    -------
-    (field, deformer) : (hcvis.CoordinateField, hcvis.Deformer or None)
-    """
-    from ..deform import Deformer
-    from ..field import coordinate_field
-
-    report = progress or (lambda fraction, stage: None)
-    share = FIELD_SHARE if mesh is not None else 1.0
-    field = coordinate_field(
-        cage, family=family, level=level,
-        progress=lambda fraction, stage: report(share * fraction, stage),
-    )
-    deformer = None
-    if mesh is not None:
-        report(share, "binding the mesh")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # the page says how many are outside
-            deformer = Deformer(
-                field, mesh,
-                progress=lambda fraction, stage: report(share + (1 - share) * fraction, stage),
-            )
-    report(1.0, "done")
-    return field, deformer
 
 
 def trame_arguments(token: str) -> list[str]:
@@ -325,6 +274,8 @@ class WebApp:
     async def _compute(self, loop: asyncio.AbstractEventLoop) -> None:
         model = self.model
         cage, family, level, mesh = model.cage, model.family, model.level, model.mesh
+        if cage is None:
+            return
 
         def progress(fraction: float, stage: str) -> None:
             if self._cancel.is_set():

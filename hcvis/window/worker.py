@@ -43,9 +43,6 @@ class ComputeWorker(QtCore.QObject):
         The mesh to bind to the new field.
     """
 
-    #: The share of the progress bar that computing the field takes (binding the rest).
-    FIELD_SHARE = 0.9
-
     progressed = Signal(float, str)
     finished = Signal(str, object)
 
@@ -72,19 +69,15 @@ class ComputeWorker(QtCore.QObject):
 
     @QtCore.Slot()
     def run(self) -> None:
-        from ..field import coordinate_field
+        from ..model import compute_and_bind
 
         try:
             if self._cancel.is_set():
                 raise Cancelled()
-            share = self.FIELD_SHARE if self.mesh is not None else 1.0
-            field = coordinate_field(
-                self.cage, family=self.family, level=self.level,
-                progress=lambda f, stage: self._progress(share * f, stage),
+            field, deformer = compute_and_bind(
+                self.cage, family=self.family, level=self.level, mesh=self.mesh,
+                progress=self._progress,
             )
-            deformer = None
-            if self.mesh is not None:
-                deformer = self._bind(field, share)
             if self._cancel.is_set():
                 raise Cancelled()
         except Cancelled:
@@ -99,17 +92,3 @@ class ComputeWorker(QtCore.QObject):
             self.finished.emit("failed", f"{type(exc).__name__}: {exc}")
         else:
             self.finished.emit("ok", (field, deformer))
-
-    def _bind(self, field: Any, share: float) -> Any:
-        """The mesh bound to ``field`` (its outside-points warning is the window's to say)."""
-        import warnings
-
-        from ..deform import Deformer
-
-        def progress(fraction: float, stage: str) -> None:
-            self._progress(share + (1.0 - share) * fraction, stage)
-
-        progress(0.0, "binding the mesh")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # the window reports outside points
-            return Deformer(field, self.mesh, progress=progress)
