@@ -393,6 +393,7 @@ class Comparison:
             self.plotter.subplot(0, 0)
             self.scenes[self.families[0]].reset_camera()
             first = self.plotter.renderers[0].camera
+            first.zoom(0.85)  # room for the title above and the lines under the picture
             for column in range(1, len(self.families)):
                 self.plotter.subplot(0, column)
                 self.plotter.renderer.camera = first

@@ -354,6 +354,13 @@ ACTIONS: tuple[Action, ...] = (
     Action("compare", "Compare &families side by side", "open_comparison",
            tip="Harmonic beside mean value coordinates",
            menus=(MenuPlace("View", 3), MenuPlace("Compute/Family", 1))),
+    Action("compare_green", "Compare harmonic and &Green", "open_comparison",
+           (("harmonic", "green"),), tip="Harmonic beside Green coordinates",
+           menus=(MenuPlace("View", 3), MenuPlace("Compute/Family", 1))),
+    Action("compare_three", "Compare all &three families", "open_comparison",
+           (("harmonic", "mean-value", "green"),),
+           tip="Harmonic, mean value and Green coordinates side by side",
+           menus=(MenuPlace("View", 3), MenuPlace("Compute/Family", 1))),
     # -- Help
     Action("keys", "&Keys", "show_keys", shortcut="F1", help="this list", menus=_in("Help")),
     Action("about", "&About hcvis", "show_about", menus=_in("Help")),

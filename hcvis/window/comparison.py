@@ -1,5 +1,6 @@
-"""The side-by-side window: harmonic beside mean value coordinates of the main window's
-model (:class:`ComparisonWindow`, opened by View > Compare families side by side)."""
+"""The side-by-side window: two or three coordinate families of the main window's model
+(:class:`ComparisonWindow`, opened by View > Compare families side by side and the
+entries under it)."""
 
 from __future__ import annotations
 
@@ -16,33 +17,47 @@ __all__ = ["ComparisonWindow"]
 
 
 class ComparisonWindow(QtWidgets.QMainWindow):
-    """Harmonic (left) beside mean value (right) coordinates of the main window's model.
+    """Two or three coordinate families of the main window's model, side by side.
 
-    Same cage, same selected vertex, the same moved cage and mesh: it follows the model
-    (:class:`hcvis.compare.Comparison` on a two-renderer ``QtInteractor``), so dragging
-    a handle in the main window moves both sides. The mean value side outlines where
-    its coordinate is negative. The fields of the two families are computed here on the
-    interface thread when they are missing (the mean value one is a closed form; the
-    harmonic one is the main window's when current).
+    Same cage (2D or 3D), same selected vertex, the same moved cage and mesh: it follows
+    the model (:class:`hcvis.compare.Comparison` on a ``QtInteractor`` with one renderer
+    per family; in 3D they share one camera), so dragging a handle in the main window
+    moves every side. In 2D the mean value and Green sides outline where their
+    coordinate is negative; under each side a line gives the family's smallest and
+    largest coordinate, its share of negative weights and the posed mesh's largest angle
+    change. The fields are computed here on the interface thread when they are missing
+    (mean value and Green ones are closed forms; a family's field is the main window's
+    when current).
     """
 
-    def __init__(self, model: Model, parent: QtWidgets.QWidget | None = None) -> None:
+    def __init__(
+        self,
+        model: Model,
+        parent: QtWidgets.QWidget | None = None,
+        *,
+        families: "tuple[str, ...] | None" = None,
+    ) -> None:
         super().__init__(parent)
         from pyvistaqt import QtInteractor
 
-        from ..compare import Comparison
+        from ..compare import FAMILY_TITLES, Comparison, check_families
 
-        self.setWindowTitle("hcvis - harmonic beside mean value coordinates")
-        self.resize(1200, 560)
+        self.families = check_families(families)
+        titles = [FAMILY_TITLES[family] for family in self.families]
+        self.setWindowTitle("hcvis - " + " beside ".join(titles))
+        screen = QtWidgets.QApplication.primaryScreen()
+        widest = screen.availableGeometry().width() if screen is not None else 1800
+        self.resize(min(600 * len(self.families), widest), 560)
         self.model = model
         self.closed = False
-        self.plotter = QtInteractor(self, shape=(1, 2), auto_update=False, off_screen=False)
+        self.plotter = QtInteractor(self, shape=(1, len(self.families)), auto_update=False,
+                                    off_screen=False)
         self.plotter.setAcceptDrops(False)
         self.setCentralWidget(self.plotter)
         from ..widgets import block_vtk_keys
 
         block_vtk_keys(self.plotter.iren.interactor)  # 3 stereo, w wireframe, v tilts: no
-        self.comparison = Comparison(self.plotter, model)
+        self.comparison = Comparison(self.plotter, model, families=self.families)
         self._render_pending = False
         for name in ("cage", "mesh", "field", "moved", "view"):
             model.on(name, self._on_model_event)

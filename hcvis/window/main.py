@@ -403,23 +403,30 @@ class MainWindow(QtWidgets.QMainWindow):
             self._set_view(isolines=count)
 
     # -- other windows and dialogs ------------------------------------------------
-    def open_comparison(self) -> "ComparisonWindow | None":
-        """Open (or raise) the side-by-side window: harmonic beside mean value coordinates.
+    def open_comparison(self, families: "tuple[str, ...] | None" = None) -> "ComparisonWindow | None":
+        """Open (or raise) the side-by-side window: two or three coordinate families
+        (default harmonic beside mean value; ``families`` names them, left to right),
+        for a 2D or a 3D cage.
 
-        It follows this window's model: drag a handle here and both sides move.
+        It follows this window's model: drag a handle here and every side moves.
         """
+        from ..compare import check_families
+
         model = self.model
         if model.cage is None:
             self.show_message("draw or open a cage first (key 2, or File > Open cage)")
             return None
-        if model.cage.dim != 2:
-            self.error_dialog("Cannot compare families",
-                              "the side-by-side view draws 2D cages only")
+        try:
+            families = check_families(families)
+        except HcvisInputError as exc:
+            self.error_dialog("Cannot compare families", str(exc))
             return None
         window = self.comparison_window
-        if window is None or window.closed:
+        if window is not None and not window.closed and window.families != families:
+            window.close()  # another choice of families: a new window
+        if window is None or window.closed or window.families != families:
             try:
-                window = ComparisonWindow(model, parent=self)
+                window = ComparisonWindow(model, parent=self, families=families)
             except HcvisInputError as exc:
                 self.error_dialog("Cannot compare families", str(exc))
                 return None
