@@ -171,3 +171,24 @@ def test_3d_poses_in_the_main_window_scrub_the_cage(qtbot):
     np.testing.assert_allclose(model.moved_vertices,
                                0.5 * (np.asarray(cage.vertices) + raised_arm(cage, 40.0)),
                                atol=1e-12)
+
+
+def test_cancelling_an_export_leaves_nothing(qtbot, panel, tmp_path, monkeypatch):
+    from hcvis.errors import Cancelled
+
+    model = panel.model
+    model.set_mesh(hcvis.io.polygon_mesh([[0.2, 0.2], [0.8, 0.2], [0.8, 0.8], [0.2, 0.8]]))
+    model.compute()
+    panel.keep_pose()
+    model.move_vertex(2, (1.5, 1.5))
+    panel.keep_pose()
+    calls = []
+
+    def cancel_at_third(fraction, stage):
+        calls.append(fraction)
+        if len(calls) == 3:
+            raise Cancelled("the export was cancelled")
+
+    with pytest.raises(Cancelled):
+        panel.export_animation(str(tmp_path / "walk.pvd"), fps=8, progress=cancel_at_third)
+    assert os.listdir(tmp_path) == []

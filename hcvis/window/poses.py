@@ -29,7 +29,7 @@ os.environ.setdefault("QT_API", "pyqt6")
 from qtpy import QtCore, QtWidgets  # noqa: E402
 
 from ..animation import INTERPOLATIONS  # noqa: E402
-from ..errors import HcvisInputError  # noqa: E402
+from ..errors import Cancelled, HcvisInputError  # noqa: E402
 
 __all__ = ["PosePanel"]
 
@@ -296,7 +296,8 @@ class PosePanel(QtWidgets.QDockWidget):
 
     # -- File > Export animation... ----------------------------------------------------
     def export_animation(self, path: str, *, fps: float = 24.0,
-                         size: tuple[int, int] = (800, 600)) -> str:
+                         size: tuple[int, int] = (800, 600),
+                         progress: Callable[[float, str], None] | None = None) -> str:
         """Write the poses' motion to ``path`` as ``hcvis animate`` does (by extension:
         .gif .mp4 .pvd .glb .npz, or a mesh format for one file a frame), ``fps`` frames
         a second over the poses' times; returns what was written.
@@ -312,7 +313,7 @@ class PosePanel(QtWidgets.QDockWidget):
         frames = max(2, int(round(sequence.duration * fps)) + 1) if sequence.n_poses > 1 else 1
         name = os.path.splitext(os.path.basename(self.model.mesh_path or "hcvis"))[0]
         return write_animation(path, self.model, sequence, sequence.frame_times(frames),
-                               fps=fps, size=size, name=name)
+                               fps=fps, size=size, name=name, progress=progress)
 
     def ask_export_animation(self) -> str | None:
         """Ask where, then :meth:`export_animation`; errors become the window's dialog."""
@@ -325,7 +326,24 @@ class PosePanel(QtWidgets.QDockWidget):
             "One mesh a frame (*.obj *.ply *.vtp *.vtk *.stl *.off);;Sparse weights (*.npz)")
         if not path:
             return None
-        return self._attempt("Cannot export the animation", lambda: self.export_animation(path))
+        dialog = QtWidgets.QProgressDialog("Exporting the animation...", "Cancel", 0, 1000, self)
+        dialog.setWindowModality(QtCore.Qt.WindowModality.WindowModal)
+        dialog.setMinimumDuration(300)
+
+        def progress(fraction: float, stage: str) -> None:
+            dialog.setValue(int(1000 * max(0.0, min(1.0, fraction))))
+            dialog.setLabelText(stage)
+            QtWidgets.QApplication.processEvents()
+            if dialog.wasCanceled():
+                raise Cancelled("the export was cancelled")
+
+        try:
+            return self._attempt("Cannot export the animation",
+                                 lambda: self.export_animation(path, progress=progress))
+        except Cancelled:
+            return None  # every writer removes what it had begun (hcvis/_files/atomic.py)
+        finally:
+            dialog.close()
 
     def close_panel(self) -> None:
         """Stop playing and stop following the model."""
