@@ -63,6 +63,7 @@ from .field import CoordinateField, check_family
 from .grid import INTERACTIVE_LEVEL, check_level
 from ._model.saved_state import saved_key, same_saved, scene_file_of, view_of_scene
 from .view import (  # noqa: F401 (MODES, the checks and ViewSettings: the model's API too)
+    EDGES_UP_TO_FACES,
     EXTRA_VIEW_FIELDS,
     MAX_ISOLINES,
     MESH_COLOURINGS,
@@ -321,8 +322,16 @@ class Model(EventSource):
         self._record()
         self.mesh = mesh
         self.mesh_path = path
+        # a mesh of many faces is shown without its edges (they would hide its colours
+        # and shading); key 4 shows them
+        edges_off = (mesh is not None and self.view.show_edges
+                     and int(getattr(mesh, "n_cells", 0)) > EDGES_UP_TO_FACES)
+        if edges_off:
+            self.view.show_edges = False
         self._bind()
         self._emit("mesh")
+        if edges_off:
+            self._emit("view", changed=("show_edges",))
 
     def set_field(self, field: CoordinateField, *, deformer: "Deformer | None" = None) -> None:
         """Use ``field`` (computed elsewhere or loaded from a file).

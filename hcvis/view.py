@@ -22,11 +22,14 @@ __all__ = [
     "MODES",
     "UP_AXES",
     "DEFAULT_UP",
+    "VIEWPOINTS",
+    "EDGES_UP_TO_FACES",
     "MESH_COLOURINGS",
     "VIEW_FIELDS",
     "EXTRA_VIEW_FIELDS",
     "MAX_ISOLINES",
     "check_view_setting",
+    "check_angle",
     "check_cmap",
     "check_isolines",
     "check_isosurfaces",
@@ -41,6 +44,15 @@ MODES = ("coordinate", "dominant", "pou-error")
 UP_AXES = ("x", "y", "z")
 #: The up axis when nothing says otherwise: +Y, the OBJ/glTF convention.
 DEFAULT_UP = "y"
+#: A mesh with more faces than this is shown without its edges when it is opened
+#: (``ViewSettings.show_edges`` turned off; a scene file's own setting wins).
+EDGES_UP_TO_FACES = 5000
+#: Where a 3D camera looks from (``ViewSettings.viewpoint``), named from the front view
+#: by the model's up axis as Blender's numpad names them: "right" is the camera on the
+#: right of the front view (numpad 3), "top" above with the front at the bottom of the
+#: picture (numpad 7); "three-quarter" is the front turned 45 degrees to the right and
+#: raised 30 degrees (between the front, the right and the top).
+VIEWPOINTS = ("front", "back", "left", "right", "top", "bottom", "three-quarter")
 #: What the mesh may be coloured by (``ViewSettings.mesh_colouring``): nothing, or one
 #: of the figures of :mod:`hcvis.distortion`.
 MESH_COLOURINGS = ("none", "displacement", "area_ratio", "angle_distortion")
@@ -83,6 +95,16 @@ class ViewSettings:
         One of :data:`MESH_COLOURINGS`: colour the mesh by how far each point moved, or
         by each face's area ratio or angle change (:mod:`hcvis.painters.mesh_colouring`);
         ``"none"`` for its plain colour.
+    viewpoint : str
+        3D: where the camera looks from, one of :data:`VIEWPOINTS` (``"front"``).
+    azimuth, elevation : float
+        3D: degrees the camera is then turned about the view's up direction (positive:
+        towards the right) and raised (positive: from above; -90 to 90), as ParaView's
+        camera Azimuth and Elevation.
+    turn_to_selected : bool
+        3D: selecting a vertex turns the camera about the model's up axis to the side
+        where that vertex is (its height above the model kept), so the vertex and its
+        field face the viewer.
     """
 
     selected_vertex: int = 0
@@ -99,6 +121,10 @@ class ViewSettings:
     up: str = DEFAULT_UP
     isosurfaces: int | list[float] = 0
     mesh_colouring: str = "none"
+    viewpoint: str = "front"
+    azimuth: float = 0.0
+    elevation: float = 0.0
+    turn_to_selected: bool = True
 
     def isoline_values(self) -> NDArray[np.float64]:
         """(K,) float: the isoline values this setting stands for."""
@@ -114,11 +140,12 @@ UNSAVED_VIEW_FIELDS = ("selected_vertex",)
 # view settings a scene file keeps under "extra" -> "view" (the others have their own keys)
 EXTRA_VIEW_FIELDS = (
     "mode", "show_mesh", "show_cage", "show_field", "deform_field", "show_vertex_numbers",
-    "up", "isosurfaces", "mesh_colouring",
+    "up", "isosurfaces", "mesh_colouring", "viewpoint", "azimuth", "elevation",
+    "turn_to_selected",
 )
 BOOL_VIEW_FIELDS = (
     "show_edges", "show_labels", "show_mesh", "show_cage", "show_field", "deform_field",
-    "show_vertex_numbers",
+    "show_vertex_numbers", "turn_to_selected",
 )
 
 
@@ -148,6 +175,14 @@ def check_view_setting(name: str, value: Any) -> Any:
         if value not in UP_AXES:
             raise HcvisInputError(f"the up axis is one of x, y, z, got {value!r}")
         return value
+    if name == "viewpoint":
+        if value not in VIEWPOINTS:
+            raise HcvisInputError(
+                f"unknown viewpoint {value!r}: choose one of {', '.join(VIEWPOINTS)}"
+            )
+        return value
+    if name in ("azimuth", "elevation"):
+        return check_angle(name, value)
     if name == "mesh_colouring":
         if value not in MESH_COLOURINGS:
             raise HcvisInputError(
@@ -163,6 +198,25 @@ def check_view_setting(name: str, value: Any) -> Any:
             raise HcvisInputError(f"view setting {name} must be True or False, got {value!r}")
         return bool(value)
     return value  # pragma: no cover - every field is handled above
+
+
+def check_angle(name: str, value: Any) -> float:
+    """``value`` as degrees for ``name`` (``"azimuth"``: any, brought to (-180, 180];
+    ``"elevation"``: -90 to 90)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise HcvisInputError(f"the {name} is a number of degrees, got {value!r}")
+    try:
+        degrees = float(value)
+    except (TypeError, ValueError):
+        raise HcvisInputError(f"the {name} is a number of degrees, got {value!r}") from None
+    if not np.isfinite(degrees):
+        raise HcvisInputError(f"the {name} is a finite number of degrees, got {value!r}")
+    if name == "elevation":
+        if not -90.0 <= degrees <= 90.0:
+            raise HcvisInputError(f"the elevation is -90 to 90 degrees, got {degrees:g}")
+        return degrees
+    turned = (degrees + 180.0) % 360.0 - 180.0  # [-180, 180)
+    return 180.0 if turned == -180.0 else turned + 0.0
 
 
 def same_setting(a: Any, b: Any) -> bool:

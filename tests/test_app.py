@@ -419,6 +419,8 @@ def test_file_open_restores_every_saved_setting(make_window, qtbot, tmp_path):
         "show_labels": True, "show_mesh": False, "mode": "dominant", "show_cage": False,
         "show_field": False, "deform_field": False, "show_vertex_numbers": True,
         "up": "z", "isosurfaces": [0.3], "mesh_colouring": "area_ratio",
+        "viewpoint": "three-quarter", "azimuth": 25.0, "elevation": -12.5,
+        "turn_to_selected": False,
     }
     fields = {f.name for f in dataclasses.fields(ViewSettings)}
     assert set(not_default) == fields  # a new view setting must be added here

@@ -11,6 +11,7 @@ import hcvis.examples
 from hcvis.distortion import add_distortion_arrays
 from hcvis.errors import HcvisInputError
 from hcvis.model import Model
+from hcvis.painters.mesh_colouring import MAPS, OUTLIER_COLOURS, ROBUST_PERCENTILE, colouring_lut
 from hcvis.scene import Scene
 
 
@@ -53,7 +54,13 @@ def test_the_mesh_shows_the_figure_hcvis_deform_writes(posed_model, plotter, kin
     assert scene.mesh_colouring.scalar_bar.GetVisibility()
     lo, hi = mapper.GetScalarRange()
     finite = expected[np.isfinite(expected)]
-    assert lo <= finite.min() and finite.max() <= hi * (1 + 1e-12)
+    if kind == "area_ratio":
+        # a robust range, symmetric about 1 on a log scale; the faces beyond it are few
+        assert lo < 1.0 < hi and abs(np.log10(lo) + np.log10(hi)) < 1e-12
+        outside = (finite < lo) | (finite > hi)
+        assert outside.mean() <= 1.0 - ROBUST_PERCENTILE / 100.0 + 1.0 / len(finite)
+    else:
+        assert lo <= finite.min() and finite.max() <= hi * (1 + 1e-12)
     # the picture shows the colours of the map on the mesh
     scene.reset_camera()
     image = plotter.screenshot(return_img=True)
@@ -125,3 +132,92 @@ def test_mesh_colouring_leaves_the_painters_shared_lookup_tables_unchanged(posed
     assert used.GetScale() == 1  # VTK_SCALE_LOG10 on the colouring's table
     assert shared.GetScale() == fresh.GetScale() == 0  # linear, as colormap_lut made it
     assert shared.GetNanColor() == fresh.GetNanColor()
+
+
+def lab_lightness(rgb: np.ndarray) -> np.ndarray:
+    """CIELAB L* of sRGB colours (M, 3) in 0-1."""
+    linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    y = linear @ np.array([0.2126, 0.7152, 0.0722])
+    f = np.where(y > (6 / 29) ** 3, np.cbrt(y), y / (3 * (6 / 29) ** 2) + 4 / 29)
+    return 116 * f - 16
+
+
+def _table(lut) -> np.ndarray:
+    return np.asarray(lut.values, dtype=np.float64)[:, :3] / 255.0
+
+
+def test_each_colouring_has_a_map_of_its_own_never_the_coordinates():
+    from hcvis.painters.base import colormap_lut
+
+    coordinate = _table(colormap_lut("viridis", (0.0, 1.0)))
+    tables = {kind: _table(colouring_lut(kind, (0.5, 2.0) if kind == "area_ratio" else (0.0, 1.0),
+                                         avoid="viridis"))
+              for kind in MAPS}
+    for kind, table in tables.items():
+        assert np.abs(table - coordinate).max() > 0.3, kind
+        for other, other_table in tables.items():
+            if other != kind:
+                assert np.abs(table - other_table).max() > 0.3, (kind, other)
+    # sequential maps: lightness falls steadily from a light start (nothing moved looks
+    # like the plain mesh; never black), the steps even as in viridis's
+    for kind in ("displacement", "angle_distortion"):
+        lightness = lab_lightness(tables[kind])
+        assert np.all(np.diff(lightness) < 0.5) and lightness[0] - lightness[-1] > 50, kind
+        assert lightness[0] > 85 and lightness.min() > 10, kind
+        steps = np.abs(np.diff(lightness[::16]))
+        assert steps.std() / steps.mean() < 0.35, kind
+    # the diverging area-ratio map: lightest in the middle (a ratio of 1), darker both ways
+    lightness = lab_lightness(tables["area_ratio"])
+    middle = lightness[118:138].max()
+    assert middle > lightness[0] + 20 and middle > lightness[-1] + 20
+    # the coordinate's map is never taken: picking the colouring's own map switches it
+    for kind, (name, _, _) in MAPS.items():
+        picked = _table(colormap_lut(name.removesuffix("_r"), (0.0, 1.0)))
+        avoided = _table(colouring_lut(kind, (0.5, 2.0), avoid=name.removesuffix("_r")))
+        assert min(np.abs(avoided - picked).max(), np.abs(avoided - picked[::-1]).max()) > 0.3, kind
+
+
+def test_area_ratios_beyond_the_robust_range_take_the_outlier_colours(posed_model, plotter):
+    scene = Scene(plotter, posed_model)
+    posed_model.set_view(mesh_colouring="area_ratio")
+    lut = scene.painter.actors["mesh"].mapper.GetLookupTable()
+    lo, hi = scene.painter.actors["mesh"].mapper.GetScalarRange()
+    for value, side in ((hi * 3.0, "above"), (lo / 3.0, "below")):
+        rgb = [0.0, 0.0, 0.0]
+        lut.GetColor(value, rgb)
+        np.testing.assert_allclose(rgb, OUTLIER_COLOURS[side], atol=1 / 255)
+    bar = scene.mesh_colouring.scalar_bar
+    assert bar.GetDrawAboveRangeSwatch() and bar.GetDrawBelowRangeSwatch()
+
+
+def test_without_a_moved_cage_the_mesh_keeps_its_colour_and_no_bar_is_shown(plotter):
+    example = hcvis.examples.load("figure")
+    model = Model(example.cage, example.mesh, level=5)
+    model.compute()
+    scene = Scene(plotter, model)
+    for kind in MAPS:
+        model.set_view(mesh_colouring=kind)
+        assert scene.mesh_colouring.values() is None
+        assert not scene.painter.actors["mesh"].mapper.GetScalarVisibility()
+        assert not scene.mesh_colouring.scalar_bar.GetVisibility()
+    model.set_moved(example.moved_vertices)
+    assert scene.mesh_colouring.scalar_bar.GetVisibility()
+
+
+def test_a_mesh_of_many_faces_opens_without_its_edges_and_a_scene_keeps_its_own(tmp_path):
+    from hcvis.io import read_scene, write_scene
+    from hcvis.view import EDGES_UP_TO_FACES
+
+    cage = hcvis.Cage(np.asarray(pv.Box(bounds=(-1, 1, -1, 1, -1, 1)).triangulate().points),
+                      pv.Box(bounds=(-1, 1, -1, 1, -1, 1)).triangulate().regular_faces)
+    small = pv.Sphere(radius=0.5, theta_resolution=20, phi_resolution=20)
+    large = pv.Sphere(radius=0.5, theta_resolution=80, phi_resolution=60)
+    assert small.n_cells <= EDGES_UP_TO_FACES < large.n_cells
+    model = Model(cage, small, level=3)
+    assert model.view.show_edges
+    model.set_mesh(large)
+    assert not model.view.show_edges
+    model.set_view(show_edges=True)  # the user turns them back on: saved and kept
+    path = tmp_path / "scene.json"
+    write_scene(path, model.to_scene_file())
+    assert Model.from_scene_file(read_scene(path)).view.show_edges

@@ -54,7 +54,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .camera3d import COLOUR_BAR_SHARE, FRAME_FILL, FRONT_VIEWS, front_view
+from .camera3d import (
+    COLOUR_BAR_SHARE,
+    FRAME_FILL,
+    FRONT_VIEWS,
+    frame_view,
+    front_view,
+    turned_towards,
+    view_direction,
+)
 from ..errors import HcvisInputError
 from .base import (
     COLORS,
@@ -98,6 +106,9 @@ __all__ = [
 SLICE_CUTOFF_SHARE = 0.04
 #: Edges between mesh faces meeting at more than this angle (degrees) stay sharp.
 MESH_FEATURE_ANGLE = 60.0
+#: The share of the frame's width the labels' legend takes at the top left (framing
+#: keeps it free while the labels are shown).
+LABELS_LEGEND_SHARE = 0.22
 #: Opacity of the isosurfaces (nested ones stay visible).
 ISOSURFACE_OPACITY = 0.45
 #: Colours of the 3D scene's own parts.
@@ -173,6 +184,8 @@ class Scene3D(Painter):
         self._slice_faces: NDArray[np.int64] | None = None
         self._slice_widgets: list[Any] = []
         self._mesh_point_ids: NDArray[np.int64] | None = None
+        # the shares of the frame's width on the left kept free, by what is shown there
+        self._left_shares: dict[str, float] = {}
 
         sl = self._add("slices", pv.PolyData(), scalars=True)
         sl.prop.lighting = False
@@ -314,13 +327,57 @@ class Scene3D(Painter):
         return np.asarray(setting, dtype=np.float64).reshape(-1)
 
     def reset_camera(self, *, also: ArrayLike | None = None) -> None:
-        """Look from the front with the model's up axis; the model fills the frame.
+        """Look from the view's viewpoint (its ``viewpoint``, ``azimuth`` and
+        ``elevation`` by its ``up`` axis: :func:`view_direction`); the model fills the frame.
 
         ``also`` : (K, 3) float, optional -- more points to keep in view (a movie's frames).
 
         The cage (rest and moved) and the mesh (as drawn) span :data:`FRAME_FILL` of the
-        frame's height, or of its width left of the colour bar (:func:`front_view`).
+        frame's height, or of its width between the colour bars (:func:`frame_view`).
         """
+        view = self.model.view
+        towards, view_up = view_direction(view.up, view.viewpoint, azimuth=view.azimuth,
+                                          elevation=view.elevation)
+        self._frame(towards, view_up, also=also)
+
+    @property
+    def left_share(self) -> float:
+        """The share of the frame's width, on the left, that framing keeps free: the
+        widest of what is shown there (:meth:`set_left_share`)."""
+        return max(self._left_shares.values(), default=0.0)
+
+    def set_left_share(self, what: str, share: float) -> None:
+        """Keep ``share`` of the frame's width free on the left for ``what`` (a colour
+        bar or legend shown there; 0 when it is hidden). When the free share grows the
+        model is framed again from the view's viewpoint, so nothing lies under it."""
+        before = self.left_share
+        self._left_shares[str(what)] = float(share)
+        if self.left_share > before:
+            self.reset_camera()
+
+    def turn_to_vertex(self, index: int) -> bool:
+        """Turn the camera about the model's up axis to the side where cage vertex
+        ``index`` (as drawn) is, keeping its height, and frame the model again (as
+        :meth:`reset_camera`). False (the camera unchanged) when the vertex lies on the
+        up axis through the model's centre or the camera looks along that axis."""
+        points = self._framed_points()
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        camera = self.renderer.camera
+        towards = np.asarray(camera.position, dtype=np.float64) - np.asarray(camera.focal_point)
+        towards /= max(float(np.linalg.norm(towards)), 1e-300)
+        vertex = np.asarray(self.model.current_vertices, dtype=np.float64)[int(index)]
+        up = self.model.view.up
+        turned = turned_towards(towards, vertex - centre, up)
+        if turned is None:
+            return False
+        axis = np.array(FRONT_VIEWS[up][0], dtype=np.float64)
+        view_up = axis - (axis @ turned) * turned
+        self._frame(turned, view_up / np.linalg.norm(view_up))
+        return True
+
+    def _framed_points(self, also: ArrayLike | None = None) -> NDArray[np.float64]:
+        """(M, 3) float: what the camera keeps in view: the rest and moved cage, the mesh
+        as drawn, and ``also``."""
         model = self.model
         boxes = [model.cage.vertices, model.current_vertices]
         points = model.deformed_points()
@@ -328,8 +385,11 @@ class Scene3D(Painter):
             boxes.append(points)
         if also is not None and len(also):
             boxes.append(np.asarray(also, dtype=np.float64))
-        stacked = np.vstack([np.asarray(b, dtype=np.float64)[:, :3] for b in boxes])
-        front_view(self.renderer, stacked, up=self.model.view.up, right_share=COLOUR_BAR_SHARE)
+        return np.vstack([np.asarray(b, dtype=np.float64)[:, :3] for b in boxes])
+
+    def _frame(self, towards: ArrayLike, view_up: ArrayLike, *, also: ArrayLike | None = None) -> None:
+        frame_view(self.renderer, self._framed_points(also), towards=towards, view_up=view_up,
+                   right_share=COLOUR_BAR_SHARE, left_share=self.left_share)
 
     # -- events -------------------------------------------------------------------------
     def _on_cage(self, event: "ModelEvent | None") -> None:
@@ -434,8 +494,10 @@ class Scene3D(Painter):
             self._update_selected()
         if "show_labels" in changed and self._slice_field is not None:
             self._build_labels(self._slice_field, self.slice_origin)
-        if "up" in changed:
+        if {"up", "viewpoint", "azimuth", "elevation"} & changed:
             self.reset_camera()
+        elif "selected_vertex" in changed and self.model.view.turn_to_selected:
+            self.turn_to_vertex(self.model.view.selected_vertex)
         self._apply_visibility()
 
     # -- the selected vertex's region of influence ---------------------------------------
@@ -629,6 +691,7 @@ class Scene3D(Painter):
         self.actors["isolines"].visibility = slices and view.mode == "coordinate"
         self.actors["isosurface"].visibility = isosurfaces and view.show_field
         self.actors["labels"].visibility = has_field and view.show_labels
+        self.set_left_share("labels legend", LABELS_LEGEND_SHARE if has_field and view.show_labels else 0.0)
         self._show_colour_bar(has_field and view.show_field)
         self.actors["mesh"].visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
         self.actors["mesh"].prop.show_edges = bool(view.show_edges)
