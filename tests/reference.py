@@ -1,4 +1,9 @@
-"""Independent references the tests compare hcvis against."""
+"""The engine's own equations solved densely: a check of the linear solvers only.
+
+The system comes from hcvis's ``assemble``, so this checks the sparse factor and the
+multigrid, not the discretisation; for that see ``ghost_reference`` (the equations
+written out again) and ``test_reference.py`` (a finite-element reference).
+"""
 
 from __future__ import annotations
 
