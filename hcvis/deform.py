@@ -54,7 +54,7 @@ shared between threads.
 from __future__ import annotations
 
 import warnings
-from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence, cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -72,6 +72,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .cage import Cage
     from .distortion import DistortionSummary
     from .field import CoordinateField
+    from .green import GreenField
     from .green import GreenBinding
 
 __all__ = ["Deformer"]
@@ -222,7 +223,8 @@ class Deformer:
         for start in range(0, self.n_points, _BIND_BLOCK):
             if progress is not None:
                 progress(start / max(self.n_points, 1), "binding the mesh")
-            vertex, face = field.green_weights(self.points[start : start + _BIND_BLOCK])
+            vertex, face = cast("GreenField", field).green_weights(
+                self.points[start : start + _BIND_BLOCK])
             vertex_rows.append(vertex)
             face_rows.append(face)
         vertex = np.concatenate(vertex_rows) if vertex_rows else np.zeros((0, n))

@@ -686,7 +686,9 @@ class Model(EventSource):
             return None
         if self.deformer is None:
             return self.mesh.copy(deep=True)
-        return self.deformer.deformed_mesh(self.current_vertices)
+        current = self.current_vertices
+        assert current is not None  # (a deformer has a cage)
+        return self.deformer.deformed_mesh(current)
 
     # -- files ----------------------------------------------------------------------
     def mark_saved(self) -> None:

@@ -457,6 +457,7 @@ def dask_column_solver(client, cage, level: int, *, output: str | None = None,
             for future in as_completed(futures):
                 start, stop, X = future.result()
                 if X is None:
+                    assert store is not None  # (a block comes back as None only through it)
                     store.read_into(out, out_rows, start, stop)
                 else:
                     out[out_rows, start:stop] = X

@@ -153,7 +153,7 @@ def plan_field(
     if closed_form or dim == 2:
         # dense (n_points, N) float64 grid array (mean value; 2D harmonic), 2D factor;
         # Green coordinates add an (n_points, F) array of face coordinates
-        faces = 0 if family != "green" else (n if dim == 2 else len(cage.faces))
+        faces = 0 if family != "green" else (n if dim == 2 else len(cage.triangles))
         store = 8 * n_points * (n + faces)
         solver = 0 if closed_form else 12 * 30 * n_points + 16 * n_points * n
         threads, block, blocks = 1, n, 0

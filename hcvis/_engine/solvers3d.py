@@ -27,7 +27,7 @@ store, solver, blocks and file write cannot fit.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -194,6 +194,7 @@ def solve_spd_3d(
     if method in ("cholmod", "superlu"):
         _solve_direct(solver, B, report, out, out_rows, block, first, last)
     else:
+        assert solver.vcycle is not None  # (set up for the iterative methods)
         _solve_amg(solver.vcycle, B, rtol, report, out, out_rows, block or BLOCK, first, last)
     return out
 
@@ -211,7 +212,7 @@ def _permuted_columns(B, perm: NDArray[np.int64], start: int, stop: int, dtype) 
     return np.ascontiguousarray(np.asarray(B)[perm, start:stop], dtype=dtype)
 
 
-def _store_block(out, out_rows, start: int, stop: int, X: NDArray[np.float64]) -> None:
+def _store_block(out, out_rows, start: int, stop: int, X: NDArray[Any]) -> None:
     """Write a solved block into the store's columns ``start:stop`` (its precision)."""
     if out.dtype != X.dtype:
         X = X.astype(out.dtype)
@@ -388,6 +389,7 @@ def _solve_amg(vcycle: BlockVCycle, B, rtol: float, report, out, out_rows, block
 
     def one_block(start: int) -> int:
         stop = min(last, start + block)
+        x: NDArray[Any]
         if single:
             x = _float32_block(vcycle, _permuted_columns(B, perm, start, stop, np.float32),
                                rtol, check)
@@ -462,6 +464,7 @@ class BlockSolver:
             X = np.asarray(self._solve(np.asfortranarray(_dense_columns(B, start, stop))))
             return X.astype(dtype, copy=False)
         perm = self.vcycle.perm
+        x: NDArray[Any]
         if dtype == np.float32:
             x = _float32_block(self.vcycle, _permuted_columns(B, perm, start, stop, np.float32),
                                rtol)

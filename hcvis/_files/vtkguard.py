@@ -172,8 +172,8 @@ def _check_xml(path: str, data: bytes, kind: str) -> int:
                 raise _bad(path, f"NumberOfComponents {comps} is out of range")
             where = section[-1] if section else ""
             array_name = attrs.get("Name", "")
-            tuples = _tuples(path, where, array_name, attrs, n_points, n_cells, counts)
-            expected = -1 if tuples is None else tuples * comps * _TYPES[dtype]
+            declared_tuples = _tuples(path, where, array_name, attrs, n_points, n_cells, counts)
+            expected = -1 if declared_tuples is None else declared_tuples * comps * _TYPES[dtype]
             if expected > 0:
                 total_claimed += expected
             fmt = attrs.get("format", "ascii")

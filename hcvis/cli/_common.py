@@ -77,7 +77,7 @@ def signals_raise(*, enabled: bool = True):
     if not enabled or threading.current_thread() is not threading.main_thread():
         yield
         return
-    stopping = []
+    stopping: list[int] = []
 
     def handler(number, frame):
         if stopping:

@@ -8,8 +8,7 @@ import time
 
 from ..errors import HcvisInputError
 from ..io import JSON_EXTENSIONS, MESH_EXTENSIONS, TEXT_EXTENSIONS
-from ._common import add_common_options, progress_printer, say
-from .compute_cmd import check_output
+from ._common import add_common_options, check_output, progress_printer, say
 
 _SURFACE_EXTENSIONS = tuple(e for e in MESH_EXTENSIONS if e in (".obj", ".ply", ".stl", ".vtp", ".vtk"))
 
@@ -81,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     seconds = time.perf_counter() - start
     write_cage(cage, args.output)
     quality = cage_quality(cage, mesh)
-    kind = "polygon" if cage.dim == 2 else f"surface of {len(cage.faces)} triangles"
+    kind = "polygon" if cage.dim == 2 else f"surface of {len(cage.triangles)} triangles"
     say(args, f"{args.output}: a {cage.dim}D cage ({kind}) made in {seconds:.2f} s")
     say(args, f"  {quality.summary()}")
     return 0

@@ -10,7 +10,7 @@ import sys
 import time
 
 from ..errors import HcvisInputError
-from ..field import FAMILIES
+from ..field import FAMILIES, CoordinateField
 from ..grid import DEFAULT_LEVEL
 from ._common import add_common_options, check_output, progress_printer, say
 
@@ -105,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     cage = read_cage(args.cage)
     start = time.perf_counter()
     progress = progress_printer(args)
+    field: CoordinateField
     if args.family == "harmonic":
         from ..field import harmonic_field
 

@@ -196,7 +196,7 @@ def _build(files: list[str], *, level: int | None, example: str | None):
                 f"unknown example {example!r}: choose one of {', '.join(examples.names())}"
             )
         chosen = examples.load(example or "figure")
-        model = Model(chosen.cage, chosen.mesh, **({"level": level} if level else {}))
+        model = Model(chosen.cage, chosen.mesh, level=level or INTERACTIVE_LEVEL)
         model.dirty = False
         return model, None
     first = files[0]
@@ -226,7 +226,7 @@ def _build(files: list[str], *, level: int | None, example: str | None):
             model.set_mesh(mesh, path=mesh_path)  # bound once, with the field below
         model.set_field(field)
     else:
-        model = Model(io.read_cage(first), **({"level": level} if level is not None else {}))
+        model = Model(io.read_cage(first), level=INTERACTIVE_LEVEL if level is None else level)
         if mesh is not None:
             model.set_mesh(mesh, path=mesh_path)
     model.dirty = False

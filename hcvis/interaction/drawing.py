@@ -21,7 +21,7 @@ from .._checks.polygon import crossing_edges
 from ..cage import Cage
 from ..errors import CageError, HcvisInputError
 from .messages import MessageCallback, warnings_to_messages
-from .picking import display_to_world
+from .picking import display_to_world, interactor_of
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -200,7 +200,7 @@ class DrawingTool:
         self._draft_kind = kind
         self._points = []
         self._crossing = np.zeros(0, dtype=np.int64)
-        interactor = self.plotter.iren.interactor
+        interactor = interactor_of(self.plotter)
         self._observer_tag = interactor.AddObserver(
             "LeftButtonPressEvent", self._on_left_press, _CLICK_PRIORITY
         )
@@ -215,7 +215,7 @@ class DrawingTool:
         is what stays on screen, with its handles.
         """
         if self._observer_tag is not None:
-            self.plotter.iren.interactor.RemoveObserver(self._observer_tag)
+            interactor_of(self.plotter).RemoveObserver(self._observer_tag)
             self._observer_tag = None
         problem = self.problem
         had_draft = bool(self._points)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .picking import ray_plane, viewport_height
+from .picking import interactor_of, ray_plane, viewport_height
 
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
@@ -102,7 +102,7 @@ class HandleSet:
         vertices = self.model.current_vertices
         if vertices is None:
             return
-        interactor = self.plotter.iren.interactor
+        interactor = interactor_of(self.plotter)
         self.layer.sync_camera()
         for index, vertex in enumerate(vertices):
             widget = vtk_widgets.vtkSphereWidget()
@@ -114,9 +114,10 @@ class HandleSet:
             widget.ScaleOff()  # the right button zooms, it does not resize handles
             widget.SetCenter(*_xyz(vertex))
             widget.GetSelectedSphereProperty().SetColor(_rgb(DRAGGED_HANDLE_COLOR))
-            widget.AddObserver("StartInteractionEvent", self._callback(index, self._start))
-            widget.AddObserver("InteractionEvent", self._callback(index, self._move))
-            widget.AddObserver("EndInteractionEvent", self._callback(index, self._end))
+            # (VTK takes event names; its stubs know only the event numbers)
+            widget.AddObserver("StartInteractionEvent", self._callback(index, self._start))  # type: ignore[arg-type]
+            widget.AddObserver("InteractionEvent", self._callback(index, self._move))  # type: ignore[arg-type]
+            widget.AddObserver("EndInteractionEvent", self._callback(index, self._end))  # type: ignore[arg-type]
             self.widgets.append(widget)
         self._color()
         self._size_handles()
@@ -167,7 +168,7 @@ class HandleSet:
         center = np.array(widget.GetCenter(), dtype=np.float64)
         dim = self.model.cage.dim if self.model.cage is not None else 3
         normal = np.array([0.0, 0.0, 1.0]) if dim == 2 else np.array(camera.GetDirectionOfProjection())
-        x, y = self.plotter.iren.interactor.GetEventPosition()
+        x, y = interactor_of(self.plotter).GetEventPosition()
         hit = ray_plane(renderer, x, y, center, normal)
         offset = np.zeros(3) if hit is None else center - hit
         self._grab = (center, normal, offset, (x, y))
@@ -182,7 +183,7 @@ class HandleSet:
             # the widget moves itself at the depth of the point picked on its surface,
             # which runs ahead of the cursor in perspective: put it under the cursor
             plane_point, normal, offset, pressed_at = self._grab
-            x, y = self.plotter.iren.interactor.GetEventPosition()
+            x, y = interactor_of(self.plotter).GetEventPosition()
             hit = ray_plane(self.layer.renderer, x, y, plane_point, normal)
             if (x, y) == pressed_at:
                 center = plane_point.copy()  # back where it was pressed: exactly there
@@ -253,7 +254,7 @@ class _HandleLayer:
             self.window.SetNumberOfLayers(layers + 1)
             self.renderer.SetLayer(layers)
             self.window.AddRenderer(self.renderer)
-        self._tag = self.renderer.AddObserver("StartEvent", self._before_render)
+        self._tag = self.renderer.AddObserver("StartEvent", self._before_render)  # type: ignore[arg-type]
         self.sync_camera()
 
     def close(self) -> None:

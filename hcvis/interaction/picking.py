@@ -17,10 +17,24 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "display_to_world",
     "display_to_world_point",
+    "interactor_of",
     "ray_plane",
     "viewport_height",
     "world_to_display",
 ]
+
+
+def interactor_of(plotter: Any) -> Any:
+    """The VTK interactor of ``plotter`` (what takes the clicks and drags).
+
+    Raises ``RuntimeError`` for a plotter without one (``pyvista.Plotter(off_screen=True)``
+    made with no interactor): handles and drawing need a plotter that takes events.
+    """
+    iren = getattr(plotter, "iren", None)
+    if iren is None:
+        raise RuntimeError("this plotter takes no mouse events (it has no interactor): "
+                           "handles and drawing need an interactive plotter")
+    return iren.interactor
 
 
 def display_to_world(
