@@ -9,6 +9,7 @@ scripts/install.sh test
 python="$(hcvis_python)"
 bindir="$("$python" -c 'import os, sys; print(os.path.dirname(sys.executable))')"
 "$bindir/lint-imports"
+"$bindir/mypy"  # [tool.mypy] in pyproject.toml: hcvis/, strict for the numerical core
 if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null 2>&1; then
   # One virtual X server for the whole run, ended only after pytest has exited: with
   # pytest-xvfb's own server, stopped at pytest's unconfigure, a window still open at
