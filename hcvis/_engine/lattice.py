@@ -278,6 +278,7 @@ def solve_harmonic(
     if progress is not None:
         progress(0.99, "correcting rows (partition of unity, linear reproduction)")
     store.finish()
+    assert store.figures is not None  # (finish() measured them)
     store.figures = store.figures.with_residual(residual)
     label = np.full(n_points, LABEL_OUTSIDE, dtype=np.uint8)
     label[unknown] = np.where(near, LABEL_BOUNDARY, LABEL_INSIDE)

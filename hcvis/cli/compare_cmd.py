@@ -128,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
         cage, output, vertex=vertex, level=level, mesh=mesh, moved_vertices=moved,
         size=size, progress=progress_printer(args), families=families,
     )
-    fields = comparison.fields
+    fields = {family: field for family, field in comparison.fields.items() if field is not None}
     # rounded as printed, and + 0.0 so that a rounding-level -5e-18 is not "-0.0000"
     smallest = ", ".join(
         f"{FAMILY_TITLES[family].replace(' coordinates', '')} "

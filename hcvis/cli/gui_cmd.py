@@ -158,7 +158,7 @@ def _mesh_alone(path: str, mesh, *, level: int | None):
 
     if not os.path.exists(path):
         raise HcvisInputError(f"{path}: no such file")
-    model = Model(**({"level": level} if level is not None else {}))
+    model = Model(level=INTERACTIVE_LEVEL if level is None else level)
     model.set_mesh(io.read_mesh(path) if mesh is None else mesh, path=os.path.abspath(path))
     return model
 
