@@ -16,6 +16,7 @@ import os
 from ..errors import HcvisInputError
 from ..grid import INTERACTIVE_LEVEL
 from ._common import add_common_options, check_output, import_window, parse_size, say
+from .render_cmd import add_view_options, view_options
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -70,6 +71,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--size", default="1200x800", metavar="WxH", help="window size in pixels (1200x800)"
     )
+    add_view_options(parser)
     add_common_options(parser)
     parser.set_defaults(func=run)
 
@@ -244,6 +246,13 @@ def run(args: argparse.Namespace) -> int:
             raise HcvisInputError(f"--screenshot: {exc}") from None
     model, scene_path = build_model(args.files, level=args.level, example=args.example,
                                     cage=args.cage, mesh=args.mesh, moved=args.moved)
+    if model.dim is not None:
+        shown = args.files[0] if args.files else (args.cage or "the example")
+        asked = view_options(args, model, shown)
+        if asked:
+            dirty = model.dirty
+            model.set_view(**asked)  # what is looked at: the scene itself is unchanged
+            model.dirty = dirty
     app = import_window()
     problem = app.display_problem()
     if problem is not None:

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
+import warnings
 
 from ..errors import HcvisInputError
 from ..field import FAMILIES
 from ..grid import INTERACTIVE_LEVEL
-from ..view import MESH_COLOURINGS, MODES, UP_AXES
+from ..view import MESH_COLOURINGS, MODES, UP_AXES, VIEWPOINTS
 from ._common import add_common_options, check_output, parse_size, progress_printer, say
 
 
@@ -43,6 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--rest", action="store_true",
                         help="draw the rest cage even if the scene has a moved one")
     add_picture_options(parser)
+    add_view_options(parser)
     parser.add_argument("--level", type=int, metavar="S",
                         help="grid level: 2**S cells along the cage's longest side "
                              f"(default {INTERACTIVE_LEVEL})")
@@ -88,6 +91,31 @@ def add_picture_options(parser: argparse.ArgumentParser, *, default_size: str = 
                         help="write each cage vertex's index beside it (to choose --vertex)")
     parser.add_argument("--size", default=default_size, metavar="WxH",
                         help=f"picture size in pixels (default {default_size})")
+
+
+def add_view_options(parser: argparse.ArgumentParser) -> None:
+    """``--view``, ``--azimuth`` and ``--elevation`` (3D; ``render`` and ``gui``)."""
+    parser.add_argument(
+        "--view", choices=VIEWPOINTS, metavar="VIEW",
+        help="3D: where the camera looks from: " + ", ".join(VIEWPOINTS)
+        + " (named from the front by the up axis, as Blender's numpad views; default "
+        "front, or the scene file's)",
+    )
+    parser.add_argument("--azimuth", type=float, metavar="DEG",
+                        help="3D: then turn the camera DEG degrees about the view's up "
+                        "(positive: to the right)")
+    parser.add_argument("--elevation", type=float, metavar="DEG",
+                        help="3D: and raise it DEG degrees (-90 to 90; positive: from above)")
+
+
+def view_options(args: argparse.Namespace, model, source: str) -> dict:
+    """The view settings ``--view``/``--azimuth``/``--elevation`` ask for (checked: 3D only)."""
+    asked = {name: value for name, value in (("viewpoint", args.view), ("azimuth", args.azimuth),
+                                             ("elevation", args.elevation)) if value is not None}
+    if asked and model.dim == 2:
+        option = {"viewpoint": "--view", "azimuth": "--azimuth", "elevation": "--elevation"}[next(iter(asked))]
+        raise HcvisInputError(f"{option} is for 3D cages; {source} is a 2D cage")
+    return asked
 
 
 def parse_isolines(text: str, *, option: str = "--isolines") -> int | list[float]:
@@ -175,7 +203,7 @@ def picture_view(args: argparse.Namespace, model, source: str, *, isolines, isos
         for option, value in (("--isosurfaces", isosurfaces), ("--up", args.up)):
             if value is not None:
                 raise HcvisInputError(f"{option} is for 3D cages; {source} is a 2D cage")
-    view = {}
+    view = view_options(args, model, args.source)
     if args.vertex is not None:
         view["selected_vertex"] = args.vertex
     if args.cmap is not None:
@@ -200,6 +228,21 @@ def picture_view(args: argparse.Namespace, model, source: str, *, isolines, isos
 
 
 def run(args: argparse.Namespace) -> int:
+    """Draw the picture; each warning on the way is one line on stderr."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            return _run(args)
+        finally:
+            shown = set()
+            for warning in caught:
+                text = str(warning.message).strip().splitlines()[0] if str(warning.message).strip() else ""
+                if text and text not in shown and not getattr(args, "quiet", False):
+                    shown.add(text)
+                    print(f"hcvis render: warning: {text}", file=sys.stderr)
+
+
+def _run(args: argparse.Namespace) -> int:
     from .. import io
     from ..scene import render_png
 
@@ -215,6 +258,13 @@ def run(args: argparse.Namespace) -> int:
         model.reset_moved()
     view = picture_view(args, model, args.source, isolines=isolines, isosurfaces=isosurfaces)
     model.set_view(**view)  # checks every value before anything is computed
+    if args.mesh_colouring not in (None, "none") and not model.is_moved:
+        raise HcvisInputError(
+            f"--mesh-colouring {args.mesh_colouring} shows what a moved cage did to the mesh, "
+            f"and the cage has not moved: give --moved POSED (or a scene with a moved cage)"
+        )
+    if args.mesh_colouring not in (None, "none") and model.mesh is None:
+        raise HcvisInputError(f"--mesh-colouring {args.mesh_colouring} needs a mesh: give --mesh MESH")
     if args.level is not None:
         model.level = args.level
     if args.family is not None:
