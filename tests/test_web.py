@@ -110,10 +110,21 @@ def test_the_page_shows_the_field_and_a_handle_dragged_in_chromium_moves_the_mes
         moved_to = selected_handle(third, box)
         # the handle stays under the cursor
         assert abs(moved_to[0] - (handle[0] + 70)) < 4 and abs(moved_to[1] - (handle[1] - 45)) < 4
-        assert "drags: 1" not in served.lines  # nothing printed per drag
-
         scene_file = download(page, "#scene-button", str(tmp_path))
         mesh_file = download(page, "#export-button", str(tmp_path))
+
+        # the drag is one undo step: Undo puts the handle back, Redo moves it again
+        assert page.locator("#redo-button").is_disabled()
+        before = frames(page)
+        page.click("#undo-button")
+        wait_for_frames(page, before)
+        undone = selected_handle(screenshot(page, str(tmp_path / "4-undone.png")), box)
+        assert np.hypot(undone[0] - handle[0], undone[1] - handle[1]) < 3
+        before = frames(page)
+        page.click("#redo-button")
+        wait_for_frames(page, before)
+        redone = selected_handle(screenshot(page, str(tmp_path / "5-redone.png")), box)
+        assert np.hypot(redone[0] - moved_to[0], redone[1] - moved_to[1]) < 3
     assert os.path.basename(mesh_file) == "figure_mesh_posed.vtp"
     rest, saved = check_posed_mesh(scene_file, mesh_file, served_scene=scene)
     moved = np.flatnonzero(np.abs(saved - rest).max(axis=1) > 1e-12)

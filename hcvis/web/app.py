@@ -113,7 +113,9 @@ class WebApp:
         model.on("view", self._on_model_view)
         model.on("field", self._on_model_field)
         model.on("cage", self._on_model_field)
-        self.tools.handles.on_drag_end = self._on_drag_end
+        model.on("moved", self._on_model_history)
+        model.on("cage", self._on_model_history)
+        self.tools.handles.on_drag_end = self._sync_history  # a drag is one undo step
         self._build_ui()
 
     # -- state ------------------------------------------------------------------------
@@ -135,7 +137,8 @@ class WebApp:
             "field_summary": self._field_summary(),
             "has_mesh": model.mesh is not None,
             "export_name": export_name(model.mesh_path),
-            "drags": 0,
+            "can_undo": model.can_undo,
+            "can_redo": model.can_redo,
         })
         state.change("selected_vertex")(self._on_selected_vertex)
         state.change("mesh_colouring")(self._on_mesh_colouring)
@@ -210,10 +213,27 @@ class WebApp:
         self._sync(field_summary=self._field_summary(), vertex_items=list(range(n_vertices)),
                    level=int(self.model.level))
 
-    def _on_drag_end(self) -> None:
-        self._sync(drags=int(self.state.drags or 0) + 1)
+    def _on_model_history(self, event: Any) -> None:
+        if not self.model.dragging:  # during a drag its end counts (on_drag_end)
+            self._sync_history()
+
+    def _sync_history(self) -> None:
+        self._sync(can_undo=self.model.can_undo, can_redo=self.model.can_redo)
 
     # -- actions ----------------------------------------------------------------------
+    def undo(self) -> None:
+        """Undo the last drag (or reset): the model's history, as the window's Ctrl+Z."""
+        if self.model.can_undo:
+            self.model.undo()
+            self._sync_history()
+            self._update_view()
+
+    def redo(self) -> None:
+        if self.model.can_redo:
+            self.model.redo()
+            self._sync_history()
+            self._update_view()
+
     def reset_cage(self) -> None:
         """Put the cage back at rest."""
         self.model.reset_moved()
@@ -347,6 +367,10 @@ class WebApp:
                     style="max-width: 170px", classes="mx-1", v_show=("has_mesh",),
                     id="colouring-select",
                 )
+                v3.VBtn("undo", click=self.undo, disabled=("!can_undo",), id="undo-button",
+                        classes="mx-1", variant="text")
+                v3.VBtn("redo", click=self.redo, disabled=("!can_redo",), id="redo-button",
+                        classes="mx-1", variant="text")
                 v3.VBtn("rest", click=self.reset_cage, id="rest-button", classes="mx-1",
                         variant="text")
                 v3.VBtn("frame", click=self.reset_camera, id="frame-button", classes="mx-1",
