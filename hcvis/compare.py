@@ -614,12 +614,9 @@ def _carrier(
 ) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
     """moved (N, 2) -> (P, 2): where ``family`` takes the overlay points ``rest``."""
     if family == "green":
-        from .green import GreenBinding, green_coordinates
+        from .green import GreenBinding
 
-        vertex, face = green_coordinates(cage, rest)
-        binding = GreenBinding(cage, rest, vertex, face)
-        out = np.empty_like(rest)
-        return lambda moved: binding.deform(np.asarray(moved, dtype=np.float64), out)
+        return GreenBinding.at(cage, rest).place
     from .mean_value import mean_value_coordinates
 
     carried = CarriedPoints.dense(mean_value_coordinates(cage, rest))
@@ -635,35 +632,13 @@ def _continued_outside(family: str, cage: Cage, points: NDArray[np.float64]) -> 
     back: the inside values' continuation, to first order in the distance.
     """
     if family == "green":
-        from .green import green_coordinates
+        from .green import green_coordinates, hat_values_at_nearest
 
         vertex, _ = green_coordinates(cage, points)
-        return vertex + _hat_values_at_nearest(cage, points)
+        return vertex + hat_values_at_nearest(cage, points)
     from .mean_value import mean_value_coordinates
 
     return mean_value_coordinates(cage, points)
-
-
-def _hat_values_at_nearest(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(P, N): the cage's piecewise linear hat functions at the point of the polygon
-    nearest to each of (P, 2) ``points``."""
-    a = cage.vertices
-    n = len(a)
-    edge = np.roll(a, -1, axis=0) - a
-    edge_sq = np.einsum("ij,ij->i", edge, edge)
-    out = np.zeros((len(points), n))
-    step = max(1, (1 << 20) // n)
-    for lo in range(0, len(points), step):
-        p = points[lo : lo + step, None, :] - a[None]  # (P, E, 2)
-        t = np.clip(np.einsum("pej,ej->pe", p, edge) / edge_sq, 0.0, 1.0)
-        gap = p - t[..., None] * edge[None]
-        nearest = np.argmin(np.einsum("pej,pej->pe", gap, gap), axis=1)
-        rows = np.arange(len(nearest))
-        fraction = t[rows, nearest]
-        block = out[lo : lo + step]
-        block[rows, nearest] = 1.0 - fraction
-        block[rows, (nearest + 1) % n] += fraction
-    return out
 
 
 def render_comparison_png(

@@ -92,6 +92,7 @@ __all__ = [
     "face_vectors",
     "green_coordinates",
     "green_deform",
+    "hat_values_at_nearest",
     "stretch_factors",
 ]
 
@@ -196,6 +197,33 @@ def green_deform(
     """
     moved = cage.moved(moved_vertices)
     return np.asarray(vertex) @ moved + np.asarray(face) @ face_vectors(cage, moved)
+
+
+def hat_values_at_nearest(cage: Cage, points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(P, N): the cage's piecewise linear hat functions at the point of the polygon
+    nearest to each of (P, 2) ``points``.
+
+    Just outside the cage the closed form gives the *exterior* vertex coordinates,
+    which differ from the inside ones' continuation by these (the jump of a double
+    layer): ``phi_outside + hat`` continues the inside values across the cage.
+    """
+    a = cage.vertices
+    n = len(a)
+    edge = np.roll(a, -1, axis=0) - a
+    edge_sq = np.einsum("ij,ij->i", edge, edge)
+    out = np.zeros((len(points), n))
+    step = max(1, (1 << 20) // n)
+    for lo in range(0, len(points), step):
+        p = points[lo : lo + step, None, :] - a[None]  # (P, E, 2)
+        t = np.clip(np.einsum("pej,ej->pe", p, edge) / edge_sq, 0.0, 1.0)
+        gap = p - t[..., None] * edge[None]
+        nearest = np.argmin(np.einsum("pej,pej->pe", gap, gap), axis=1)
+        rows = np.arange(len(nearest))
+        fraction = t[rows, nearest]
+        block = out[lo : lo + step]
+        block[rows, nearest] = 1.0 - fraction
+        block[rows, (nearest + 1) % n] += fraction
+    return out
 
 
 # ----------------------------------------------------------------------------------
@@ -702,6 +730,33 @@ class GreenBinding:
             for i in element:
                 self._faces_of[int(i)].append(j)
         self._last: tuple | None = None  # (moved, face vectors, positions, updates)
+        self._out: NDArray[np.float64] | None = None
+
+    @classmethod
+    def at(cls, cage: Cage, points: ArrayLike) -> "GreenBinding":
+        """Points ``points`` (P, dim) inside ``cage``, bound by their closed form; in 2D
+        points just outside it take the inside values' continuation
+        (:func:`hat_values_at_nearest`), so they stay by the cage when it moves."""
+        points = cage.as_points(points)
+        vertex, face = _evaluate(cage, points)
+        if cage.dim == 2:  # points a rounding outside (a clipped overlay's rim): continued
+            from .mean_value import contains_or_on
+
+            outside = ~contains_or_on(cage, points)
+            if outside.any():
+                vertex[outside] += hat_values_at_nearest(cage, points[outside])
+        return cls(cage, points, vertex, face)
+
+    def place(self, moved: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(M, dim) float: the positions for cage vertices ``moved`` (N, dim), in an
+        array kept and changed by later calls (the painters' carried points API)."""
+        if self._out is None:
+            self._out = np.empty_like(self.points)
+        return self.deform(np.asarray(moved, dtype=np.float64), self._out)
+
+    def forget(self) -> None:
+        """Drop the kept positions: the next call makes a full product."""
+        self._last = None
 
     @property
     def vertex_weights(self) -> NDArray[np.float64]:

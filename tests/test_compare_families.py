@@ -144,3 +144,25 @@ def test_cli_refuses_one_family(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "two or three" in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_a_green_field_is_carried_with_its_face_terms(make_plotter):
+    """The field's surface (deform_field) follows the moved cage as Green coordinates
+    move points: vertex and face terms, not the vertex coordinates alone."""
+    from hcvis.green import GreenBinding
+    from hcvis.scene import Scene
+
+    model = Model(hcvis.Cage(HORSESHOE), level=5, family="green")
+    scene = Scene(make_plotter(), model)
+    model.compute()
+    model.set_view(deform_field=True)
+    rest = np.array(scene.painter.datasets["field"].points[:, :2])
+    moved = HORSESHOE.copy()
+    moved[[2, 3], 0] += 1.0
+    model.set_moved(moved)
+    drawn = np.asarray(scene.painter.datasets["field"].points)[:, :2]
+    expected = GreenBinding.at(model.cage, rest).place(moved)
+    np.testing.assert_allclose(drawn, expected, atol=1e-12)
+    phi = model.field.weights(rest)
+    inside = ~np.isnan(phi[:, 0])
+    assert np.abs(drawn[inside] - phi[inside] @ moved).max() > 1e-2  # not phi alone

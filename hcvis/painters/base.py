@@ -91,15 +91,29 @@ class Painter:
         self.datasets: dict[str, Any] = {}
         self._attached = True
         # name -> (the weights, the points they carry): see carried_points
-        self._carried: dict[str, tuple[NDArray[np.float64], CarriedPoints]] = {}
+        self._carried: dict[str, tuple[NDArray[np.float64], Any]] = {}
 
-    def carried_points(self, name: str, weights: NDArray[np.float64]) -> NDArray[np.float64]:
+    def carried_points(
+        self, name: str, weights: NDArray[np.float64], rest: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         """(P, dim) float: the points of dataset ``name`` carried by the current cage with
         ``weights`` (P, N), as the deformer carries a mesh (updated from the last positions
-        when a drag moved a few vertices; made anew when ``weights`` is another array)."""
+        when a drag moved a few vertices; made anew when ``weights`` is another array).
+
+        With Green coordinates the points' ``rest`` positions (P, dim) are needed too:
+        they move with the faces' normals as well (:class:`hcvis.green.GreenBinding`).
+        """
         state = self._carried.get(name)
         if state is None or state[0] is not weights:
-            state = (weights, CarriedPoints.dense(weights))
+            field = self.model.field
+            carrier: Any
+            if field is not None and field.family == "green" and rest is not None:
+                from ..green import GreenBinding
+
+                carrier = GreenBinding.at(field.cage, rest)
+            else:
+                carrier = CarriedPoints.dense(weights)
+            state = (weights, carrier)
             self._carried[name] = state
         return state[1].place(np.asarray(self.model.current_vertices, dtype=np.float64))
 

@@ -406,7 +406,7 @@ class Painter2D(Painter):
         if surface.n_points and cache.surface_weights is not None:
             follows = self._field_follows()
             if follows or self._field_warped:
-                xy = (self.carried_points("field", cache.surface_weights) if follows
+                xy = (self.carried_points("field", cache.surface_weights, cache.surface_rest) if follows
                       else cache.surface_rest)
                 write_points(surface, xy)
                 self._field_warped = follows
@@ -422,7 +422,7 @@ class Painter2D(Painter):
         if follows:
             if self._isoline_weights is None:
                 self._isoline_weights = self._field_cache.weights_at(self._isoline_rest)
-            xy = self.carried_points("isolines", self._isoline_weights)
+            xy = self.carried_points("isolines", self._isoline_weights, self._isoline_rest)
         else:
             xy = self._isoline_rest
         write_points(lines, xy)

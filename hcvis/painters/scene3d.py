@@ -667,7 +667,7 @@ class Scene3D(Painter):
         ds = self.datasets[name]
         model = self.model
         if model.moved_vertices is not None and model.view.deform_field:
-            ds.points[:] = self.carried_points(name, weights)
+            ds.points[:] = self.carried_points(name, weights, rest)
         else:
             self.forget_carried(name)
             ds.points[:] = rest
