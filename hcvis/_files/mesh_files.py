@@ -314,6 +314,10 @@ def _read_off(path: str, data: bytes) -> "pv.PolyData":
             raise FileFormatError(f"{shown} line {k}: a face needs n >= 3 and n indices")
         sizes.append(m)
         corners.extend(idx)
+    huge = next((c for c in corners if not -(2**62) < c < 2**62), None)
+    if huge is not None:  # np.array(..., int64) raised OverflowError for 2**63 (#24)
+        raise FileFormatError(f"{shown}: a face refers to vertex {quote(str(huge), limit=30)}, "
+                              f"but there are {len(points)} vertices")
     corner_arr = np.array(corners, dtype=np.int64)
     _check_indices(path, corner_arr, len(points))
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
@@ -379,6 +383,10 @@ def _check_ply_header(path: str, data: bytes) -> None:
                     per += _PLY_SIZES.get(prop[1], 1)  # at least the list's length
                 elif prop:
                     per += _PLY_SIZES.get(prop[0], 1)
+        if not props:
+            # an element of 10**12 records and no properties made plyfile loop for ever
+            # (#24): no real file has one; count each record as a byte at least
+            per = max(per, 1)
         least += per * count
     if least > body:
         counts = ", ".join(f"{count} {quote(name, limit=20)}" for name, count, _ in elements)
@@ -405,6 +413,9 @@ def _read_ply(path: str, data: bytes) -> "pv.PolyData":
     names = vertex.dtype.names or ()
     if not all(k in names for k in "xyz"):
         raise FileFormatError(f"{shown}: the vertices have no x, y, z properties")
+    for k in "xyz":
+        if vertex[k].dtype.kind not in "iuf":  # a list property (#24: a traceback)
+            raise FileFormatError(f"{shown}: vertex property {k!r} must be a number, not a list")
     points = np.column_stack([np.asarray(vertex[k], dtype=np.float64) for k in "xyz"])
     if len(points) == 0:
         raise FileFormatError(f"{shown}: holds no vertices")
@@ -416,6 +427,11 @@ def _read_ply(path: str, data: bytes) -> "pv.PolyData":
         if key is None:
             raise FileFormatError(f"{shown}: the faces have no vertex_indices property")
         lists = face[key]
+        if lists.dtype != object:  # a scalar property (#24: a traceback)
+            raise FileFormatError(f"{shown}: the face property {key!r} must be a list of vertex indices")
+        if np.dtype(ply["face"].ply_property(key).val_dtype).kind == "f":
+            # float indices were truncated silently (#24)
+            raise FileFormatError(f"{shown}: the face property {key!r} holds floats; vertex indices are whole numbers")
         sizes = np.array([len(f) for f in lists], dtype=np.int64)
         if sizes.size and sizes.min() < 3:
             raise FileFormatError(f"{shown}: face {int(np.argmin(sizes))} has fewer than 3 corners")

@@ -248,9 +248,16 @@ def _float_records(
     return np.ascontiguousarray(rows, dtype=np.float64), tokens
 
 
+_BOM = b"\xef\xbb\xbf"
+
+
 def _normalised(data: bytes) -> bytes:
     """Comments removed, CR made a space, lines' leading white space removed: the same
-    lines in the same order, so line numbers and record order are kept."""
+    lines in the same order, so line numbers and record order are kept. A UTF-8 byte
+    order mark becomes three spaces (#24: it made the first 'v' record unknown, and every
+    index shifted)."""
+    if data.startswith(_BOM):
+        data = b"   " + data[len(_BOM):]
     if b"#" in data:
         data = _strip_comments(data)
     if b"\r" in data:
@@ -529,7 +536,10 @@ def obj_text(source: bytes, points: NDArray[np.float64], normals: NDArray[np.flo
             if old.endswith(b"\r"):
                 line += b"\r"
             lines[i] = line
-    return b"\n".join(lines)
+    text = b"\n".join(lines)
+    if source.startswith(_BOM) and not text.startswith(_BOM):  # the first line was replaced
+        text = _BOM + text
+    return text
 
 
 def plain_obj_text(

@@ -233,6 +233,9 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
                 f"{moved.shape[1]}, the cage {cage.n_vertices} of dimension {cage.dim}"
             )
 
+    if "view" in data and not isinstance(data["view"], dict):  # was ignored silently (#24)
+        raise FileFormatError(f"{shown_path(path)}: 'view' must be an object of view settings, "
+                              f"not {shown_value(data['view'])}")
     mesh = None
     mesh_path = None
     mesh_entry = data.get("mesh")
@@ -240,6 +243,10 @@ def read_scene(path: str | os.PathLike[str]) -> SceneFile:
         mesh_path = mesh_entry["path"]
         if not isinstance(mesh_path, str) or not mesh_path:
             raise FileFormatError(f"{shown_path(path)}: mesh 'path' must be a file name")
+        if "\x00" in mesh_path or any(0xD800 <= ord(ch) <= 0xDFFF for ch in mesh_path):
+            # a NUL or a lone surrogate made os.stat / the encoder raise (#24)
+            raise FileFormatError(f"{shown_path(path)}: mesh 'path' {shown_value(mesh_path)} is not "
+                                  "a file name (it holds a NUL or a lone surrogate)")
         full = mesh_path if os.path.isabs(mesh_path) else os.path.join(
             os.path.dirname(os.path.abspath(path)), mesh_path
         )

@@ -86,7 +86,14 @@ def read_capped(path: str, *, limit: int | None = None) -> bytes:
         )
     try:
         with open(path, "rb") as fh:
-            data = fh.read(cap + 1)
+            # what the file holds, not the cap: read(cap + 1) asked for a 2 GiB buffer up
+            # front, a MemoryError under a 2 GB address-space limit for a 210-byte CSV (#24)
+            parts = [fh.read(info.st_size + 1)]
+            size = len(parts[0])
+            while size <= cap and len(parts[-1]):  # it grew while we read it
+                parts.append(fh.read(min(cap + 1 - size, 1 << 24)))
+                size += len(parts[-1])
+            data = b"".join(parts) if len(parts) > 1 else parts[0]
     except OSError as exc:
         raise FileFormatError(f"{shown_path(path)}: cannot be read ({exc.strerror})") from None
     if len(data) > cap:  # it grew while we read it
