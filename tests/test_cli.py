@@ -43,7 +43,11 @@ def test_compute_then_info_then_deform_with_the_field(run_cli, tmp_path, name):
     field = hcvis.CoordinateField.load(field_path)
     example = hcvis.examples.load(name)
     assert field.cage == example.cage and field.level == int(LEVEL) and field.family == "harmonic"
-    assert field.diagnostics().partition_of_unity_error < 1e-9
+    d = field.diagnostics()
+    # the README's claim: partition of unity and linear reproduction to 1e-13, and the
+    # solve itself (before the row correction) as good
+    assert d.partition_of_unity_error < 1e-13 and d.linear_reproduction_error < 1e-13
+    assert d.raw_partition_of_unity_error < 1e-12 and d.correction < 1e-12
 
     status, out, err = run_cli("info", field_path)
     assert status == 0, err

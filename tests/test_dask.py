@@ -54,7 +54,8 @@ def test_a_dask_field_equals_the_in_process_one(client, small_blocks):
     remote = hcvis.harmonic_field(cage, level=4, client=client,
                                   progress=lambda f, s: stages.append(s))
     np.testing.assert_array_equal(remote.store.node_ids, local.store.node_ids)
-    assert np.abs(remote.store.values.astype(float) - local.store.values).max() <= 1e-12
+    # bit for bit, as the docs claim (the workers run the in-process arithmetic)
+    np.testing.assert_array_equal(remote.store.values, local.store.values)
     assert sum("(Dask)" in s for s in stages) == 11
     assert any("on 2 workers" in s for s in stages)
 
@@ -249,7 +250,7 @@ def test_compute_with_two_local_workers_writes_the_same_field(tmp_path, monkeypa
                  "-o", str(tmp_path / "two.vtkhdf")]) == 0
     one = hcvis.HarmonicField.load(tmp_path / "one.vtkhdf")
     two = hcvis.HarmonicField.load(tmp_path / "two.vtkhdf")
-    assert np.abs(one.store.values.astype(float) - two.store.values).max() <= 1e-12
+    np.testing.assert_array_equal(one.store.values, two.store.values)  # bit for bit
     # every block through zarr: the store is made beside the output, and removed
     from hcvis._engine.dask import BlockStore
 

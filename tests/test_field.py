@@ -72,20 +72,37 @@ def test_axis_aligned_rectangle_gives_bilinear_coordinates(level):
 
 
 # -- properties on random polygons ------------------------------------------------------
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(vertices=simple_polygons(), seed=st.integers(0, 2**16))
-def test_coordinates_have_the_properties_on_random_polygons(vertices, seed):
-    """Any simple polygon (most of them not star-shaped: untangled random walks, combs);
-    every one is robustly simple, so a refusal by Cage fails the test."""
+@st.composite
+def placed_polygons(draw):
+    """A simple polygon (see polygons.py) scaled by 1e-3 to 1e3 and moved by up to ten
+    times its size: nothing in hcvis may depend on the unit square."""
+    v = np.asarray(draw(simple_polygons()), dtype=float)
+    scale = 10.0 ** draw(st.floats(-3, 3))
+    shift = np.array([draw(st.floats(-10, 10)), draw(st.floats(-10, 10))])
+    return (v + shift) * scale
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(vertices=placed_polygons(), level=st.integers(4, 7), seed=st.integers(0, 2**16))
+def test_coordinates_have_the_properties_on_random_polygons(vertices, level, seed):
+    """Any simple polygon (most of them not star-shaped: untangled random walks, combs),
+    anywhere and at any scale, levels 4 to 7; every one is robustly simple, so a refusal
+    by Cage fails the test. Tolerances are the README's, relative to the cage's size and
+    position (rounding of coordinates of that magnitude)."""
     cage = hcvis.Cage(vertices)
     rng = np.random.default_rng(seed)
-    field = hcvis.harmonic_field(cage, level=5)
+    field = hcvis.harmonic_field(cage, level=level)
+    lower, upper = cage.bounds
+    size = float(np.max(np.abs(np.concatenate([lower, upper]))))
     p = sample_inside_and_near(cage, field, 200, rng)
     w = field.weights(p)
     assert not np.isnan(w).any()
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=TOL)  # partition of unity
-    np.testing.assert_allclose(w @ cage.vertices, p, atol=TOL)  # linear reproduction
+    np.testing.assert_allclose(w @ cage.vertices, p, atol=TOL * size)  # linear reproduction
     assert w.min() >= -1e-12 and w.max() <= 1 + 1e-12  # non-negativity
+    # the solve itself, before the row correction
+    d = field.diagnostics()
+    assert d.raw_partition_of_unity_error < 1e-12 and d.correction < 1e-12
     # interpolation: delta at the vertices, linear along every edge
     v = cage.vertices
     np.testing.assert_allclose(field.weights(v), np.eye(cage.n_vertices), atol=TOL)
