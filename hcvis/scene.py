@@ -116,7 +116,7 @@ class Scene:
         self.model = model
         self.painter: Any = None
         self.mesh_colouring: MeshColouring | None = None
-        plotter.set_background(COLORS["background"])
+        plotter.set_background(COLORS["background"])  # type: ignore[arg-type]  # (pyvista's decorator types the method unbound)
         if multi_samples is not None and plotter.render_window is not None:
             # 4x MSAA costs about 25 ms a frame on a software renderer (llvmpipe) and
             # changes little in this flat picture: off unless asked for.
@@ -228,7 +228,7 @@ def render_png(
     width, height = (int(s) for s in size)
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
         raise HcvisInputError(f"picture size must be 16 to 8192 pixels a side, got {width}x{height}")
-    pl = pv.Plotter(off_screen=True, window_size=(width, height))
+    pl = pv.Plotter(off_screen=True, window_size=[width, height])
     scene = None
     try:
         scene = Scene(pl, model)

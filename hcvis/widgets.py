@@ -153,13 +153,13 @@ class Tools:
             return
         self._style_dim = dim
         if dim == 2:
-            self.plotter.enable_custom_trackball_style(
+            self.plotter.enable_custom_trackball_style(  # type: ignore[call-arg]  # (pyvista's decorator)
                 left="pan", shift_left="pan", control_left="pan",
                 middle="pan", shift_middle="pan", control_middle="pan",
                 right="dolly", shift_right="dolly", control_right="dolly",
             )
         else:
-            self.plotter.enable_trackball_style()
+            self.plotter.enable_trackball_style()  # type: ignore[call-arg]  # (pyvista's decorator)
 
     def _on_cage(self, event: "ModelEvent") -> None:
         self.apply_style()

@@ -21,6 +21,7 @@ from .._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE
 if TYPE_CHECKING:  # pragma: no cover
     import pyvista as pv
 
+    from ..cage import Cage
     from ..model import Model
 
 __all__ = [
@@ -92,6 +93,20 @@ class Painter:
         self._attached = True
         # name -> (the weights, the points they carry): see carried_points
         self._carried: dict[str, tuple[NDArray[np.float64], Any]] = {}
+
+    @property
+    def cage(self) -> "Cage":
+        """The model's cage: a cage's painter is made for a model that has one."""
+        cage = self.model.cage
+        if cage is None:
+            raise RuntimeError(f"{type(self).__name__} draws a cage, and the model has none")
+        return cage
+
+    @property
+    def current_vertices(self) -> NDArray[np.float64]:
+        """(N, dim) float: the cage's vertices now (moved, or at rest)."""
+        current = self.model.current_vertices
+        return self.cage.vertices if current is None else current
 
     def carried_points(
         self, name: str, weights: NDArray[np.float64], rest: NDArray[np.float64] | None = None
@@ -173,7 +188,7 @@ class Painter:
         legend.SetNumberOfEntries(len(names))
         symbol = pv.Disc(inner=0.0, outer=1.0, c_res=16)
         for i, (name, label) in enumerate(names):
-            legend.SetEntry(i, symbol, name, pv.Color(LABEL_COLORS[label]).float_rgb)
+            legend.SetEntry(i, symbol, name, list(pv.Color(LABEL_COLORS[label]).float_rgb))
         legend.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
         legend.GetPositionCoordinate().SetValue(0.01, 0.82)
         legend.GetPosition2Coordinate().SetValue(0.2, 0.16)
@@ -302,14 +317,15 @@ def annotated_lut(lut: Any, names: list[str]) -> Any:
     indexed.DeepCopy(lut)
     indexed.IndexedLookupOn()
     for k, name in enumerate(names):
-        indexed.SetAnnotation(k, name)
+        indexed.SetAnnotation(k, name)  # type: ignore[call-overload]  # (a number is a vtkVariant)
     return indexed
 
 
 def vertex_colours(n: int) -> list[Any]:
     import matplotlib
 
-    base = matplotlib.colormaps["tab20"].colors if n > 10 else matplotlib.colormaps["tab10"].colors
+    # (the tab maps are ListedColormaps, which have .colors)
+    base = matplotlib.colormaps["tab20" if n > 10 else "tab10"].colors  # type: ignore[attr-defined]
     return [base[i % len(base)] for i in range(n)]
 
 
@@ -336,7 +352,7 @@ COLOUR_BAR_BOX = {"left": 0.88, "bottom": 0.05, "width": 0.1, "height": 0.82}
 COLOUR_BAR_TITLE_GAP = 6
 #: The colour bar's backdrop: its text stays readable over the model and on any
 #: background colour (dark text on a nearly opaque light box with a thin frame).
-COLOUR_BAR_BACKDROP = {"color": "#ffffff", "opacity": 0.85, "frame": "#b0b0b0"}
+COLOUR_BAR_BACKDROP: dict[str, Any] = {"color": "#ffffff", "opacity": 0.85, "frame": "#b0b0b0"}
 
 
 def make_scalar_bar() -> Any:
@@ -383,7 +399,7 @@ def make_colour_bar_title() -> Any:
     text.SetJustificationToRight()
     text.SetVerticalJustificationToBottom()
     text.SetBackgroundColor(*pv.Color(COLOUR_BAR_BACKDROP["color"]).float_rgb)
-    text.SetBackgroundOpacity(COLOUR_BAR_BACKDROP["opacity"])
+    text.SetBackgroundOpacity(float(COLOUR_BAR_BACKDROP["opacity"]))
     text.SetFrame(True)
     text.SetFrameColor(*pv.Color(COLOUR_BAR_BACKDROP["frame"]).float_rgb)
     box = COLOUR_BAR_BOX

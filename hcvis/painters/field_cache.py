@@ -40,8 +40,9 @@ class FieldCache:
         self.spacing = float(grid.spacing[0])
         self.coordinates = np.asarray(grid.point_data["coordinates"])
         self.inside = ~np.isnan(self.coordinates[:, 0])
-        self.fill, self.filled_mask = extrapolation_operator(self.inside, self.dims[:2])
-        self._contour_grid = None
+        self.fill, self.filled_mask = extrapolation_operator(self.inside, (self.dims[0], self.dims[1]))
+        self._contour_grid: Any = None
+        self._contour: Any = None
         self._filled_index: int | None = None
         self._filled_values: NDArray[np.float64] | None = None
         self._clear: NDArray[np.bool_] | None = None
@@ -51,8 +52,8 @@ class FieldCache:
 
         Nodes that stay outside are set to -1 (below any colour or isoline in [0, 1]).
         """
-        if self._filled_index == index:  # colours and isolines ask for the same column
-            return self._filled_values
+        if self._filled_index == index and self._filled_values is not None:
+            return self._filled_values  # colours and isolines ask for the same column
         column = self.coordinates[:, index]
         column = np.where(self.inside, column, 0.0)
         values = self.fill @ column

@@ -141,7 +141,7 @@ class Painter2D(Painter):
 
         if not self.model.view.show_vertex_numbers:
             return
-        current = np.asarray(self.model.current_vertices, dtype=np.float64)
+        current = np.asarray(self.current_vertices, dtype=np.float64)
         positions = xyz(current + outward_normals(current) * 0.035 * self._size, self._z("selected"))
         target = self.datasets["numbers"]
         if target.n_points != len(current):
@@ -324,7 +324,7 @@ class Painter2D(Painter):
     def _update_selected(self) -> None:
         import pyvista as pv
 
-        current = self.model.current_vertices
+        current = self.current_vertices
         k = self.model.view.selected_vertex
         point = xyz(current[k : k + 1], self._z("selected"))
         target = self.datasets["selected"]

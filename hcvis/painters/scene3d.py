@@ -249,7 +249,7 @@ class Scene3D(Painter):
             return self._slice_origin.copy()
         origin, _ = self._influence(self.model.view.selected_vertex)
         if origin is None:
-            lower, upper = self.model.cage.bounds
+            lower, upper = self.cage.bounds
             return 0.5 * (np.asarray(lower, dtype=np.float64) + np.asarray(upper, dtype=np.float64))
         return origin.copy()
 
@@ -284,7 +284,7 @@ class Scene3D(Painter):
         """
         if self._slice_widgets:
             return list(self._slice_widgets)
-        lower, upper = self.model.cage.bounds
+        lower, upper = self.cage.bounds
         pad = 0.02 * float((upper - lower).max())
         bounds = (lower[0] - pad, upper[0] + pad, lower[1] - pad, upper[1] + pad,
                   lower[2] - pad, upper[2] + pad)
@@ -296,7 +296,7 @@ class Scene3D(Painter):
                 self.set_slice_origin(point)
 
             widget = self.plotter.add_plane_widget(
-                moved,
+                moved,  # type: ignore[arg-type]  # (pyvista's decorator types the method unbound)
                 normal=name,
                 origin=tuple(self.slice_origin),
                 bounds=bounds,
@@ -365,7 +365,7 @@ class Scene3D(Painter):
         camera = self.renderer.camera
         towards = np.asarray(camera.position, dtype=np.float64) - np.asarray(camera.focal_point)
         towards /= max(float(np.linalg.norm(towards)), 1e-300)
-        vertex = np.asarray(self.model.current_vertices, dtype=np.float64)[int(index)]
+        vertex = np.asarray(self.current_vertices, dtype=np.float64)[int(index)]
         up = self.model.view.up
         turned = turned_towards(towards, vertex - centre, up)
         if turned is None:
@@ -559,7 +559,7 @@ class Scene3D(Painter):
     def _scalar_values(self) -> tuple[NDArray[np.float64], Any, str]:
         view = self.model.view
         w = self._slice_weights
-        n = self.model.cage.n_vertices
+        n = self.cage.n_vertices
         if view.mode == "dominant":
             lut = categorical_lut(vertex_colours(n))
             lut.scalar_range = (-0.5, n - 0.5)
@@ -595,9 +595,9 @@ class Scene3D(Painter):
             mapper.SetScalarModeToUsePointFieldData()
             mapper.SelectColorArray("value")
         bar_lut = lut
-        if self.model.view.mode == "dominant" and self.model.cage.n_vertices <= 20:
+        if self.model.view.mode == "dominant" and self.cage.n_vertices <= 20:
             # one named swatch a vertex (more would not fit: then the plain bar)
-            bar_lut = annotated_lut(lut, [str(k) for k in range(self.model.cage.n_vertices)])
+            bar_lut = annotated_lut(lut, [str(k) for k in range(self.cage.n_vertices)])
         self._set_colour_bar(bar_lut, title)
         self._update_isolines()
         self._update_isosurface()
@@ -677,7 +677,7 @@ class Scene3D(Painter):
     def _update_selected(self) -> None:
         import pyvista as pv
 
-        current = np.asarray(self.model.current_vertices, dtype=np.float64)
+        current = np.asarray(self.current_vertices, dtype=np.float64)
         i = self.model.view.selected_vertex
         self.datasets["selected"].copy_from(pv.PolyData(current[i : i + 1].copy()))
 

@@ -241,7 +241,7 @@ def contour_lines(
         return pv.PolyData()
     tri = triangles[spans]
     used, local = np.unique(tri, return_inverse=True)
-    part = pv.PolyData.from_regular_faces(points[used], local.reshape(-1, 3))
+    part = pv.PolyData.from_regular_faces(points[used], local.reshape(-1, 3))  # type: ignore[arg-type]  # (NDArray[int])
     part.point_data["value"] = values[used]
     lines = part.contour(isosurfaces=list(levels), scalars="value")
     lines.clear_data()
@@ -323,7 +323,7 @@ def fill_outside(values: NDArray[np.float64], dims: NDArray[np.int64], rings: in
                 rolled = np.roll(cube, shift, axis=axis)
                 ok = np.roll(known, shift, axis=axis)
                 # no wrap-around across the grid's faces
-                edge = [slice(None)] * 3
+                edge: list[slice | int] = [slice(None)] * 3
                 edge[axis] = 0 if shift == 1 else -1
                 ok[tuple(edge)] = False
                 total += np.where(ok, rolled, 0.0)
@@ -382,7 +382,7 @@ class SliceCutter:
         self._tri = vertices[faces]  # (F, 3, 3)
         self._faces = faces
         self._capacity = int(capacity)
-        self._planes: dict[tuple[int, int], tuple[Any, NDArray[np.float64]]] = {}
+        self._planes: dict[tuple[int, int] | tuple[int, float], tuple[Any, NDArray[np.float64]]] = {}
 
     def influence(self, index: int) -> tuple[NDArray[np.float64] | None, float]:
         """(origin, top) for vertex ``index``, as :func:`region_of_influence` (the same
@@ -398,6 +398,7 @@ class SliceCutter:
             self._inside_ids = ids
             self._inside_ijk = np.c_[ids % dims[0], (ids // dims[0]) % dims[1], ids // (dims[0] * dims[1])]
         ids, ijk = self._inside_ids, self._inside_ijk
+        assert ijk is not None  # (made above)
         values = np.asarray(self.field.coordinate(index), dtype=np.float64)[ids]
         finite = np.isfinite(values)
         if not finite.any():
@@ -473,7 +474,7 @@ class SliceCutter:
 
         n = self.field.n_vertices
         others = [a for a in range(3) if a != axis]
-        index = [slice(None)] * 3
+        index: list[slice | int] = [slice(None)] * 3
         index[axis] = k
         inside = self._inside[tuple(index)]  # (n_u, n_w)
         n_u, n_w = inside.shape
@@ -501,7 +502,7 @@ class SliceCutter:
             distance[flat_near] = vtk_to_numpy(values)
         # two triangles a kept cell (plane nodes numbered u * n_w + w); the cells the cage
         # crosses are clipped at distance 0 (VTK), the others kept whole
-        def triangles(cells: NDArray[np.bool_]) -> NDArray[np.int64]:
+        def triangles(cells: Any) -> NDArray[np.int64]:
             cu, cw = np.nonzero(cells)
             a, b = cu * n_w + cw, (cu + 1) * n_w + cw
             c, d = b + 1, a + 1
