@@ -118,7 +118,7 @@ MUTANTS = [
     M("collinear-accepted", "hcvis/_checks/polygon.py",
       "        hit |= collinear_hit",
       "        pass",
-      ("tests/test_survivors.py::test_collinear_overlapping_edges_are_refused",),
+      ("tests/test_survivors.py::test_edges_folding_back_are_named_as_crossing",),
       "collinear overlapping cage edges accepted"),
     # -- files ----------------------------------------------------------------------------
     M("obj-negative-all", "hcvis/_files/obj.py",
@@ -156,6 +156,23 @@ MUTANTS = [
       "        if False:",
       ("tests/test_survivors_files.py::test_a_short_write_is_refused_and_keeps_the_old_file",),
       "the atomic writer without the written-size check"),
+    # -- known survivors (see the note of issue 19): kept so the count stays honest -------
+    M("memory-halved", "hcvis/_engine/memory.py",
+      "    peak = int(max(assembly, solving, writing))",
+      "    peak = int(max(assembly, solving, writing)) // 2",
+      ("tests/test_survivors.py::test_the_memory_estimate_is_not_below_the_measured_peak",
+       "tests/test_3d_scale.py"),
+      "the memory estimate halved (the estimate is 2-6x the measured peak: survives)"),
+    M("amg-share-halved", "hcvis/_engine/memory.py",
+      "PER_UNKNOWN_AMG = 200",
+      "PER_UNKNOWN_AMG = 100",
+      ("tests/test_3d_scale.py",),
+      "the multigrid's share of the estimate halved (level 7 only: survives)"),
+    M("vtkguard-block-bytes", "hcvis/_files/vtkguard.py",
+      "    if expected >= 0 and raw != expected:",
+      "    if False:",
+      ("tests/test_hostile_files.py", "tests/test_fuzz_inputs.py"),
+      "a VTK data block's byte count not checked against its array"),
 ]
 
 
@@ -186,9 +203,11 @@ def run_mutant(copy: str, mutant: Mutant, timeout: float) -> tuple[str, float, s
         env = dict(os.environ, PYTHONPATH=copy, PYTHONDONTWRITEBYTECODE="1")
         start = time.perf_counter()
         try:
+            # the cache in the copy (pytest-pyvista needs the cache plugin: without it
+            # pytest exits 1 after passing tests, which must not count as caught)
             done = subprocess.run(
-                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-                 "-p", "no:randomly", *mutant.tests],
+                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:randomly",
+                 *mutant.tests],
                 cwd=copy, env=env, capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired:
             return "timeout", time.perf_counter() - start, ""
@@ -197,7 +216,7 @@ def run_mutant(copy: str, mutant: Mutant, timeout: float) -> tuple[str, float, s
         last = lines[-1] if lines else done.stderr.strip()[-200:]
         if done.returncode == 0:
             return "survived", seconds, last
-        if done.returncode == 1:
+        if done.returncode == 1 and " failed" in last:  # pytest's summary: a test failed
             return "caught", seconds, last
         return f"error {done.returncode}", seconds, last  # collection errors and the like
     finally:

@@ -84,6 +84,58 @@ def test_diagnostics_report_a_broken_partition_of_unity():
     [[0, 0], [3, 0], [3, 1], [2, 0], [1, 0], [0, 1]],  # two edges overlap on y = 0
 ])
 def test_collinear_overlapping_edges_are_refused(vertices):
-    """Mutant: collinear overlapping cage edges accepted."""
     with pytest.raises(hcvis.CageError):
         hcvis.Cage(np.asarray(vertices, dtype=float))
+
+
+def test_edges_folding_back_are_named_as_crossing():
+    """Mutant: collinear overlapping cage edges accepted. Such a polygon is still refused
+    without the collinear test (its next edge touches the first one: every overlap seen
+    makes such a touch), but the drawing tool's highlight (crossing_edges) and the refusal
+    then name another pair: edge 1, which folds back onto edge 0, goes unmarked."""
+    from hcvis._checks.polygon import crossing_edges
+
+    folded = [[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
+    assert crossing_edges(folded).tolist() == [0, 1, 2]
+    with pytest.raises(hcvis.CageError, match="edges 0 and 1 cross"):
+        hcvis.Cage(folded)
+
+
+# -- the memory estimate against a measured peak -----------------------------------------
+_PEAK = r"""
+import json, resource, sys
+sys.path.insert(0, sys.argv[3])
+import hcvis
+from hcvis._engine.memory import plan_field
+from shapes import icosphere, star
+cage = hcvis.Cage(star()) if sys.argv[1] == "2d" else icosphere(1)
+level = int(sys.argv[2])
+hcvis.harmonic_field(cage, level=3)  # imports and libraries in the baseline
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+field = hcvis.harmonic_field(cage, level=level)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+plan = plan_field(cage, level, itemsize=field.store.dtype.itemsize)
+print(json.dumps({"growth": peak - base, "estimate": plan.peak}))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind, level", [("2d", 9), ("3d", 6)])
+def test_the_memory_estimate_is_not_below_the_measured_peak(kind, level):
+    """The estimate must not promise less memory than a computation takes. Measured in a
+    fresh process (peak resident growth over a warmed-up baseline): 2D level 9, 16-tip
+    star, estimate 308 MB against 150 MB and, another run, 51 MB (the allocator's reuse
+    varies); 3D level 6, 42-vertex icosphere, 1.42 GB against 0.48 GB. So the estimate is
+    2 to 6 times the peak, and a halved estimate (the issue's surviving mutant) is still
+    above it: this test cannot catch that mutant, only an estimate that is too small."""
+    import json
+    import subprocess
+    import sys
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    done = subprocess.run([sys.executable, "-c", _PEAK, kind, str(level), here],
+                          capture_output=True, text=True, timeout=600,
+                          env=dict(os.environ, PYTHONPATH=os.path.dirname(here)))
+    assert done.returncode == 0, done.stderr
+    figures = json.loads(done.stdout.strip().splitlines()[-1])
+    assert figures["estimate"] >= figures["growth"], figures
