@@ -22,6 +22,7 @@ from hcvis.model import Model
 from hcvis.scene import Scene
 from hcvis.view import DEFAULT_UP, UP_AXES, ViewSettings
 from hcvis.painters.scene3d import (
+    MESH_OPACITY_OVER_FIELD,
     COLOUR_BAR_SHARE,
     FRAME_FILL,
     INFLUENCE_SHARE,
@@ -164,7 +165,14 @@ def test_the_model_fills_the_frame_beside_the_colour_bar(model, plotter, draw, m
 def test_the_mesh_is_opaque_and_smooth_shaded(model, plotter, draw):
     painter = draw(model).painter
     actor = painter.actors["mesh"]
-    assert actor.prop.opacity == 1.0 and actor.visibility
+    # a translucent skin (front faces) while the field inside it is shown, opaque without
+    assert actor.visibility and actor.prop.opacity == MESH_OPACITY_OVER_FIELD < 1.0
+    assert actor.prop.GetBackfaceCulling()
+    model.set_view(show_field=False)
+    try:
+        assert actor.prop.opacity == 1.0 and not actor.prop.GetBackfaceCulling()
+    finally:
+        model.set_view(show_field=True)
     assert actor.prop.interpolation.name in ("PHONG", "GOURAUD")
     # point normals, made from the drawn (deformed) points at each draw
     source = actor.mapper.GetInputConnection(0, 0).GetProducer()

@@ -64,8 +64,10 @@ from .camera3d import (
     view_direction,
 )
 from ..errors import HcvisInputError
+from .._typing import LABEL_BOUNDARY, LABEL_INSIDE
 from .base import (
     COLORS,
+    LABEL_COLORS,
     POU_ERROR_FLOOR,
     Painter,
     annotated_lut,
@@ -109,6 +111,16 @@ MESH_FEATURE_ANGLE = 60.0
 #: The share of the frame's width the labels' legend takes at the top left (framing
 #: keeps it free while the labels are shown).
 LABELS_LEGEND_SHARE = 0.22
+#: The mesh's opacity while the field (slices or isosurfaces) is shown inside it.
+MESH_OPACITY_OVER_FIELD = 0.5
+#: The 3D label planes' point size (pixels) and their outside nodes' colour (lighter
+#: than 2D's: three whole grid planes of them were large grey sheets).
+LABEL_POINT_SIZE = 2.5
+LABEL_OUTSIDE_COLOUR = "#e6e6e6"
+#: The vertex numbers' text size in points (readable at any window size).
+NUMBER_FONT_SIZE = 15
+#: How far outside the cage a vertex number sits, as a share of the cage's size.
+NUMBER_OFFSET = 0.02
 #: Opacity of the isosurfaces (nested ones stay visible).
 ISOSURFACE_OPACITY = 0.45
 #: Colours of the 3D scene's own parts.
@@ -200,6 +212,13 @@ class Scene3D(Painter):
         surf.prop.opacity = ISOSURFACE_OPACITY
         surf.mapper.interpolate_before_map = True
         self._add_labels()
+        # three whole grid planes of nodes: small points, the outside ones light
+        labels = self.actors["labels"]
+        labels.prop.point_size = LABEL_POINT_SIZE
+        colours = [LABEL_OUTSIDE_COLOUR, LABEL_COLORS[LABEL_BOUNDARY], LABEL_COLORS[LABEL_INSIDE]]
+        labels.mapper.lookup_table = categorical_lut(colours)
+        labels.mapper.scalar_range = (-0.5, 2.5)
+        self.actors["labels_legend"].SetEntryColor(0, *pv.Color(LABEL_OUTSIDE_COLOUR).float_rgb)
         mesh = self._add("mesh", pv.PolyData())
         self._mesh_normals = shade_mesh(mesh, self.datasets["mesh"])
         for name, colour, width in (
@@ -211,11 +230,15 @@ class Scene3D(Painter):
             actor.prop.line_width = width
             actor.prop.lighting = False
         self._add_handles((6.0, 12.0))
+        self._add_vertex_numbers()
         self._add_scalar_bar()
         self._follow()
 
     def detach(self) -> None:
         """Stop following the model, remove every actor and the slice widgets."""
+        if self._numbers_observer is not None:
+            self.renderer.RemoveObserver(self._numbers_observer)
+            self._numbers_observer = None
         super().detach()
         registry = getattr(getattr(self.plotter, "widgets", None), "plane_widgets", [])
         for widget in self._slice_widgets:
@@ -223,6 +246,76 @@ class Scene3D(Painter):
             if widget in registry:
                 registry.remove(widget)
         self._slice_widgets.clear()
+
+    def _add_vertex_numbers(self) -> None:
+        """``"numbers"``: the indices of the cage vertices that face the camera, as text of
+        :data:`NUMBER_FONT_SIZE` points on a light backdrop, just outside the cage
+        (updated before each render while shown: :meth:`visible_vertices`)."""
+        import pyvista as pv
+        from vtkmodules.vtkRenderingCore import vtkActor2D
+        from vtkmodules.vtkRenderingLabel import vtkLabeledDataMapper
+
+        dataset = pv.PolyData()
+        mapper = vtkLabeledDataMapper()
+        mapper.SetInputData(dataset)
+        mapper.SetLabelModeToLabelFieldData()
+        mapper.SetFieldDataName("vertex_number")
+        text = mapper.GetLabelTextProperty()
+        text.SetColor(*pv.Color(COLORS["text"]).float_rgb)
+        text.SetFontSize(NUMBER_FONT_SIZE)
+        text.SetBold(True)
+        text.SetItalic(False)
+        text.SetShadow(False)
+        text.SetBackgroundColor(1.0, 1.0, 1.0)
+        text.SetBackgroundOpacity(0.7)
+        text.SetJustificationToCentered()
+        text.SetVerticalJustificationToCentered()
+        actor = vtkActor2D()
+        actor.SetMapper(mapper)
+        actor.SetPickable(False)
+        actor.SetVisibility(False)
+        self.renderer.add_actor(actor, name=f"hcvis-numbers-{id(self)}", reset_camera=False,
+                                render=False)
+        self.actors["numbers"] = actor
+        self.datasets["numbers"] = dataset
+        self._numbers_observer: int | None = self.renderer.AddObserver(
+            "StartEvent", lambda *_: self._update_numbers())
+
+    def visible_vertices(self) -> NDArray[np.int64]:
+        """(K,) int: the cage vertices (as drawn) on the side of the cage facing the camera:
+        their outward normal (the area-weighted normals of their faces) points towards it."""
+        current = np.asarray(self.model.current_vertices, dtype=np.float64)
+        faces = np.asarray(self.model.cage.faces, dtype=np.int64)
+        a, b, c = (current[faces[:, k]] for k in range(3))
+        face_normals = np.cross(b - a, c - a)
+        if np.einsum("ij,ij->", a, face_normals) < 0:  # an inward-facing cage
+            face_normals = -face_normals
+        normals = np.zeros_like(current)
+        for k in range(3):
+            np.add.at(normals, faces[:, k], face_normals)
+        camera = self.renderer.camera
+        if camera.parallel_projection:
+            to_camera = np.broadcast_to(
+                np.asarray(camera.position) - np.asarray(camera.focal_point), current.shape)
+        else:
+            to_camera = np.asarray(camera.position, dtype=np.float64) - current
+        return np.flatnonzero(np.einsum("ij,ij->i", normals, to_camera) > 0)
+
+    def _update_numbers(self) -> None:
+        if not self._attached or not self.actors["numbers"].GetVisibility():
+            return
+        import pyvista as pv
+
+        current = np.asarray(self.model.current_vertices, dtype=np.float64)
+        shown = self.visible_vertices()
+        centre = 0.5 * (current.min(axis=0) + current.max(axis=0))
+        size = float(np.ptp(current, axis=0).max())
+        outward = current[shown] - centre
+        outward /= np.maximum(np.linalg.norm(outward, axis=1, keepdims=True), 1e-300)
+        labelled = pv.PolyData(current[shown] + NUMBER_OFFSET * size * outward)
+        labelled.point_data["vertex_number"] = np.array([str(k) for k in shown], dtype=str)
+        self.datasets["numbers"].copy_from(labelled)
+        self._numbers_shown = shown
 
     @staticmethod
     def _check_point(point: ArrayLike) -> NDArray[np.float64]:
@@ -402,6 +495,8 @@ class Scene3D(Painter):
         edges.lines = np.c_[np.full(len(drawn), 2), drawn].ravel()
         self.datasets["rest_cage"].copy_from(edges)
         self.datasets["cage"].copy_from(edges.copy())
+        self._cage_edges = drawn
+        self._rest_edges_of: NDArray[np.bool_] | None = None
         self.datasets["handles"].copy_from(pv.PolyData(np.array(cage.vertices)))
         self._slice_field = None
         self._on_field(None)
@@ -452,9 +547,22 @@ class Scene3D(Painter):
         # a field that arrives after the cage was moved binds the mesh: pose it now
         self._on_moved(None)
 
+    def _show_rest_edges(self, current: NDArray[np.float64]) -> None:
+        """The rest cage shows only the edges that moved: drawn over the moved cage's
+        unmoved edges (the same lines), its light grey took the cage's colour away."""
+        rest = np.asarray(self.model.cage.vertices, dtype=np.float64)
+        moved = np.any(current != rest, axis=1) if len(current) == len(rest) else np.ones(len(rest), bool)
+        if self._rest_edges_of is not None and np.array_equal(moved, self._rest_edges_of):
+            return
+        self._rest_edges_of = moved
+        edges = self._cage_edges[moved[self._cage_edges].any(axis=1)]
+        self.datasets["rest_cage"].lines = (np.c_[np.full(len(edges), 2), edges].ravel()
+                                            if len(edges) else np.empty(0, dtype=np.int64))
+
     def _on_moved(self, event: "ModelEvent | None") -> None:
         model = self.model
         current = np.asarray(model.current_vertices, dtype=np.float64)
+        self._show_rest_edges(current)
         for name in ("cage", "handles"):
             ds = self.datasets[name]
             if ds.n_points == len(current):
@@ -693,10 +801,18 @@ class Scene3D(Painter):
         self.actors["labels"].visibility = has_field and view.show_labels
         self.set_left_share("labels legend", LABELS_LEGEND_SHARE if has_field and view.show_labels else 0.0)
         self._show_colour_bar(has_field and view.show_field)
-        self.actors["mesh"].visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
-        self.actors["mesh"].prop.show_edges = bool(view.show_edges)
+        mesh = self.actors["mesh"]
+        mesh.visibility = view.show_mesh and self.datasets["mesh"].n_points > 0
+        mesh.prop.show_edges = bool(view.show_edges)
+        # the field lies inside the mesh: while it is shown the mesh is a translucent
+        # skin (its front faces only, so no face behind shows through another)
+        over_field = bool(slices or (isosurfaces and view.show_field))
+        mesh.prop.opacity = MESH_OPACITY_OVER_FIELD if over_field else 1.0
+        mesh.prop.SetBackfaceCulling(over_field)
         for name in ("cage", "handles", "selected"):
             self.actors[name].visibility = view.show_cage
+        self.actors["numbers"].SetVisibility(bool(view.show_cage and view.show_vertex_numbers))
+        self._update_numbers()  # (and before each render: the camera may have turned)
         self.actors["rest_cage"].visibility = view.show_cage and moved
 
 
