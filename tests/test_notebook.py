@@ -154,9 +154,14 @@ def test_reprs_and_numerics_load_no_plotting():
 
 
 @pytest.mark.slow
-def test_the_explore_notebook_runs_with_the_static_backend(tmp_path):
+def test_the_explore_notebook_runs_with_the_static_backend(tmp_path, monkeypatch):
     jupytext = pytest.importorskip("jupytext")
     nbclient = pytest.importorskip("nbclient")
+    # the kernel (a subprocess) renders as on a notebook server with no display: off screen
+    # through EGL, not on the tests' virtual X server (whose GL contexts the window tests
+    # use: after them a kernel on it failed with "Could not create shader object")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.setenv("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     notebook = jupytext.read(os.path.join(ROOT, "examples", "explore.py"))
     client = nbclient.NotebookClient(
         notebook, kernel_name="python3", timeout=600,
