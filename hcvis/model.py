@@ -33,7 +33,10 @@ so is anything else between ``begin_step()`` and ``end_step()`` (a polygon drawn
 click); ``move_vertex`` outside a step, ``set_moved``, ``reset_moved``, ``set_cage`` and
 ``set_mesh`` are one step each. A change that changes nothing (a handle pressed and let
 go where it was) records nothing. Undoing a new cage brings the old one back, with its
-field when the model still has it. :meth:`clear_history` forgets every step.
+field and binding when the model still has them: the field of the cage before a cage
+change is kept aside (up to :data:`SPARE_FIELD_BYTES`) even after the new cage's field
+is computed, so undo and redo of a cage change keep both fields current.
+:meth:`clear_history` forgets every step.
 
 Saved state
 -----------
@@ -88,6 +91,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["EVENTS", "MESH_COLOURINGS", "MODES", "Model", "ModelEvent", "ViewSettings",
            "compute_and_bind"]
 
+#: A field up to this size (bytes) is kept aside when the cage changes, so that undoing
+#: the change brings it back without computing it again (the model then holds two).
+SPARE_FIELD_BYTES = 4 << 30
 #: Names of the events a :class:`Model` emits.
 EVENTS = ("cage", "mesh", "field", "moved", "view", "poses", "options")
 
@@ -188,6 +194,9 @@ class Model(EventSource):
         self.field: CoordinateField | None = None
         self.field_stale: bool = True
         self.deformer: "Deformer | None" = None
+        #: The field (and its binding) of the cage before a cage change, kept aside so
+        #: that undoing the change brings it back current (see SPARE_FIELD_BYTES).
+        self._spare: "tuple[CoordinateField, Deformer | None] | None" = None
         #: The kept poses, in time order (:mod:`hcvis._model.poses`; the pose list and
         #: timeline of the window, the scene file's ``"poses"``).
         self.poses: tuple[Pose, ...] = ()
@@ -284,11 +293,27 @@ class Model(EventSource):
         self._replace_cage(cage)
 
     def _replace_cage(self, cage: Cage | None, moved: NDArray[np.float64] | None = None) -> None:
-        """Use ``cage`` (and ``moved``) and tell the listeners; no undo step."""
+        """Use ``cage`` (and ``moved``) and tell the listeners; no undo step.
+
+        A field that does not fit ``cage`` is kept aside with its binding, and the one
+        kept aside comes back when it fits (undo or redo of a cage change: no "press 5",
+        no binding again).
+        """
+        kept = None
+        field = self.field
+        if field is not None and field.cage != cage:
+            spare, self._spare = self._spare, None
+            binding = self.deformer
+            if self.field_stale:  # its binding, if any, was kept aside with it before
+                binding = spare[1] if spare is not None and spare[0] is field else None
+            if field.nbytes <= SPARE_FIELD_BYTES:
+                self._spare = (field, binding)
+            if spare is not None and spare[0] is not field and spare[0].cage == cage:
+                self.field, kept = spare
         self.cage = cage
         self.moved_vertices = moved
         self.field_stale = self.field is None or cage is None or self.field.cage != cage
-        self._bind()
+        self._bind(kept)
         # clamp before anyone hears of the new cage, so no listener sees a selected
         # vertex the cage does not have
         reselect = cage is not None and self.view.selected_vertex >= cage.n_vertices
@@ -298,6 +323,24 @@ class Model(EventSource):
         self._emit("field")
         if reselect:
             self._emit("view", changed=("selected_vertex",))
+
+    def clear(self) -> None:
+        """Forget the cage, its moves and the mesh (File > New): one undo step, which
+        brings them back (the field too: it is kept aside)."""
+        if self.cage is None and self.mesh is None:
+            return
+        self.begin_step()
+        try:
+            if self.mesh is not None:
+                self.set_mesh(None)
+            if self.cage is not None:
+                self._record()
+                if self.poses:
+                    self.poses = ()  # they go with the cage (undo brings them back)
+                    self._emit("poses")
+                self._replace_cage(None)
+        finally:
+            self.end_step()
 
     def clear_history(self) -> None:
         """Forget every undo and redo step (for example after opening a scene)."""
@@ -399,10 +442,14 @@ class Model(EventSource):
         self.set_field(field)
         return field
 
-    def _bind(self) -> None:
-        """(Re)bind the mesh to the field when both exist and the field is current."""
+    def _bind(self, kept: "Deformer | None" = None) -> None:
+        """(Re)bind the mesh to the field when both exist and the field is current
+        (``kept``: a binding made before, used when it is this field's of this mesh)."""
         self.deformer = None
         if self.mesh is None or self.field is None or self.field_stale:
+            return
+        if kept is not None and kept.field is self.field and getattr(kept, "mesh", None) is self.mesh:
+            self.deformer = kept
             return
         self.deformer = Deformer(self.field, self.mesh)
 
@@ -698,7 +745,10 @@ class Model(EventSource):
 
     @property
     def dirty(self) -> bool:
-        """True when what a scene file keeps differs from the last :meth:`mark_saved`."""
+        """True when what a scene file keeps differs from the last :meth:`mark_saved`;
+        never without a cage (a scene file needs one: there is nothing to save)."""
+        if self.cage is None:
+            return False
         return self._forced_dirty or not same_saved(self._saved_key(), self._saved)
 
     @dirty.setter

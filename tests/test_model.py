@@ -405,3 +405,30 @@ def test_the_default_levels_are_the_named_ones():
     assert DEFAULT_LEVEL == 8 and INTERACTIVE_LEVEL == 7  # what the README and --help say
     assert Model().level == INTERACTIVE_LEVEL
     assert SceneFile(cage=hcvis.Cage([[0, 0], [1, 0], [0, 1]])).level == INTERACTIVE_LEVEL
+
+
+def test_undoing_a_cage_change_keeps_both_fields_and_binds_nothing_again(monkeypatch):
+    # Undoing a cage change threw the computed field away ("press 5"), and the window
+    # bound the mesh again on the interface thread (30-50 s on a 15k character).
+    import pyvista as pv
+
+    import hcvis.model
+
+    square = hcvis.Cage(SQUARE)
+    bigger = hcvis.Cage(np.array(SQUARE) * 1.1 - 0.1)
+    ring = pv.PolyData(np.c_[np.random.default_rng(3).uniform(0.2, 1.8, (30, 2)), np.zeros(30)])
+    model = Model(square, ring, level=4)
+    model.compute()
+    first, first_binding = model.field, model.deformer
+    model.set_cage(bigger)
+    model.compute()
+    second, second_binding = model.field, model.deformer
+    bound = []
+    monkeypatch.setattr(hcvis.model, "Deformer", lambda *a, **k: bound.append(a) or 1 / 0)
+    model.undo()
+    assert model.cage == square and model.field is first and not model.field_stale
+    assert model.deformer is first_binding
+    model.redo()
+    assert model.cage == bigger and model.field is second and model.deformer is second_binding
+    model.undo()
+    assert model.field is first and model.deformer is first_binding and bound == []

@@ -444,14 +444,18 @@ def test_grid_labels_have_a_legend(make_window, qtbot):
 def test_the_level_dialog_accepts_what_the_command_line_accepts(make_window, monkeypatch, dim, top):
     window = make_window(_model_3d() if dim == 3 else None, computed=True)
     asked = {}
+    answer = {"level": top}
 
     def get_int(parent, title, label, value, low, high, *args, **kwargs):
-        asked.update(low=low, high=high)
-        return high, True
+        asked.update(label=label)
+        return answer["level"], True
 
     monkeypatch.setattr(QtWidgets.QInputDialog, "getInt", staticmethod(get_int))
     window.actions_by_name["level"].trigger()
-    assert asked == {"low": 1, "high": top} and window.model.level == top
+    assert f"1 to {top}" in asked["label"] and window.model.level == top
+    answer["level"] = top + 1  # typed: refused, said, nothing changes (issue 20 item 6)
+    window.actions_by_name["level"].trigger()
+    assert window.model.level == top and f"{top + 1} refused" in window.status_message()
 
 
 def test_every_shortcut_is_in_the_f1_list(make_window, monkeypatch):

@@ -10,6 +10,7 @@ import pytest
 import pyvista as pv
 
 import hcvis
+import hcvis.io
 from hcvis.cli.gui_cmd import MOST_CAGE_VERTICES, build_model
 
 from character import character_cage, character_mesh, raised_arm
@@ -166,3 +167,36 @@ def test_the_screenshot_of_a_posed_3d_scene_shows_the_posed_mesh(tmp_path, monke
     assert main.run(model, screenshot=out, scene_path=scene_path, size=(640, 480)) == 0
     assert out.stat().st_size > 0
     np.testing.assert_allclose(seen["drawn"], seen["expected"], atol=1e-6)
+
+
+@pytest.mark.gui
+def test_file_new_empties_the_window_and_undo_brings_the_scene_back(qtbot, character_files):
+    cage_path, mesh_path, _ = character_files
+    model, _ = build_model([cage_path, mesh_path], level=3)
+    window = _open(qtbot, model)
+    window.actions_by_name["new_scene"].trigger()
+    assert model.cage is None and model.mesh is None and not model.dirty
+    assert window.windowTitle() == "hcvis" and "new scene" in window.status_message()
+    window.actions_by_name["undo"].trigger()
+    assert model.cage == character_cage() and model.mesh is not None
+    window.shutdown()
+
+
+@pytest.mark.gui
+def test_open_posed_cage_poses_the_cage_as_one_undo_step(qtbot, character_files, tmp_path,
+                                                         monkeypatch):
+    cage_path, mesh_path, posed_path = character_files
+    model, _ = build_model([cage_path, mesh_path], level=3)
+    window = _open(qtbot, model)
+    assert window.files.open_posed(posed_path)
+    np.testing.assert_allclose(model.moved_vertices, raised_arm(character_cage()), atol=1e-6)
+    assert model.cage == character_cage()  # the rest cage stays: the mesh still fits it
+    assert "posed" in window.status_message()
+    window.actions_by_name["undo"].trigger()
+    assert model.moved_vertices is None
+    shown = []
+    monkeypatch.setattr(window, "error_dialog", lambda title, text: shown.append(text))
+    other = tmp_path / "other.obj"
+    hcvis.io.write_cage(l_prism(), str(other))  # other vertices: refused, nothing changes
+    assert not window.files.open_posed(str(other)) and shown and model.moved_vertices is None
+    window.shutdown()

@@ -228,11 +228,30 @@ class DrawingTool:
             self.model.end_step()
             self._own_step = False
         if had_draft and problem is not None:
-            kept = ("the last valid outline drawn is the cage" if given
-                    else "the cage is as it was")
-            self.on_message(f"drawing dropped ({problem}): {kept}; Ctrl+Z undoes the drawing")
+            # Ctrl+Z is offered only when the drawing changed the model (else Undo is off)
+            kept = ("the last valid outline drawn is the cage; Ctrl+Z undoes the drawing"
+                    if given else "the cage is as it was")
+            self.on_message(f"drawing dropped ({problem}): {kept}")
         self._refresh()
         return had_draft and problem is not None
+
+    def cancel(self) -> bool:
+        """Stop drawing and put the model back as it was before the drawing (Esc).
+
+        Returns
+        -------
+        bool: True if there was a drawing to cancel.
+        """
+        if self.kind is None and not self._points:
+            return False
+        changed = self._own_step
+        self._points = []
+        self._draft_kind = None
+        self._crossing = np.zeros(0, dtype=np.int64)
+        self.stop()  # ends the drawing's undo step
+        if changed and self.model.can_undo:
+            self.model.undo()  # the drawing was one step: the cage or mesh from before
+        return True
 
     def discard(self) -> None:
         """Forget the draft (an invalid cage included) and stop drawing."""

@@ -224,9 +224,13 @@ class Computation(QtCore.QObject):
         from ..grid import MAX_LEVEL
 
         top = MAX_LEVEL[self.model.dim or 2]
+        # The box takes any two digits: a spin box limited to 1..top turned a typed 25
+        # into 2 and computed that; an out-of-range level is refused by the model and
+        # the status bar says why, nothing changes.
         level, ok = QtWidgets.QInputDialog.getInt(
-            self.dialog_parent, "Grid level", "2**level cells along the cage's longest side:",
-            self.model.level, 1, top,
+            self.dialog_parent, "Grid level",
+            f"2**level cells along the cage's longest side (1 to {top}):",
+            self.model.level, 0, 99,
         )
         if ok:
             self.set_level(level)
@@ -236,7 +240,7 @@ class Computation(QtCore.QObject):
         try:
             self.model.level = level
         except HcvisInputError as exc:
-            self.say(str(exc))
+            self.say(f"level {level} refused, the level stays {self.model.level}: {exc}")
             return
         self.say(f"level {level}: press 5 to compute")
 

@@ -12,6 +12,7 @@ the computation, framing the view, following a change).
 from __future__ import annotations
 
 import os
+import warnings
 
 os.environ.setdefault("QT_API", "pyqt6")
 
@@ -20,7 +21,7 @@ from typing import TYPE_CHECKING, Any, Callable  # noqa: E402
 from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 
 from ..errors import HcvisInputError  # noqa: E402
-from ..widgets import warnings_to_messages  # noqa: E402
+from ..widgets import plain_message, warnings_to_messages  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..model import Model
@@ -58,6 +59,8 @@ class FileCommands:
         cage's field, now or after the running one (after).
     reset_view : callable, keyword-only
         Frame the view (after a scene is opened).
+    may_leave : callable, keyword-only
+        ``may_leave()``: False when the user keeps the scene (unsaved changes, File > New).
     changed : callable, keyword-only
         The window follows a change the model's events do not tell (the scene was
         saved: the title loses its star) and redraws.
@@ -78,6 +81,7 @@ class FileCommands:
         compute_soon: Callable[[], None],
         reset_view: Callable[[], None],
         changed: Callable[[], None],
+        may_leave: Callable[[], bool],
         scene_path: str | None = None,
     ) -> None:
         self.model = model
@@ -90,6 +94,7 @@ class FileCommands:
         self.compute_soon = compute_soon
         self.reset_view = reset_view
         self.changed = changed
+        self.may_leave = may_leave
         self.scene_path = scene_path
 
     def _ask_path(self, title: str, kind: str, *, save: bool = False) -> str | None:
@@ -97,6 +102,44 @@ class FileCommands:
         ask = QtWidgets.QFileDialog.getSaveFileName if save else QtWidgets.QFileDialog.getOpenFileName
         path, _ = ask(self.parent, title, folder, FILE_FILTERS[kind])
         return path or None
+
+    def new_scene(self) -> bool:
+        """File > New: an empty scene (unsaved changes asked about first; one undo step,
+        Ctrl+Z brings the old scene back)."""
+        if not self.may_leave():
+            return False
+        self.cancel_compute()
+        self.tools.drawing.discard()
+        self.tools.set_mode("handles")
+        self.model.clear()
+        self.scene_path = None
+        self.say("new scene: press 2 and click to draw a cage, or open files (File menu); "
+                 "Ctrl+Z brings the old scene back")
+        self.changed()
+        return True
+
+    def ask_open_posed(self) -> None:
+        path = self._ask_path("Open a posed cage (the same vertices, in the same order)", "cage")
+        if path:
+            self.open_posed(path)
+
+    def open_posed(self, path: str) -> bool:
+        """File > Open posed cage...: pose the current cage as the file's vertices, matched
+        by vertex order (one undo step); a file that does not match changes nothing."""
+        from ..io import read_moved_cage
+
+        if self.model.cage is None:
+            self.say("no cage to pose: open or draw a cage first")
+            return False
+        try:
+            moved = read_moved_cage(path, self.model.cage)
+        except (HcvisInputError, OSError) as exc:
+            self.error_dialog("Cannot open the posed cage", _reason(exc, path))
+            return False
+        self.model.set_moved(moved)
+        self.say(f"posed the cage as {os.path.basename(path)} (Ctrl+Z undoes it)")
+        self.changed()
+        return True
 
     def ask_open_cage(self) -> None:
         path = self._ask_path("Open a cage", "cage")
@@ -132,9 +175,13 @@ class FileCommands:
 
         try:
             mesh = read_mesh(path)
-            self.say(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
-            with warnings_to_messages(self.say):
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", UserWarning)
                 self.model.set_mesh(mesh, path=os.path.abspath(path))  # checks that it fits
+            # said once it is open (when it is not, the dialog says why, and only that)
+            self.say(f"opened mesh {os.path.basename(path)} ({mesh.n_points} points)")
+            for warning in caught:  # points outside the cage
+                self.say(plain_message(str(warning.message)))
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot open the mesh", _reason(exc, path))
             return False

@@ -29,6 +29,7 @@ import functools
 import logging
 import os
 import sys
+import warnings
 from typing import Any, Callable
 
 os.environ.setdefault("QT_API", "pyqt6")
@@ -120,7 +121,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.status = StatusBar(self.statusBar(), on_cancel=self.guarded(self.cancel_compute))
         self.scene = Scene(self.plotter, self.model)
         self.tools = Tools(self.plotter, self.model, on_message=self.status.show_message)
-        self.tools.handles.on_drag_end = self.refresh  # undo is possible now
+        self.tools.handles.on_drag_end = self._after_drag  # undo is possible now
         self.computation = Computation(self.model, self.tools, dialog_parent=self,
                                        say=self.status.show_message, guarded=self.guarded)
         # the window's own commands are looked up when called (a method replaced later,
@@ -131,6 +132,7 @@ class MainWindow(QtWidgets.QMainWindow):
             use_cage=lambda cage, **options: self.use_cage(cage, **options),
             cancel_compute=self.computation.cancel, compute_soon=self.computation.start_soon,
             reset_view=lambda: self.reset_view(), changed=lambda: self._after_edit(),
+            may_leave=lambda: self.may_leave_the_scene(),
             scene_path=scene_path,
         )
         self.poses = PosePanel(self.model, guarded=self.guarded, parent=self,
@@ -265,12 +267,25 @@ class MainWindow(QtWidgets.QMainWindow):
         @functools.wraps(slot)
         def run_guarded(*args: Any) -> Any:
             try:
-                return slot(*args)
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    result = slot(*args)
             except Exception as exc:  # noqa: BLE001 - the guard's whole point
                 self.slot_failed(exc)
                 return None
+            self._tell_warnings(caught)
+            return result
 
         return run_guarded
+
+    def _tell_warnings(self, caught: list[warnings.WarningMessage]) -> None:
+        """No warning reaches the terminal: hcvis's own (a mesh partly outside the cage)
+        are status messages, other packages' are logged."""
+        for warning in caught:
+            if issubclass(warning.category, UserWarning):
+                self.show_message(plain_message(str(warning.message)))
+            else:
+                log.info("%s: %s", warning.category.__name__, warning.message)
 
     def slot_failed(self, exc: BaseException) -> None:
         """Show an exception that reached a slot (logged with its traceback, kept in
@@ -329,9 +344,17 @@ class MainWindow(QtWidgets.QMainWindow):
     def step_vertex(self, step: int) -> None:
         """Show the next (+1) or previous (-1) vertex's coordinate."""
         if self.model.cage is None:
+            self.show_message("no cage yet: [ and ] step through its vertices")
             return
         n = self.model.cage.n_vertices
         self._set_view(selected_vertex=(self.model.view.selected_vertex + step) % n)
+        self.show_message(f"showing vertex {self.model.view.selected_vertex} of 0 to {n - 1} "
+                          "([ and ] step)")
+
+    def frame_view(self) -> None:
+        """View > Reset view (R): frame the whole cage and mesh, and say so."""
+        self.reset_view()
+        self.show_message("view reset: the whole cage and mesh (R)")
 
     def reset_view(self) -> None:
         """Look at the whole cage and mesh (key R): the scene's framing, as off screen."""
@@ -358,8 +381,32 @@ class MainWindow(QtWidgets.QMainWindow):
         self._after_edit()
 
     def tools_remove_last(self) -> None:
-        self.tools.drawing.remove_last()
+        drawing = self.tools.drawing
+        if drawing.kind is None or not len(drawing.points):
+            self.show_message("nothing drawn to remove: Backspace removes the last vertex "
+                              "placed with 1 or 2")
+        else:
+            drawing.remove_last()
+            left = len(drawing.points)
+            self.show_message(f"removed the last vertex drawn ({left} left)")
         self._after_edit()
+
+    def escape(self) -> None:
+        """Esc: cancel the computation, or the drawing (back to before it), or say so."""
+        if self.computation.running:
+            self.computation.cancel()
+        elif self.tools.drawing.cancel():
+            self.tools.set_mode("handles")
+            self.show_message("drawing cancelled (Esc): the cage and the mesh are as before it")
+        else:
+            self.show_message("nothing to cancel: Esc stops a computation or a drawing")
+        self._after_edit()
+
+    def _after_drag(self) -> None:
+        self.refresh()
+        if self.model.can_undo:
+            self.show_message(f"moved vertex {self.model.view.selected_vertex} "
+                              "(Ctrl+Z undoes the drag, Reset cage puts every handle back)")
 
     def discard_drawing(self) -> None:
         self.tools.drawing.discard()
@@ -511,20 +558,26 @@ class MainWindow(QtWidgets.QMainWindow):
         if not self._shut_down:
             self.reset_view()
 
+    def may_leave_the_scene(self) -> bool:
+        """Ask to save unsaved changes first (Quit, File > New); False: the user cancelled,
+        or saving failed."""
+        if not (self.confirm_close and self.model.dirty):
+            return True
+        answer = QtWidgets.QMessageBox.question(
+            self, "Unsaved changes", "The scene has unsaved changes. Save it first?",
+            QtWidgets.QMessageBox.StandardButton.Save
+            | QtWidgets.QMessageBox.StandardButton.Discard
+            | QtWidgets.QMessageBox.StandardButton.Cancel,
+            QtWidgets.QMessageBox.StandardButton.Save,
+        )
+        return not (answer == QtWidgets.QMessageBox.StandardButton.Cancel or (
+            answer == QtWidgets.QMessageBox.StandardButton.Save and not self.save_scene()
+        ))
+
     def closeEvent(self, event: QtGui.QCloseEvent) -> None:  # noqa: N802 (Qt's name)
-        if self.confirm_close and self.model.dirty:
-            answer = QtWidgets.QMessageBox.question(
-                self, "Unsaved changes", "The scene has unsaved changes. Save it first?",
-                QtWidgets.QMessageBox.StandardButton.Save
-                | QtWidgets.QMessageBox.StandardButton.Discard
-                | QtWidgets.QMessageBox.StandardButton.Cancel,
-                QtWidgets.QMessageBox.StandardButton.Save,
-            )
-            if answer == QtWidgets.QMessageBox.StandardButton.Cancel or (
-                answer == QtWidgets.QMessageBox.StandardButton.Save and not self.save_scene()
-            ):
-                event.ignore()
-                return
+        if not self.may_leave_the_scene():
+            event.ignore()
+            return
         self.shutdown()
         event.accept()
 
