@@ -148,25 +148,35 @@ def test_a_posed_3d_scene_opens_with_the_mesh_posed(qtbot):
 
 
 @pytest.mark.gui
-def test_the_screenshot_of_a_posed_3d_scene_shows_the_posed_mesh(tmp_path, monkeypatch):
+def test_the_screenshot_of_a_posed_3d_scene_shows_the_posed_mesh(tmp_path):
     # --screenshot runs the window's own path (run): the mesh drawn when the picture is
-    # taken is the Deformer's
-    from hcvis.window import main
+    # taken is the Deformer's. In a child process: run() ends its QApplication's loop,
+    # after which this process's windows would not become active any more.
+    import subprocess
+    import sys
 
-    model, scene_path = build_model([AIRPLANE], level=4)
-    seen = {}
-    save = main.MainWindow.save_screenshot
-
-    def spy(window, path):
-        seen["drawn"] = np.array(window.scene.painter.datasets["mesh"].points)
-        seen["expected"] = window.model.deformer.deform(window.model.moved_vertices)
-        save(window, path)
-
-    monkeypatch.setattr(main.MainWindow, "save_screenshot", spy)
     out = tmp_path / "airplane.png"
-    assert main.run(model, screenshot=out, scene_path=scene_path, size=(640, 480)) == 0
-    assert out.stat().st_size > 0
-    np.testing.assert_allclose(seen["drawn"], seen["expected"], atol=1e-6)
+    code = f"""
+import numpy as np
+from hcvis.cli.gui_cmd import build_model
+from hcvis.window import main
+model, scene_path = build_model([{AIRPLANE!r}], level=4)
+seen = {{}}
+save = main.MainWindow.save_screenshot
+def spy(window, path):
+    drawn = np.array(window.scene.painter.datasets["mesh"].points)
+    expected = window.model.deformer.deform(window.model.moved_vertices)
+    seen["error"] = float(np.abs(drawn - expected).max())
+    save(window, path)
+main.MainWindow.save_screenshot = spy
+status = main.run(model, screenshot={str(out)!r}, scene_path=scene_path, size=(640, 480))
+print(status, seen["error"])
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=ROOT, timeout=300)
+    assert result.returncode == 0, result.stderr
+    status, error = result.stdout.split()
+    assert status == "0" and float(error) < 1e-6 and out.stat().st_size > 0
 
 
 @pytest.mark.gui

@@ -8,8 +8,9 @@ are sized in screen pixels and drawn on a layer above the scene (:class:`_Handle
 
 from __future__ import annotations
 
+import contextlib
 import logging
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Iterator
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -89,10 +90,27 @@ class HandleSet:
 
     # -- building -------------------------------------------------------------------
     def _clear(self) -> None:
-        for widget in self.widgets:
-            widget.Off()
-            widget.SetInteractor(None)
+        with self._no_renders():
+            for widget in self.widgets:
+                widget.Off()
+                widget.SetInteractor(None)
         self.widgets = []
+
+    @contextlib.contextmanager
+    def _no_renders(self) -> Iterator[None]:
+        """Switching a sphere widget on or off renders the whole view: with a 110-vertex
+        cage and a 26k-point mesh, 110 renders of 0.37 s each froze the window for 40 s
+        on every cage change (open, undo, redo) and on closing. One render after all."""
+        interactor = getattr(getattr(self.plotter, "iren", None), "interactor", None)
+        if interactor is None:
+            yield
+            return
+        was = interactor.GetEnableRender()
+        interactor.EnableRenderOff()
+        try:
+            yield
+        finally:
+            interactor.SetEnableRender(was)
 
     def rebuild(self) -> None:
         """Make one widget per vertex of the model's current cage."""
@@ -126,12 +144,13 @@ class HandleSet:
     def set_enabled(self, enabled: bool) -> None:
         """Show the handles and let them take mouse presses (or hide them)."""
         self.enabled = bool(enabled)
-        for widget in self.widgets:
-            if self.enabled:
-                # a widget forgets its renderer when switched off, and would take the
-                # scene's renderer (under the vertex markers) when switched on again
-                widget.SetCurrentRenderer(self.layer.renderer)
-            widget.SetEnabled(int(self.enabled))
+        with self._no_renders():
+            for widget in self.widgets:
+                if self.enabled:
+                    # a widget forgets its renderer when switched off, and would take the
+                    # scene's renderer (under the vertex markers) when switched on again
+                    widget.SetCurrentRenderer(self.layer.renderer)
+                widget.SetEnabled(int(self.enabled))
 
     def _color(self) -> None:
         selected = self.model.view.selected_vertex
