@@ -382,5 +382,5 @@ def key_help(actions: tuple[Action, ...] = ACTIONS) -> tuple[tuple[str, str], ..
     keys first, then the others in menu order, then the mouse."""
     keyed = [a for a in actions if a.shortcut]
     keyed.sort(key=lambda a: (0, a.shortcut) if a.shortcut.isdigit() else (1, ""))
-    return (*((a.shortcut, a.help or a.tip or a.title.replace("&", "")) for a in keyed),
+    return (*((a.shortcut or "", a.help or a.tip or a.title.replace("&", "")) for a in keyed),
             MOUSE_HELP)

@@ -117,9 +117,12 @@ class MakeCageDialog(QtWidgets.QDialog):
         self._set_ready(False)
 
         # a new cage a moment after the slider or the offset stops moving
-        self._debounce = QtCore.QTimer(self, singleShot=True, interval=250)
+        self._debounce = QtCore.QTimer(self)
+        self._debounce.setSingleShot(True)
+        self._debounce.setInterval(250)
         self._debounce.timeout.connect(self._start)
-        self._poll = QtCore.QTimer(self, interval=40)
+        self._poll = QtCore.QTimer(self)
+        self._poll.setInterval(40)
         self._poll.timeout.connect(self._collect)
         self.slider.valueChanged.connect(self._changed)
         self.offset.valueChanged.connect(self._changed)
@@ -221,10 +224,10 @@ class MakeCageDialog(QtWidgets.QDialog):
                 p = np.column_stack([p, np.zeros(len(p))])
             pl.add_mesh(pv.PolyData(p), color="gray", point_size=3, name="mesh")
         if self.dim == 2:
-            pl.view_xy()
+            pl.view_xy()  # type: ignore[call-arg]  # (pyvista's decorator types it unbound)
         else:
-            pl.view_isometric()
-        pl.reset_camera()
+            pl.view_isometric()  # type: ignore[call-arg]
+        pl.reset_camera()  # type: ignore[call-arg]
         pl.render()
 
     def _draw_cage(self) -> None:
@@ -234,13 +237,14 @@ class MakeCageDialog(QtWidgets.QDialog):
 
         pl = self.plotter
         if self.cage is None:
-            pl.remove_actor("cage")
+            pl.remove_actor("cage")  # type: ignore[arg-type]  # (pyvista's decorator)
         elif self.cage.dim == 2:
             from ..io import polygon_mesh
 
             pl.add_mesh(polygon_mesh(self.cage.vertices), color="red", line_width=3, name="cage")
         else:
-            faces = np.column_stack([np.full(len(self.cage.faces), 3), self.cage.faces]).ravel()
+            triangles = self.cage.triangles
+            faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
             surface = pv.PolyData(np.asarray(self.cage.vertices), faces=faces)
             pl.add_mesh(surface, color="red", style="wireframe", line_width=2, name="cage")
         pl.render()

@@ -296,7 +296,9 @@ class FileCommands:
             self.say("there is no mesh to export")
             return False
         try:
-            write_mesh(self.model.deformed_mesh(), path)
+            deformed = self.model.deformed_mesh()
+            assert deformed is not None  # (the model has a mesh)
+            write_mesh(deformed, path)
         except (HcvisInputError, OSError) as exc:
             self.error_dialog("Cannot export the mesh", _reason(exc, path))
             return False

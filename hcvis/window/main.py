@@ -38,6 +38,7 @@ from qtpy import QtCore, QtGui, QtWidgets  # noqa: E402
 from qtpy.QtCore import Signal  # noqa: E402
 
 from ..errors import HcvisInputError  # noqa: E402
+from ..grid import INTERACTIVE_LEVEL  # noqa: E402
 from ..model import EVENTS, Model  # noqa: E402
 from ..view import parse_levels  # noqa: E402
 from ..widgets import MODES, Tools, block_vtk_keys, plain_message, warnings_to_messages  # noqa: E402
@@ -118,7 +119,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.setAcceptDrops(True)
         block_vtk_keys(self.plotter.iren.interactor)  # every key of the window is a Qt action
         # the parts, each handed what it needs (the status bar first: the tools talk)
-        self.status = StatusBar(self.statusBar(), on_cancel=self.guarded(self.cancel_compute))
+        status_bar = self.statusBar()
+        assert status_bar is not None  # (a QMainWindow makes its status bar when asked)
+        self.status = StatusBar(status_bar, on_cancel=self.guarded(self.cancel_compute))
         self.scene = Scene(self.plotter, self.model)
         self.tools = Tools(self.plotter, self.model, on_message=self.status.show_message)
         self.tools.handles.on_drag_end = self._after_drag  # undo is possible now
@@ -619,7 +622,7 @@ def example_model(name: str = "figure", *, level: int | None = None) -> Model:
     from .. import examples
 
     example = examples.load(name)
-    model = Model(example.cage, example.mesh, **({"level": level} if level else {}))
+    model = Model(example.cage, example.mesh, level=level or INTERACTIVE_LEVEL)
     model.dirty = False
     return model
 

@@ -106,19 +106,22 @@ class Menus:
             return getattr(self.targets[target], spec.callback)(*args)  # type: ignore[arg-type]
 
         if spec.group is not None:
-            def slot(checked: bool) -> None:
+            def choose(checked: bool) -> None:
                 if checked:
                     call(*spec.args)
-        elif spec.toggles is not None:
-            if spec.callback is None:
-                def slot(checked: bool) -> None:
-                    self.targets[target].set_view_choice(spec.toggles, bool(checked))
-            else:
-                slot = call
-        else:
-            def slot(_checked: bool = False) -> None:
-                call(*spec.args)
-        return slot
+            return choose
+        if spec.toggles is not None:
+            if spec.callback is not None:
+                return call
+            toggles = spec.toggles
+
+            def toggle(checked: bool) -> None:
+                self.targets[target].set_view_choice(toggles, bool(checked))
+            return toggle
+
+        def run(_checked: bool = False) -> None:
+            call(*spec.args)
+        return run
 
     def _build_menus(self) -> None:
         """The menu bar from :data:`hcvis.window.actions.MENUS` and the actions' places."""
