@@ -156,7 +156,8 @@ MUTANTS = [
       "        if False:",
       ("tests/test_survivors_files.py::test_a_short_write_is_refused_and_keeps_the_old_file",),
       "the atomic writer without the written-size check"),
-    # -- known survivors (see the note of issue 19): kept so the count stays honest -------
+    # -- the estimate (known survivors, see the note of issue 19: kept so the count stays
+    #    honest) and the VTK guard ------------------------------------------------------
     M("memory-halved", "hcvis/_engine/memory.py",
       "    peak = int(max(assembly, solving, writing))",
       "    peak = int(max(assembly, solving, writing)) // 2",
@@ -171,8 +172,13 @@ MUTANTS = [
     M("vtkguard-block-bytes", "hcvis/_files/vtkguard.py",
       "    if expected >= 0 and raw != expected:",
       "    if False:",
-      ("tests/test_hostile_files.py", "tests/test_fuzz_inputs.py"),
+      ("tests/test_survivors_files.py::test_a_block_whose_bytes_do_not_fit_its_array_is_refused_first",),
       "a VTK data block's byte count not checked against its array"),
+    M("vtkguard-short-ascii", "hcvis/_files/vtkguard.py",
+      "        if 2 * numbers > len(content) + 1:",
+      "        if False:",
+      ("tests/test_survivors_files.py::test_a_short_ascii_array_is_refused_first",),
+      "a short ASCII array not refused before VTK reads it"),
 ]
 
 

@@ -143,3 +143,57 @@ def test_a_short_write_is_refused_and_keeps_the_old_file(tmp_path, monkeypatch):
         atomic.atomic_write_bytes(str(target), b"new content")
     assert target.read_bytes() == b"good"
     assert os.listdir(tmp_path) == ["out.bin"]
+
+
+# -- crafted VTK files are refused before any VTK reader runs ----------------------------
+def _vti(array_xml: str, pad: int = 0) -> bytes:
+    """A 20 x 20 image with one Float64 point array (``pad`` bytes of comment after it,
+    so the file is big enough for what its header claims)."""
+    return (f'<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" '
+            f'byte_order="LittleEndian" header_type="UInt64">\n'
+            f'<ImageData WholeExtent="0 19 0 19 0 0" Origin="0 0 0" Spacing="1 1 1">\n'
+            f'<Piece Extent="0 19 0 19 0 0"><PointData>\n{array_xml}\n</PointData></Piece>\n'
+            f'</ImageData>\n</VTKFile>\n<!-- {" " * pad} -->\n').encode()
+
+
+def _binary_array(claimed_bytes: int) -> str:
+    import base64
+    import struct
+
+    values = np.arange(400, dtype="<f8")
+    block = struct.pack("<Q", claimed_bytes) + values.tobytes()
+    return f'<DataArray type="Float64" Name="x" format="binary">{base64.b64encode(block).decode()}</DataArray>'
+
+
+@pytest.fixture
+def reader_must_not_run(monkeypatch):
+    from hcvis._files import vtk_child
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a VTK reader was given a file the guard should have refused")
+
+    monkeypatch.setattr(vtk_child, "read_in_child", refuse)
+
+
+def test_a_block_whose_bytes_do_not_fit_its_array_is_refused_first(tmp_path, reader_must_not_run):
+    """Mutant: _vtkguard's check of a data block's byte count against its array removed."""
+    from hcvis._files.vtkguard import check_vtk_file, read_vtk_file
+
+    good, bad = tmp_path / "good.vti", tmp_path / "bad.vti"
+    good.write_bytes(_vti(_binary_array(400 * 8)))
+    check_vtk_file(str(good), ".vti")  # the well-formed file passes the guard
+    bad.write_bytes(_vti(_binary_array(16)))
+    with pytest.raises(hcvis.FileFormatError, match="holds 16 bytes, its array needs 3200"):
+        read_vtk_file(str(bad), ".vti")
+
+
+def test_a_short_ascii_array_is_refused_first(tmp_path, reader_must_not_run):
+    """Mutant: _vtkguard's check that an ASCII array has room for its numbers removed (the
+    file is padded, so the whole-file size check does not see it)."""
+    from hcvis._files.vtkguard import read_vtk_file
+
+    bad = tmp_path / "bad.vti"
+    bad.write_bytes(_vti('<DataArray type="Float64" Name="x" format="ascii">1 2 3</DataArray>',
+                         pad=4000))
+    with pytest.raises(hcvis.FileFormatError, match="claims 400 numbers in"):
+        read_vtk_file(str(bad), ".vti")
