@@ -356,7 +356,7 @@ def test_2d_general_affine_map_is_not_followed():
     shear = np.array([[1.0, 0.6], [0.0, 1.0]])
     moved = vertices @ shear.T
     error = np.abs(green_deform(cage, phi, psi, moved) - points @ shear.T).max()
-    assert error > 0.05  # measured 0.23: Green coordinates keep shapes, so they resist shear
+    assert error > 0.05  # measured 0.37: Green coordinates keep shapes, so they resist shear
 
 
 def test_3d_similarity_moves_every_point_by_the_similarity():
@@ -377,7 +377,7 @@ def test_3d_general_affine_map_is_not_followed():
     stretch = np.diag([1.8, 1.0, 0.6])
     moved = cage.vertices @ stretch.T
     error = np.abs(green_deform(cage, phi, psi, moved) - points @ stretch.T).max()
-    assert error > 0.05
+    assert error > 0.05  # measured 0.36
 
 
 # ----------------------------------------------------------------------------------
