@@ -270,3 +270,21 @@ def test_a_token_that_begins_with_a_dash_reaches_trame_whole():
     server = get_server("hcvis-token-test", client_type="vue3")
     options, _ = server.cli.parse_known_args(trame_arguments("-Xy_9-token"))
     assert options.authKey == "-Xy_9-token"
+
+
+@needs_browser
+def test_a_field_computed_elsewhere_is_served_as_it_is(tmp_path):
+    """The cluster path: hcvis compute writes a .vtkhdf, hcvis serve FIELD MESH shows it
+    without computing again (its level 5, not the default 7; no progress printed)."""
+    field_path = tmp_path / "simple.vtkhdf"
+    computed = subprocess.run(
+        [sys.executable, "-m", "hcvis", "compute", os.path.join(DATA, "simple_cage.csv"),
+         "--level", "5", "-o", str(field_path), "-q"], capture_output=True, text=True, timeout=120,
+    )
+    assert computed.returncode == 0, computed.stderr
+    with serve(str(field_path), os.path.join(DATA, "simple_mesh.vtp")) as served, \
+            chromium() as page:
+        open_page(page, served.url)
+        summary = page.locator("#field-summary").inner_text()
+        assert "harmonic coordinates of 5 vertices, level 5; mesh" in summary, summary
+        assert not any("%" in line or "solving" in line for line in served.lines), served.lines
