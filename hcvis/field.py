@@ -258,6 +258,23 @@ class CoordinateField:
             np.asarray(node_ids, dtype=np.int64)
         ]
 
+    def negative_fraction(self, index: int | None = None) -> float:
+        """Fraction of inside grid nodes where a coordinate is below -1e-12 (mean value
+        and Green coordinates go negative in concave cages; harmonic ones never do).
+
+        Parameters
+        ----------
+        index : int, optional
+            One cage vertex; by default any coordinate counts.
+        """
+        values = np.asarray(self.grid.point_data["coordinates"])
+        values = values[~np.isnan(values[:, 0])]
+        if index is not None:
+            values = values[:, [index]]
+        if len(values) == 0:
+            return 0.0
+        return float(np.mean((values < -1e-12).any(axis=1)))
+
     def inside(self, points: ArrayLike) -> NDArray[np.bool_]:
         """(M,) bool: which points are inside the cage or on it."""
         return ~np.isnan(self.weights(points)[:, 0])

@@ -592,17 +592,6 @@ class GreenField(CoordinateField):
         face[outside] = np.nan
         return vertex, face
 
-    def negative_fraction(self, index: int | None = None) -> float:
-        """Fraction of inside grid nodes where a vertex coordinate is below -1e-12
-        (``index``: one vertex's; by default any)."""
-        values = np.asarray(self.grid.point_data["coordinates"])
-        values = values[~np.isnan(values[:, 0])]
-        if index is not None:
-            values = values[:, [index]]
-        if len(values) == 0:
-            return 0.0
-        return float(np.mean((values < -1e-12).any(axis=1)))
-
     def diagnostics(self, points: ArrayLike | None = None):
         """As :meth:`CoordinateField.diagnostics`, with linear reproduction measured by
         the whole Green deformation of the rest cage: ``|phi C + psi n - p|``."""

@@ -150,21 +150,6 @@ class MeanValueField(CoordinateField):
         values[~inside] = np.nan
         return values
 
-    def negative_fraction(self, index: int | None = None) -> float:
-        """Fraction of inside grid nodes where a coordinate is below -1e-12.
-
-        Parameters
-        ----------
-        index : int, optional
-            One cage vertex; by default any coordinate counts.
-        """
-        values = np.asarray(self.grid.point_data["coordinates"])
-        values = values[~np.isnan(values[:, 0])]
-        if index is not None:
-            values = values[:, [index]]
-        if len(values) == 0:
-            return 0.0
-        return float(np.mean((values < -1e-12).any(axis=1)))
 
 
 def mean_value_field(
