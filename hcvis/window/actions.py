@@ -36,6 +36,7 @@ __all__ = [
     "CMAPS",
     "VIEW_MODES",
     "MESH_COLOURING_CHOICES",
+    "VIEWPOINT_CHOICES",
     "MOUSE_HELP",
     "key_help",
     "window_state",
@@ -55,6 +56,17 @@ MESH_COLOURING_CHOICES = (
     ("displacement", "Displacement"),
     ("area_ratio", "Face area ratio"),
     ("angle_distortion", "Angle change"),
+)
+#: View > Viewpoint (3D): (ViewSettings.viewpoint, title, key). The keys are Blender's
+#: numpad: 1 front, 3 right, 7 top, with Ctrl the opposite side; 9 the three-quarter view.
+VIEWPOINT_CHOICES = (
+    ("front", "&Front", "Num+1"),
+    ("back", "&Back", "Ctrl+Num+1"),
+    ("right", "&Right", "Num+3"),
+    ("left", "&Left", "Ctrl+Num+3"),
+    ("top", "&Top", "Num+7"),
+    ("bottom", "B&ottom", "Ctrl+Num+7"),
+    ("three-quarter", "Three-&quarter", "Num+9"),
 )
 #: The last row of Help > Keys: what the mouse does.
 MOUSE_HELP = ("Mouse", "left: draw, drag a handle or pan; middle: pan; wheel or right: zoom")
@@ -234,6 +246,7 @@ MENUS: tuple[tuple[str, str, int], ...] = (
     ("View/Colour map", "Colour &map", 0),
     ("View/Colour mesh by", "Colour mes&h by", 0),
     ("View/Up axis", "&Up axis (3D)", 0),
+    ("View/Viewpoint", "View&point (3D)", 0),
     ("Compute", "&Compute", 0),
     ("Compute/Family", "Coordinate &family", 1),
     ("Help", "&Help", 0),
@@ -338,6 +351,20 @@ ACTIONS: tuple[Action, ...] = (
                menus=_in("View/Up axis"), group="up", enabled="is_3d")
         for axis in UP_AXES
     ),
+    *(
+        Action(f"viewpoint_{name}", title, "set_viewpoint", (name,), shortcut=key,
+               help=f"look from the {name} (3D; the keypad, as Blender's)",
+               menus=_in("View/Viewpoint"), enabled="is_3d")  # no group: again re-frames
+        for name, title, key in VIEWPOINT_CHOICES
+    ),
+    Action("turn_to_selected", "&Turn to the selected vertex", menus=_in("View/Viewpoint", 1),
+           tip="Selecting a vertex turns the camera to its side (3D)",
+           toggles="turn_to_selected", enabled="is_3d"),
+    Action("vertex_numbers", "Vertex &numbers", shortcut="N",
+           help="show or hide the cage vertices' numbers", menus=_in("View/Layers"),
+           toggles="show_vertex_numbers"),
+    Action("select_vertex", "&Select vertex by number...", "ask_vertex_number", shortcut="G",
+           help="select a cage vertex by its number", menus=_in("View", 1)),
     Action("previous_vertex", "&Previous vertex", "step_vertex", (-1,), shortcut="[",
            help="previous cage vertex", menus=_in("View", 1)),
     Action("next_vertex", "&Next vertex", "step_vertex", (1,), shortcut="]",

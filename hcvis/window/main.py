@@ -359,6 +359,33 @@ class MainWindow(QtWidgets.QMainWindow):
         self.reset_view()
         self.show_message("view reset: the whole cage and mesh (R)")
 
+    def set_viewpoint(self, viewpoint: str) -> None:
+        """Look from ``viewpoint`` (View > Viewpoint, the keypad's keys as Blender's): the
+        view's azimuth and elevation back to 0; the same viewpoint again frames it anew."""
+        if self.model.dim != 3:
+            self.show_message("viewpoints are for 3D cages")
+            return
+        view = self.model.view
+        if (view.viewpoint, view.azimuth, view.elevation) == (viewpoint, 0.0, 0.0):
+            self.reset_view()
+        else:
+            self._set_view(viewpoint=viewpoint, azimuth=0.0, elevation=0.0)
+        self.show_message(f"seen from the {viewpoint} (R frames it again)")
+
+    def ask_vertex_number(self) -> None:
+        """Select a cage vertex by its number (View > Select vertex by number...)."""
+        cage = self.model.cage
+        if cage is None:
+            self.show_message("draw or open a cage first (key 2, or File > Open cage)")
+            return
+        index, ok = QtWidgets.QInputDialog.getInt(
+            self, "Select vertex", f"Cage vertex (0 to {cage.n_vertices - 1}):",
+            self.model.view.selected_vertex, 0, cage.n_vertices - 1,
+        )
+        if ok:
+            self._set_view(selected_vertex=int(index))
+            self.show_message(f"vertex {index} selected (N shows the vertex numbers)")
+
     def reset_view(self) -> None:
         """Look at the whole cage and mesh (key R): the scene's framing, as off screen."""
         self._camera_dim = self.model.dim
