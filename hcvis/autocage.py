@@ -84,6 +84,24 @@ class CageTooSmallError(CageError):
         self.smallest = smallest
 
 
+def _check_offset_fits(points: NDArray[np.float64], offset: float, diagonal: float,
+                       level: int | None) -> None:
+    """Refuse an offset the voxel grid cannot hold: larger than the mesh's diagonal (the
+    grid around it would not fit: 1e308 overflowed, #24), or smaller than a cell of the
+    finest grid the level is chosen from when none is given (1e-300 ran for minutes, #24)."""
+    dim = points.shape[1]
+    finest = 10 if dim == 2 else 8
+    cell = float(np.ptp(points, axis=0).max()) / 2.0**finest
+    if offset > diagonal:
+        raise HcvisInputError(f"--offset {offset:.4g} is larger than the mesh's diagonal "
+                              f"({diagonal:.4g}): use --offset {diagonal:.4g} or less")
+    if level is None and offset < cell:  # a given --level bounds the grid itself
+        raise HcvisInputError(
+            f"--offset {offset:.4g} is smaller than a cell of the finest voxel grid "
+            f"({cell:.4g} at level {finest} for a {dim}D cage): use --offset {cell:.4g} or more"
+        )
+
+
 def _default_spacing(points: NDArray[np.float64], offset: float, level: int | None) -> float:
     longest = float(np.ptp(points, axis=0).max())
     dim = points.shape[1]
@@ -212,6 +230,7 @@ def make_cage(
     offset = float(offset)
     if not (math.isfinite(offset) and offset > 0):
         raise HcvisInputError(f"--offset must be a positive distance, got {offset}")
+    _check_offset_fits(points, offset, diagonal, level)
     closing = 0.5 * offset if closing is None else float(closing)
     if not (math.isfinite(closing) and closing >= 0):
         raise HcvisInputError(f"closing must be zero or a positive distance, got {closing}")

@@ -103,3 +103,20 @@ def test_option_values_that_raised_end_in_one_line(hcvis_process, tmp_path, opti
                          name, value, "-o", out, display=False, timeout=120)
     _one_line_error(done, words=words)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("mesh, offset, words", [
+    ("3d/limbs_character.obj", "1e-300", "smaller than a cell"),
+    ("figure_mesh.vtp", "1e-300", "smaller than a cell"),
+    ("3d/limbs_character.obj", "1e308", "larger than the mesh's diagonal"),
+], ids=["3D 1e-300", "2D 1e-300", "3D 1e308"])
+def test_cage_offsets_the_voxel_grid_cannot_hold_are_refused_at_once(hcvis_process, tmp_path,
+                                                                    mesh, offset, words):
+    """--offset 1e-300 ran for minutes (and SIGTERM waited for VTK), 1e308 in 3D raised
+    'negative dimensions are not allowed' (#24): both are refused before any voxel work,
+    naming an offset that fits."""
+    out = tmp_path / ("cage.obj" if mesh.endswith(".obj") else "cage.csv")
+    done = hcvis_process("cage", DATA / mesh, "-o", out, "--offset", offset, display=False,
+                         timeout=120)
+    _one_line_error(done, words=words)
+    assert "use --offset" in done.stderr and not out.exists()
