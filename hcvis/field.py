@@ -25,7 +25,6 @@ Grid layout (see ``DESIGN.md``)
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterator
 
 import numpy as np
@@ -34,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._typing import LABEL_BOUNDARY, LABEL_INSIDE, LABEL_OUTSIDE, ProgressCallback
 from .cage import Cage
 from .grid import DEFAULT_LEVEL, MARGIN_CELLS, MAX_LEVEL, check_level, make_grid  # noqa: F401 (the field API too)
+from ._engine.diagnostics import CORRECTION_BOUNDS, Diagnostics
 from .errors import FileFormatError, HcvisInputError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -70,77 +70,6 @@ def check_family(family: str) -> str:
             f"unknown coordinate family {family!r}: choose one of {', '.join(FAMILIES)}"
         )
     return family
-
-#: Largest correction (:attr:`Diagnostics.correction`) a sound solve leaves, by the
-#: store's precision: above it :attr:`Diagnostics.warning` says so. Measured (docs/3d.md,
-#: "What the correction hides"): float64 direct solves correct by at most 1.2e-14 on the
-#: test cages (bound 1e-9, five orders above); float32 stores by 3e-8 with the direct
-#: solve (level 6 and below) and by 2.4e-5 to 6.0e-5 with the float32 multigrid at level 7
-#: (relative residual 8e-7: its error grows with the matrix's condition, about 4x a
-#: level, so about 2.4e-4 is expected at level 8), bound 1e-3.
-CORRECTION_BOUNDS = {"float64": 1e-9, "float32": 1e-3}
-
-
-@dataclass(frozen=True)
-class Diagnostics:
-    """How well a field satisfies the properties coordinates must have.
-
-    The first five figures are of the coordinates as read (for a harmonic field: after
-    the store's row correction, which makes partition of unity and linear reproduction
-    hold to rounding whatever the solve wrote). The ``raw_`` figures, ``correction`` and
-    ``residual`` are of the solve that made the field, before that correction: they
-    show a bad solve. NaN where they do not apply (a mean-value field, in closed form).
-
-    Attributes
-    ----------
-    partition_of_unity_error : float
-        max |sum_i h_i(p) - 1| over the checked points.
-    linear_reproduction_error : float
-        max |sum_i h_i(p) C_i - p| over the checked points (in cage units).
-    min_coordinate, max_coordinate : float
-        Smallest and largest coordinate seen (harmonic: within [0, 1]).
-    n_points : int
-        How many inside points were checked.
-    raw_partition_of_unity_error, raw_linear_reproduction_error : float
-        The same two errors of the stored grid rows as the solve wrote them.
-    correction : float
-        The largest change the clip at 0 and the row correction made to any weight.
-    residual : float
-        The solve's largest relative residual ||A x - b|| / ||b|| over the columns.
-    correction_bound : float
-        :data:`CORRECTION_BOUNDS` for the field's storage precision (NaN: none).
-    """
-
-    partition_of_unity_error: float
-    linear_reproduction_error: float
-    min_coordinate: float
-    max_coordinate: float
-    n_points: int
-    raw_partition_of_unity_error: float = float("nan")
-    raw_linear_reproduction_error: float = float("nan")
-    correction: float = float("nan")
-    residual: float = float("nan")
-    correction_bound: float = float("nan")
-
-    @property
-    def warning(self) -> str | None:
-        """One line when the correction exceeds its bound (the solve was not sound), else None."""
-        if self.correction > self.correction_bound:  # False for NaN
-            return (f"warning: the row correction changed weights by up to "
-                    f"{self.correction:.1e}, above the bound {self.correction_bound:.0e} "
-                    f"for this precision: the solve is not to be trusted (relative "
-                    f"residual {self.residual:.1e})")
-        return None
-
-    def solve_text(self) -> str:
-        """The solve's figures on one line (empty when there are none)."""
-        if np.isnan(self.correction):
-            return ""
-        return (f"before correction: partition of unity error "
-                f"{self.raw_partition_of_unity_error:.1e}, linear reproduction error "
-                f"{self.raw_linear_reproduction_error:.1e}; correction {self.correction:.1e}; "
-                f"residual {self.residual:.1e}")
-
 
 class CoordinateField:
     """Generalised barycentric coordinates of a cage, sampled on a grid.
@@ -373,10 +302,8 @@ class CoordinateField:
         hcvis.FileFormatError
             If the file is missing, not a VTK image, or not an hcvis field.
         """
-        import pyvista as pv
-
+        from ._files.field_read import read_vti_field
         from ._files.text import check_regular_file, shown_path, shown_value
-        from ._files.vtkguard import read_vtk_file
 
         path = os.fspath(path)
         check_regular_file(path)  # names a folder, a FIFO, a missing file as such
@@ -391,53 +318,8 @@ class CoordinateField:
             if cls is not CoordinateField and not isinstance(field, cls):
                 raise FileFormatError(f"{path}: holds a harmonic field, not a {cls.family!r} one")
             return field
-        # its header checked against the file before VTK reads it, VTK's output silenced
-        grid = read_vtk_file(path, ".vti")
+        grid, family, cage, level = read_vti_field(path, green_faces=_green_faces)
         path = shown_path(path)
-        if not isinstance(grid, pv.ImageData):
-            raise FileFormatError(f"{path}: not a VTK image (.vti) but {type(grid).__name__}")
-        for key in ("family", "level", "cage_vertices"):
-            if key not in grid.field_data:
-                raise FileFormatError(f"{path}: not an hcvis field (no {key!r} in field data)")
-        for key in ("coordinates", "label"):
-            if key not in grid.point_data:
-                raise FileFormatError(f"{path}: not an hcvis field (no {key!r} point array)")
-        family = _stored_value(path, grid, "family", str)
-        faces = grid.field_data["cage_faces"] if "cage_faces" in grid.field_data else None
-        try:
-            cage = Cage(np.asarray(grid.field_data["cage_vertices"]), faces)
-        except (HcvisInputError, ValueError, TypeError) as exc:
-            raise FileFormatError(f"{path}: the stored cage is invalid: {exc}") from None
-        level = _stored_value(path, grid, "level", int)
-        coords = grid.point_data["coordinates"]
-        if coords.ndim != 2 or coords.shape[1] != cage.n_vertices:
-            raise FileFormatError(
-                f"{path}: 'coordinates' has shape {coords.shape}, expected "
-                f"(n_points, {cage.n_vertices})"
-            )
-        from ._files.field_checks import check_loaded_field
-
-        face_coordinates = face_vectors = None
-        if family == "green":  # phi alone does not reproduce: the face terms come along
-            from .green import face_count, face_vectors as green_face_vectors
-
-            if "face_coordinates" not in grid.point_data:
-                raise FileFormatError(
-                    f"{path}: not an hcvis Green field (no 'face_coordinates' point array)"
-                )
-            face_coordinates = grid.point_data["face_coordinates"]
-            if face_coordinates.ndim != 2 or face_coordinates.shape[1] != face_count(cage):
-                raise FileFormatError(
-                    f"{path}: 'face_coordinates' has shape {face_coordinates.shape}, "
-                    f"expected (n_points, {face_count(cage)})"
-                )
-            face_vectors = green_face_vectors(cage)
-        check_loaded_field(
-            path, cage=cage, level=level, family=family, origin=grid.origin,
-            spacing=grid.spacing, dimensions=grid.dimensions, coordinates=coords,
-            labels=grid.point_data["label"], face_coordinates=face_coordinates,
-            face_vectors=face_vectors,
-        )
         field_class = _field_class(family, path)
         if cls is not CoordinateField and not issubclass(field_class, cls):
             raise FileFormatError(f"{path}: holds a {family!r} field, not a {cls.family!r} one")
@@ -581,22 +463,11 @@ class CoordinateField:
         return html_table(f"hcvis.{type(self).__name__}", self._summary())
 
 
-def _stored_value(path: str, grid: "pv.ImageData", key: str, kind: type) -> Any:
-    """The one value of field-data array ``key``, as ``kind``; FileFormatError if it is
-    empty or not of that kind (a level of 'abc')."""
-    from ._files.text import shown_value
+def _green_faces(cage: Cage) -> tuple[int, NDArray[np.float64]]:
+    """(F, the face vectors) of a Green field's cage, for the file's checks."""
+    from .green import face_count, face_vectors
 
-    values = np.asarray(grid.field_data[key]).ravel()
-    if values.size != 1:
-        raise FileFormatError(f"{path}: not an hcvis field ({key!r} holds {values.size} values)")
-    value = values[0]
-    if kind is int:
-        if isinstance(value, (str, bytes, np.str_, np.bytes_)) or not float(value).is_integer():
-            raise FileFormatError(
-                f"{path}: not an hcvis field ({key!r} is {shown_value(value.item() if hasattr(value, 'item') else value)}, not a whole number)"
-            )
-        return int(value)
-    return str(value)
+    return face_count(cage), face_vectors(cage)
 
 
 def _field_class(family: str, path: str = "") -> type[CoordinateField]:
@@ -712,26 +583,11 @@ class HarmonicField(CoordinateField):
 
     @classmethod
     def _load_vtkhdf(cls, path: str) -> "HarmonicField":
-        import pyvista as pv
-
-        from ._files.field_file import read_field
         from ._engine.lattice import Lattice
+        from ._files.field_read import read_vtkhdf_field
 
-        family, level, vertices, faces, store, label = read_field(path)
-        if family != "harmonic":
-            raise FileFormatError(f"{path}: holds a {family!r} field; .vtkhdf holds harmonic ones")
-        try:
-            cage = Cage(vertices, faces)
-        except HcvisInputError as exc:
-            raise FileFormatError(f"{path}: the stored cage is invalid: {exc}") from None
-        # read_field checked the grid against the cage and level (check_grid: #24, it
-        # said "(69, 66, 1) ... expected (69, 66, 1)" for a moved origin)
-        dims3 = tuple(int(d) for d in store.dims) + (1,) * (3 - store.dim)
-        expected = make_grid(cage, level)
-        grid = pv.ImageData(dimensions=dims3, origin=expected.origin, spacing=expected.spacing)
-        grid.point_data["label"] = label
-        lattice = Lattice.from_store(cage, store)
-        return cls(cage, grid, level, _lattice=lattice)
+        grid, cage, level, store = read_vtkhdf_field(path)
+        return cls(cage, grid, level, _lattice=Lattice.from_store(cage, store))
 
     @classmethod
     def _from_grid(cls, cage: Cage, grid: "pv.ImageData", level: int) -> "HarmonicField":
