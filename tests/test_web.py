@@ -166,6 +166,8 @@ def test_another_address_is_asked_for_and_without_the_token_the_page_gets_no_fra
         # with it, the same server serves the cage and the mesh
         open_page(page, f"{local}?secret={token}")
         assert "5 vertices" in page.locator("#field-summary").inner_text()
+        # the mesh given with the cage is where the page starts, not a step to undo
+        assert page.locator("#undo-button").is_disabled()
 
 
 def test_a_port_in_use_is_one_line_and_exit_2():

@@ -105,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.source if args.source is not None else "figure")
     if args.mesh is not None:
         model.set_mesh(io.read_mesh(args.mesh), path=args.mesh)
+        model.clear_history()  # what the page opens with is not a step to undo
     if args.level is not None:
         model.level = args.level
     if args.family is not None:
