@@ -77,6 +77,8 @@ difference). ``sum_i phi_i = 1`` inside.
 
 from __future__ import annotations
 
+from typing import Any, Callable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -116,7 +118,7 @@ _FOUR_PI = 4.0 * np.pi
 # ----------------------------------------------------------------------------------
 def face_count(cage: Cage) -> int:
     """F: the number of face coordinates (edges of a polygon, triangles in 3D)."""
-    return cage.n_vertices if cage.dim == 2 else int(len(cage.faces))
+    return cage.n_vertices if cage.dim == 2 else int(len(cage.triangles))
 
 
 def green_coordinates(
@@ -303,6 +305,8 @@ def _evaluate(
     vertex = np.empty((len(points), n))
     face = np.empty((len(points), n_faces))
     near = NEAR_CAGE_DISTANCE[cage.dim] * _scale(cage)
+    kernel: Callable[[NDArray[np.float64], Any], tuple[NDArray[np.float64], NDArray[np.float64]]]
+    topology: Any  # (the kernel's own: _PolygonTopology in 2D, _SurfaceTopology in 3D)
     if cage.dim == 2:
         kernel, step = _green_2d, max(1, _CHUNK_2D // max(n, 1))
         topology = _PolygonTopology(cage)
@@ -714,7 +718,7 @@ class GreenBinding:
         self._weights_t.setflags(write=False)
         elements = _elements(cage, None)
         # the faces around each vertex (whose s_j n'_j change when it moves)
-        self._faces_of = [[] for _ in range(cage.n_vertices)]
+        self._faces_of: list[list[int]] = [[] for _ in range(cage.n_vertices)]
         for j, element in enumerate(elements):
             for i in element:
                 self._faces_of[int(i)].append(j)
