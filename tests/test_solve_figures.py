@@ -166,3 +166,19 @@ def test_the_window_summary_shows_the_correction_and_the_warning(monkeypatch):
     model.field = hcvis.harmonic_field(cage, level=5)
     text = field_summary(model, drawing_problem=None, computing_level=None)
     assert "above its bound 1e-09: the solve is not to be trusted" in text
+
+
+def test_a_float32_vti_of_a_multigrid_sized_error_loads(tmp_path):
+    """A level-7 float32 field (the multigrid's) saved as .vti was refused by its own
+    loader: its raw rows are off partition of unity by 8e-5 (docs/3d.md) and the .vti
+    check asked for 1e-6. Here a level-4 float32 store gets such an error in two columns."""
+    field = hcvis.harmonic_field(icosphere(), level=4)
+    store = field.store
+    store.values[:, 1:3] += np.random.default_rng(5).uniform(0, 5e-5, (store.n_stored, 2))
+    store.finish()
+    assert 2e-5 <= store.figures.raw_partition_of_unity_error <= 1e-4
+    path = str(tmp_path / "f32.vti")
+    field.save(path)
+    loaded = hcvis.CoordinateField.load(path)
+    assert loaded.store.dtype == np.float32
+    assert loaded.diagnostics().partition_of_unity_error < 1e-12

@@ -37,9 +37,11 @@ GRID_TOLERANCE = 1e-9
 #: Partition of unity, range and linear reproduction (relative to the cage's size)
 #: must hold to this at every inside node.
 VALUE_TOLERANCE = 1e-6
-#: The same for the raw rows a ``.vtkhdf`` stores (float32, before the reader's row
-#: correction): what hcvis writes holds them to about 2e-7 (a level-4 character cage,
-#: direct solve); edited values (noise, 1e300) are off by far more.
+#: The same for the raw float32 rows a ``.vtkhdf`` or a float32 ``.vti`` stores (before
+#: the reader's row correction): what hcvis writes holds them to about 2e-7 with the
+#: direct solve (a level-4 character cage) and to 8.8e-5 with the float32 multigrid
+#: (level 7, docs/3d.md "What the correction hides"); edited values (noise, 1e300) are
+#: off by far more.
 STORED_TOLERANCE = 1e-3
 
 
@@ -126,7 +128,10 @@ def check_loaded_field(
     index = np.flatnonzero(inside)
     check_rows(path, values, index, cage_vertices=cage.vertices, family=family, dims=dims,
                origin=origin_got[: cage.dim], spacing=spacing_got[: cage.dim],
-               tolerance=VALUE_TOLERANCE, face_coordinates=face_coordinates, face_vectors=face_vectors)
+               # a float32 .vti holds a harmonic store's raw rows, as a .vtkhdf does (the
+               # float32 multigrid leaves them off partition of unity by 8e-5 at level 7)
+               tolerance=STORED_TOLERANCE if values.dtype == np.float32 else VALUE_TOLERANCE,
+               face_coordinates=face_coordinates, face_vectors=face_vectors)
 
 
 def check_grid(path: str, *, cage: "Cage", level: int, origin: ArrayLike, spacing: ArrayLike,
