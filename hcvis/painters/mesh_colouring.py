@@ -186,8 +186,9 @@ class MeshColouring:
         outliers = kind == "area_ratio"
         self.scalar_bar.SetDrawBelowRangeSwatch(outliers)
         self.scalar_bar.SetDrawAboveRangeSwatch(outliers)
-        self.scalar_bar.SetBelowRangeAnnotation(f"< {lo:.3g}")
-        self.scalar_bar.SetAboveRangeAnnotation(f"> {hi:.3g}")
+        # the swatches without their annotations: on the left bar VTK draws them on the
+        # outer side, off the frame (the ticks give the range's ends)
+        self.scalar_bar.SetDrawAnnotations(False)
         self.title.SetInput(COLOURING_TITLES[kind])
         self.scalar_bar.VisibilityOn()
         self.title.VisibilityOn()
