@@ -193,7 +193,7 @@ def mean_value_field(
     nodes = np.flatnonzero(evaluate_at)
     points = np.asarray(grid.points)[nodes, : cage.dim]
     # blocks of about 4M point-edge (2D) or point-face-corner (3D) pairs per progress step
-    pairs_per_point = cage.n_vertices if cage.dim == 2 else 3 * len(cage.faces)
+    pairs_per_point = cage.n_vertices if cage.dim == 2 else 3 * len(cage.triangles)
     step = max(1, (4 * _CHUNK_ELEMENTS) // max(pairs_per_point, 1))
     for lo in range(0, len(nodes), step):
         if progress is not None:
@@ -231,7 +231,7 @@ def _evaluate(
     else:
         topology = _SurfaceTopology(cage)
         # (M, F) temporaries: small blocks stay in cache
-        step = max(1, _CHUNK_ELEMENTS_3D // max(len(cage.faces), cage.n_vertices, 1))
+        step = max(1, _CHUNK_ELEMENTS_3D // max(len(cage.triangles), cage.n_vertices, 1))
         for lo in range(0, len(points), step):
             values[lo : lo + step], on_cage[lo : lo + step] = _mvc_3d(
                 cage, points[lo : lo + step], tol, topology
@@ -279,7 +279,7 @@ def _mvc_2d(
         i_idx = np.argmin(r[m_idx], axis=1)
         values[m_idx] = 0.0
         values[m_idx, i_idx] = 1.0
-    return values, rows_edge | rows_vertex
+    return values, np.asarray(rows_edge | rows_vertex, dtype=bool)
 
 
 class _SurfaceTopology:
@@ -304,7 +304,7 @@ class _SurfaceTopology:
     def __init__(self, cage: Cage) -> None:
         from scipy import sparse
 
-        v, faces = cage.vertices, cage.faces
+        v, faces = cage.vertices, cage.triangles
         n_faces = len(faces)
         start = faces[:, [1, 2, 0]].ravel()
         end = faces[:, [2, 0, 1]].ravel()
@@ -338,7 +338,7 @@ def _mvc_3d(
     sign, by its two faces, so their contributions cancel exactly.
     """
     v = cage.vertices
-    faces = cage.faces  # outward oriented (Cage makes sure)
+    faces = cage.triangles  # outward oriented (Cage makes sure)
     m_points = len(points)
     a = [v[None, :, axis] - points[:, axis, None] for axis in range(3)]  # (M, N) each
     d = np.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2)
