@@ -104,7 +104,9 @@ def test_the_window_shows_the_character_like_the_off_screen_picture(window):
         np.testing.assert_allclose(here.focal_point, there.focal_point, atol=1e-9)
         np.testing.assert_allclose(here.GetWindowCenter(), there.GetWindowCenter(), atol=1e-12)
         mesh = window.scene.painter.actors["mesh"]
-        assert mesh.prop.opacity == 1.0 and mesh.prop.interpolation.name == "PHONG"
+        # the same skin as off screen: translucent while the field inside it is shown
+        assert mesh.prop.opacity == scene.painter.actors["mesh"].prop.opacity
+        assert mesh.prop.interpolation.name == "PHONG"
     finally:
         scene.detach()
         pl.close()
