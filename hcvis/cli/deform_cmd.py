@@ -86,9 +86,8 @@ def field_for(args: argparse.Namespace, cage):
             )
         if field.cage != cage:
             raise HcvisInputError(
-                f"{args.field}: this field was computed for another cage "
-                f"({field.cage.n_vertices} vertices) than {args.cage} "
-                f"({cage.n_vertices} vertices); compute it again with 'hcvis compute'"
+                f"{args.field}: this field was computed for another cage than {args.cage} "
+                f"({_how_cages_differ(field.cage, cage)}); compute it again with 'hcvis compute'"
             )
     else:
         level = DEFAULT_LEVEL if args.level is None else args.level
@@ -143,3 +142,19 @@ def run(args: argparse.Namespace) -> int:
            if deformer.outside.size else ""),
     )
     return 0
+
+
+def _how_cages_differ(stored, given) -> str:
+    """What tells the field's cage from the given one: the vertex counts, the first
+    vertex that moved, or the faces (#24: it said "(150 vertices) ... (150 vertices)")."""
+    import numpy as np
+
+    if stored.n_vertices != given.n_vertices or stored.dim != given.dim:
+        return f"{stored.n_vertices} vertices in {stored.dim}D against {given.n_vertices} in {given.dim}D"
+    moved = np.abs(np.asarray(stored.vertices) - np.asarray(given.vertices)).max(axis=1)
+    if moved.max() > 0:
+        k = int(np.argmax(moved > 0))
+        return (f"both have {given.n_vertices} vertices, but vertex {k} is at "
+                f"{tuple(float(f'{v:.6g}') for v in stored.vertices[k])} in the field's cage and at "
+                f"{tuple(float(f'{v:.6g}') for v in given.vertices[k])} in the given one")
+    return f"both have the same {given.n_vertices} vertices, but other faces"

@@ -34,7 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "source", metavar="CAGE_OR_SCENE",
-        help="a cage (.csv .txt .json .vtp .vtk), a scene file (.json), a field (.vti, .vtkhdf) "
+        help="a cage (.csv .txt .json .vtp .vtk; 3D also .obj .ply .stl .off), a scene file "
+        "(.json), a field (.vti, .vtkhdf) "
         "or a built-in example name (figure, horseshoe, simple)",
     )
     parser.add_argument("--mesh", metavar="MESH", help="a mesh to draw (and deform)")
