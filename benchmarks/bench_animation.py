@@ -10,7 +10,8 @@ And a 1,000,000-point mesh: the character's vertices drawn at random and jittere
 0.01 (a dense point cloud of the same body).
 
 Per-frame cost (median over the 100 frames, five rounds interleaved so that a shared
-machine's load hits all alike):
+machine's load hits all alike; wall time, and the process's CPU time, which a busy machine
+inflates less):
 
 * baseline: a plain loop ``deformer.deform(cage)`` over the 100 frames' cages, computed
   beforehand (what a user writes without hcvis.animation);
@@ -36,13 +37,14 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
 
 
-def per_frame_costs(deformer, sequence, at, rounds: int = 5) -> dict[str, float]:
+def per_frame_costs(deformer, sequence, at, rounds: int = 5) -> dict[str, tuple[float, float]]:
+    """(median wall, median CPU) seconds a frame of each way, rounds interleaved."""
     from hcvis.animation import deform_sequence
 
     cages = sequence.cages_at(at)
     out = np.empty((deformer.n_points, deformer.dim))
-    results: dict[str, list[float]] = {"baseline deform loop": [], "deform_sequence(out=)": [],
-                                       "deform_sequence()": []}
+    results: dict[str, list[tuple[float, float]]] = {
+        "baseline deform loop": [], "deform_sequence(out=)": [], "deform_sequence()": []}
 
     def baseline():
         for cage in cages:
@@ -60,10 +62,19 @@ def per_frame_costs(deformer, sequence, at, rounds: int = 5) -> dict[str, float]
         for name, function in (("baseline deform loop", baseline),
                                ("deform_sequence(out=)", in_place),
                                ("deform_sequence()", fresh)):
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             function()
-            results[name].append((time.perf_counter() - start) / len(at))
-    return {name: statistics.median(values) for name, values in results.items()}
+            results[name].append(((time.perf_counter() - start) / len(at),
+                                  (time.process_time() - cpu) / len(at)))
+    return {name: (statistics.median(v[0] for v in values), statistics.median(v[1] for v in values))
+            for name, values in results.items()}
+
+
+def _print_costs(costs: dict[str, tuple[float, float]]) -> None:
+    base_wall, base_cpu = costs["baseline deform loop"]
+    for name, (wall, cpu) in costs.items():
+        print(f"  per frame, {name:<24} {1e3 * wall:8.2f} ms wall ({wall / base_wall:.2f} x baseline),"
+              f" {1e3 * cpu:8.2f} ms CPU ({cpu / base_cpu:.2f} x)")
 
 
 def main() -> None:
@@ -97,9 +108,7 @@ def main() -> None:
     print(f"character: {deformer.n_points} vertices, {mesh.n_cells} triangles, bound in "
           f"{time.perf_counter() - start:.2f} s")
     costs = per_frame_costs(deformer, sequence, at)
-    base = costs["baseline deform loop"]
-    for name, value in costs.items():
-        print(f"  per frame, {name:<24} {1e3 * value:8.3f} ms  ({value / base:.2f} x baseline)")
+    _print_costs(costs)
 
     if not args.quick:
         rng = np.random.default_rng(0)
@@ -113,10 +122,7 @@ def main() -> None:
             warnings.simplefilter("ignore")
             big = hcvis.Deformer(field, points)
         print(f"1M-point mesh: {big.n_points} points, bound in {time.perf_counter() - start:.1f} s")
-        costs = per_frame_costs(big, sequence, at[::5], rounds=3)
-        base = costs["baseline deform loop"]
-        for name, value in costs.items():
-            print(f"  per frame, {name:<24} {1e3 * value:8.1f} ms  ({value / base:.2f} x baseline)")
+        _print_costs(per_frame_costs(big, sequence, at[::5], rounds=3))
         del big
 
     print("export of 100 frames of the character (seconds, one run each):")
