@@ -101,7 +101,7 @@ def test_play_runs_to_the_last_pose_and_stops(qtbot, panel):
     model.reset_moved()
     qtbot.mouseClick(panel.play_button, QtCore.Qt.MouseButton.LeftButton)
     assert panel.timer.isActive() and panel.play_button.text() == "Pause"
-    qtbot.waitUntil(lambda: not panel.timer.isActive(), timeout=5000)
+    qtbot.waitUntil(lambda: not panel.timer.isActive(), timeout=30000)  # an upper bound, not a speed check: under load 10 5 s ran out
     np.testing.assert_allclose(model.moved_vertices[2], [2.0, 2.0])
     assert panel.slider.value() == 1000
     model.undo()
