@@ -97,6 +97,10 @@ class Deformer:
     progress : callable, keyword-only, optional
         ``progress(fraction, stage)`` between blocks of points while binding; it may
         raise :class:`hcvis.Cancelled` to stop.
+    warn : bool, keyword-only
+        Warn when mesh points are outside the cage (default). ``False``: the caller
+        reports :attr:`outside` itself (the window's worker thread, where changing the
+        warning filters would race with the interface thread's).
 
     Warns
     -----
@@ -138,6 +142,7 @@ class Deformer:
         mesh: "pv.DataSet | ArrayLike",
         *,
         progress: "Callable[[float, str], None] | None" = None,
+        warn: bool = True,
     ) -> None:
         from .field import CoordinateField
 
@@ -167,7 +172,7 @@ class Deformer:
             self._bind_green(progress)
         else:
             self._bind(progress)
-        if self.outside.size:
+        if self.outside.size and warn:
             warnings.warn(
                 f"{self.outside.size} of {self.n_points} mesh points are outside the cage: "
                 f"they stay where they are (their indices are in Deformer.outside)",

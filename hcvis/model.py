@@ -47,7 +47,6 @@ family, view settings except the selected vertex) with the state of the last
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Sequence
 
@@ -872,12 +871,12 @@ def compute_and_bind(
     deformer = None
     if mesh is not None:
         report(share, "binding the mesh")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # the caller says how many are outside
-            deformer = Deformer(
-                field, mesh,
-                progress=lambda fraction, stage: report(share + (1 - share) * fraction, stage),
-            )
+        # no warning: the caller says how many points are outside (and no change of the
+        # warning filters, which are not thread-safe: this runs in the window's worker)
+        deformer = Deformer(
+            field, mesh, warn=False,
+            progress=lambda fraction, stage: report(share + (1 - share) * fraction, stage),
+        )
     report(1.0, "done")
     return field, deformer
 

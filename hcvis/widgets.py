@@ -133,7 +133,15 @@ class Tools:
         if mode == "handles":
             dropped = self.drawing.stop()  # its message says why: keep it
             self.handles.set_enabled(True)
-            if not dropped:
+            if not dropped and self.model.cage is None:  # no handles to drag yet
+                if self.model.mesh is None:
+                    self.on_message("no cage yet: press 2 and click to draw one, or File > Open")
+                elif self.model.mesh_dim == 3:
+                    self.on_message("no cage yet: Cage > Make cage around mesh... makes one")
+                else:
+                    self.on_message("no cage yet: press 2 and click to draw one around the "
+                                    "mesh, or Cage > Make cage around mesh...")
+            elif not dropped:
                 self.on_message("drag a handle to deform; a handle's press shows its coordinate")
         else:
             self.handles.set_enabled(False)

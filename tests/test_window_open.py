@@ -210,3 +210,13 @@ def test_open_posed_cage_poses_the_cage_as_one_undo_step(qtbot, character_files,
     hcvis.io.write_cage(l_prism(), str(other))  # other vertices: refused, nothing changes
     assert not window.files.open_posed(str(other)) and shown and model.moved_vertices is None
     window.shutdown()
+
+
+@pytest.mark.gui
+def test_a_mesh_alone_does_not_offer_handles_to_drag(qtbot, character_files):
+    _, mesh_path, _ = character_files
+    model, _ = build_model([mesh_path])
+    window = _open(qtbot, model)
+    assert "drag a handle" not in window.status_message()  # there are none
+    assert "Make cage around mesh" in window.status_message()
+    window.shutdown()
