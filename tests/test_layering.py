@@ -99,7 +99,9 @@ def _with_submodules(names: list[str]) -> list[str]:
 
 def test_every_module_below_the_window_is_in_the_no_qt_contract():
     (qt,) = [c for c in _contracts() if c["type"] == "forbidden" and "qtpy" in c["forbidden_modules"]]
-    assert sorted(qt["source_modules"]) == sorted(_below_the_window())
+    # every floor from widgets down is in it (the web view, beside the window, is too)
+    missing = sorted(set(_below_the_window()) - set(qt["source_modules"]))
+    assert not missing, f"not in the no-Qt contract: {missing}"
 
 
 def test_the_modules_below_the_window_load_no_qt():
