@@ -33,6 +33,7 @@ from ..movie import ANIMATION_EXTENSIONS, write_animation
 from .deform_cmd import add_field_options, bind_mesh, field_for
 from .render_cmd import (
     add_picture_options,
+    add_view_options,
     parse_picture_levels,
     picture_view,
     use_offscreen_rendering_without_display,
@@ -89,6 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "(point data in .pvd/.glb; the whole of a .npz, default 4)")
     add_field_options(parser)
     add_picture_options(parser, default_size="800x600")
+    add_view_options(parser)
     parser.add_argument("-o", "--output", required=True, metavar="OUT",
                         help="what to write; its extension picks the format (see above)")
     add_common_options(parser)

@@ -204,7 +204,7 @@ def picture_view(args: argparse.Namespace, model, source: str, *, isolines, isos
         for option, value in (("--isosurfaces", isosurfaces), ("--up", args.up)):
             if value is not None:
                 raise HcvisInputError(f"{option} is for 3D cages; {source} is a 2D cage")
-    view = view_options(args, model, args.source)
+    view = view_options(args, model, source)
     if args.vertex is not None:
         view["selected_vertex"] = args.vertex
     if args.cmap is not None:
