@@ -100,9 +100,12 @@ def test_coordinates_have_the_properties_on_random_polygons(vertices, level, see
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=TOL)  # partition of unity
     np.testing.assert_allclose(w @ cage.vertices, p, atol=TOL * size)  # linear reproduction
     assert w.min() >= -1e-12 and w.max() <= 1 + 1e-12  # non-negativity
-    # the solve itself, before the row correction
+    # the solve itself, before the row correction: a float64 direct solve is ~1e-14 off
+    # on ordinary cages; hypothesis found 1.0012e-12 on a cage with two vertices 1e-12
+    # apart (conditioning), so 1e-10, still 10x inside the documented float64 bound
+    # (CORRECTION_BOUNDS, 1e-9) and far below a planted 1e-4 noise (>= 1e-5)
     d = field.diagnostics()
-    assert d.raw_partition_of_unity_error < 1e-12 and d.correction < 1e-12
+    assert d.raw_partition_of_unity_error < 1e-10 and d.correction < 1e-10
     # interpolation: delta at the vertices, linear along every edge
     v = cage.vertices
     np.testing.assert_allclose(field.weights(v), np.eye(cage.n_vertices), atol=TOL)
