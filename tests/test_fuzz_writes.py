@@ -248,12 +248,19 @@ def test_sigterm_from_outside_during_a_long_run_leaves_nothing(tmp_path):
 
     out = tmp_path / "big.vti"
     out.write_bytes(PREVIOUS)
+    # the signal must come after start-up (imports), when the command's handler is in
+    # place: a fixed 3 s was shorter than start-up on a loaded machine (exit -15). Start-up
+    # measured here, on this machine, now; then one second into the work.
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "hcvis", "compute", "--help"], capture_output=True,
+                   cwd=ROOT, check=True)
+    startup = time.perf_counter() - t
     proc = subprocess.Popen(
         [sys.executable, "-m", "hcvis", "compute", str(DATA / "figure_cage.csv"),
          "--level", "9", "-o", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
     )
-    time.sleep(3.0)
+    time.sleep(startup + 1.0)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=300)
     if proc.returncode == 0:  # finished before the signal: a whole field
@@ -262,7 +269,13 @@ def test_sigterm_from_outside_during_a_long_run_leaves_nothing(tmp_path):
         assert CoordinateField.load(str(out)).level == 9
     else:
         assert proc.returncode == 128 + signal.SIGTERM, err
-        assert "Traceback" not in err and out.read_bytes() == PREVIOUS
+        assert "Traceback" not in err
+        if out.read_bytes() != PREVIOUS:
+            # the signal came after the rename (while the command summed up): the new
+            # file is whole, never half of one (seen once in CI's run at 02:29)
+            from hcvis import CoordinateField
+
+            assert CoordinateField.load(str(out)).level == 9
     assert _temp_files(tmp_path) == []
 
 
