@@ -348,14 +348,22 @@ class _PolygonTopology:
         closest = b + t[..., None] * self.edge[None, :, :]
         distance = np.hypot(closest[..., 0], closest[..., 1])
         close = distance <= near  # (m, N)
-        offset = np.zeros_like(points)
-        rows = np.flatnonzero(close.any(axis=1))
-        if rows.size:
-            direction = -(close[rows].astype(np.float64) @ self.unit_normal)
-            length = np.linalg.norm(direction, axis=1, keepdims=True)
-            offset[rows] = near * direction / np.where(length > 0.0, length, 1.0)
-        return offset
+        return _step_inward(points, close, self.unit_normal, near)
 
+
+
+def _step_inward(
+    points: NDArray[np.float64], close: NDArray[np.bool_], unit_normal: NDArray[np.float64], near: float
+) -> NDArray[np.float64]:
+    """(m, d): ``near`` along minus the sum of the outward unit normals of the faces each
+    point is ``close`` (m, F) to, normalised; 0 for points close to none."""
+    offset = np.zeros_like(points)
+    rows = np.flatnonzero(close.any(axis=1))
+    if rows.size:
+        direction = -(close[rows].astype(np.float64) @ unit_normal)
+        length = np.linalg.norm(direction, axis=1, keepdims=True)
+        offset[rows] = near * direction / np.where(length > 0.0, length, 1.0)
+    return offset
 
 def _green_2d(
     points: NDArray[np.float64], topology: _PolygonTopology
@@ -461,13 +469,7 @@ class _SurfaceTopology:
         inside_face = np.all(beyond <= 0.0, axis=1)
         within = inside_face | (to_side.min(axis=1) <= near)
         close[mi[~within], fi[~within]] = False
-        offset = np.zeros_like(points)
-        rows = np.flatnonzero(close.any(axis=1))
-        if rows.size:
-            direction = -(close[rows].astype(np.float64) @ self.unit_normal)
-            length = np.linalg.norm(direction, axis=1, keepdims=True)
-            offset[rows] = near * direction / np.where(length > 0.0, length, 1.0)
-        return offset
+        return _step_inward(points, close, self.unit_normal, near)
 
 
 def _green_3d(
